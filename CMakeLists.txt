@@ -1,0 +1,58 @@
+cmake_minimum_required(VERSION 3.18)
+project(spamguv VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+set(CMAKE_CXX_FLAGS_RELEASE "-O3 -DNDEBUG")
+
+option(SPAMGUV_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(SPAMGUV_TESTS "Build the test suite" ON)
+
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)
+pkg_check_modules(SLEPC REQUIRED IMPORTED_TARGET SLEPc)
+find_package(MPI REQUIRED COMPONENTS C CXX)
+set(HDF5_PREFER_PARALLEL ON)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+
+execute_process(COMMAND git rev-parse --short HEAD
+  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE SPAMGUV_REVISION
+  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT SPAMGUV_REVISION)
+  set(SPAMGUV_REVISION "unknown")
+endif()
+
+add_library(spamguv_warnings INTERFACE)
+target_compile_options(spamguv_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
+if(SPAMGUV_SANITIZE)
+  target_compile_options(spamguv_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  target_link_options(spamguv_warnings INTERFACE -fsanitize=address,undefined)
+endif()
+
+file(GLOB SPAMGUV_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM SPAMGUV_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp)
+add_library(spamguv_core STATIC ${SPAMGUV_SOURCES})
+target_include_directories(spamguv_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
+target_compile_definitions(spamguv_core PUBLIC
+  SPAMGUV_VERSION="${PROJECT_VERSION}" SPAMGUV_REVISION="${SPAMGUV_REVISION}"
+  SPAMGUV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
+target_link_libraries(spamguv_core PUBLIC PkgConfig::SLEPC PkgConfig::PETSC MPI::MPI_CXX
+  hdf5::hdf5 Eigen3::Eigen PkgConfig::MUPARSER spamguv_warnings)
+
+add_executable(spamguv src/main.cpp)
+target_link_libraries(spamguv PRIVATE spamguv_core)
+
+if(SPAMGUV_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+
+add_custom_target(bench
+  COMMAND ${CMAKE_SOURCE_DIR}/tools/bench.sh $<TARGET_FILE:spamguv>
+  DEPENDS spamguv WORKING_DIRECTORY ${CMAKE_BINARY_DIR} USES_TERMINAL)

@@ -1,0 +1,42 @@
+// Shared types, PETSc version shims and small helpers used by every component.
+#pragma once
+
+#include <Eigen/Dense>
+#include <petsc.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#ifndef PETSC_SUCCESS
+#define PETSC_SUCCESS 0
+#endif
+
+namespace spamguv {
+
+using Vec3 = Eigen::Vector3d;
+using Mat3 = Eigen::Matrix3d;
+
+/// Unit system used throughout (see docs/theory.md):
+/// length um, time us, mass m_u = one SPAM particle mass.
+
+/// Register the package's log events and stages once per run.
+PetscErrorCode RegisterLogEvents();
+
+struct LogEvents {
+  PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study;
+};
+extern LogEvents kEvents;
+
+/// Deterministic counter-based random numbers: the value for (seed, stream, index) does not depend
+/// on the number of ranks or on the order of evaluation.
+std::uint64_t Hash64(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);
+/// Uniform number in [0, 1) from Hash64.
+double Uniform01(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);
+
+/// Reads an enum option by name from a string table; an unknown name fails listing the known ones.
+PetscErrorCode OptionsEnumByName(PetscOptionItems *PetscOptionsObject, const char opt[],
+                                 const char text[], const std::vector<std::string> &names,
+                                 int *value, PetscBool *set);
+
+} // namespace spamguv

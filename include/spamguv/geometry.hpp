@@ -1,0 +1,58 @@
+// Vesicle construction (seed, "Composition dynamics of GUVs: static membrane"): N particles on a
+// sphere, an ellipsoid or a flat periodic patch, annealed with the repulsive SPAM pressure
+// P = a rho^2 I (Eq 43) under the surface constraint.
+#pragma once
+
+#include "spamguv/particles.hpp"
+
+namespace spamguv {
+
+enum class Shape { Sphere, Ellipsoid, Patch };
+enum class Surface { Smooth, Rough, Raw };
+
+struct GeometryParams {
+  Shape shape = Shape::Sphere;
+  double radius = 12.6;                    ///< sphere radius R [um]
+  Vec3 axes = Vec3(12.6, 12.6, 9.0);       ///< ellipsoid semi-axes [um]
+  double patch_side = 24.0;                ///< flat patch side length L [um]
+  double rho_star = 2.0;                   ///< reduced density N sigma^2 / A (Eq 44) [-]
+  PetscInt n_particles = 0;                ///< N; 0 means from rho_star [-]
+  PetscInt seed = 1;                       ///< seed of the initial random placement [-]
+  double jitter = 1.0;                     ///< random displacement of the initial lattice [spacing]
+  Surface surface = Surface::Smooth;       ///< annealing preset
+  double anneal_a = 5.0;                   ///< pressure constant a of Eq 43 [um^4/(m_u us^2)]
+  PetscInt anneal_steps = 3000;            ///< annealing steps [-]
+  double anneal_cfl = 0.05;                ///< step as a fraction of sigma^2/sqrt(a m) [-]
+  double anneal_damping = 2.0;             ///< velocity damping rate [1/us]
+  double constraint_tol = 1e-9;            ///< allowed distance off the surface before projection [um]
+
+  /// Reads -geom_* options (after the preset chosen by -geom_surface); sigma [um] is the kernel
+  /// cutoff the density refers to.
+  PetscErrorCode SetFromOptions(MPI_Comm comm);
+  PetscErrorCode Check(MPI_Comm comm, double sigma) const;
+  /// Nominal surface area A [um^2] and the particle count it implies.
+  double Area() const;
+  PetscInt ParticleCount(double sigma) const;
+  /// Radius of the sphere of equal area [um].
+  double EquivalentRadius() const;
+};
+
+/// Exact outward unit normal of the ideal surface nearest to x.
+Vec3 SurfaceNormal(const GeometryParams &g, const Vec3 &x);
+/// Projects x onto the ideal surface (radially for sphere and ellipsoid, z = 0 for the patch).
+Vec3 ProjectToSurface(const GeometryParams &g, const Vec3 &x);
+/// Signed distance-like measure of x from the ideal surface [um].
+double SurfaceOffset(const GeometryParams &g, const Vec3 &x);
+
+struct AnnealReport {
+  PetscInt steps = 0, neighbour_builds = 0, projections = 0;
+  double kinetic = 0.0;    ///< final kinetic energy per particle [m_u um^2/us^2]
+  double max_offset = 0.0; ///< largest distance off the ideal surface [um]
+};
+
+/// Places the particles (deterministically from the seed: the same vesicle on any number of
+/// ranks) and anneals them. sigma [um] is the kernel cutoff of the annealing pressure.
+PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma, ParticleSet &ps,
+                            AnnealReport *report);
+
+} // namespace spamguv

@@ -1,0 +1,85 @@
+// SPAM operators on the membrane assembled as sparse parallel PETSc matrices (MATAIJ): density
+// (Eq 21), in-plane gradient (Eq 34), divergence (Eq 38), the seed's two-step Laplacian, a direct
+// pairwise (Brookshaw) Laplacian and a consistency-corrected (local least squares) Laplacian.
+#pragma once
+
+#include "spamguv/curvature.hpp"
+#include "spamguv/geometry.hpp"
+#include "spamguv/neighbours.hpp"
+
+#include <petscmat.h>
+
+namespace spamguv {
+
+enum class LaplacianType { Seed, Brookshaw, Corrected };
+enum class NormalSource { Fit, Exact };
+const std::vector<std::string> &LaplacianNames();
+
+struct SpamParams {
+  double sigma = 1.0;                       ///< kernel cutoff sigma [um]
+  LaplacianType laplacian = LaplacianType::Seed;
+  double corrected_support = 2.0;           ///< support radius of the corrected operator [sigma]
+  PetscInt corrected_degree = 2;            ///< polynomial degree of the corrected operator [-]
+  double skin = 0.3;                        ///< Verlet skin of the neighbour lists [sigma]
+  NormalSource normals = NormalSource::Fit; ///< local normals: quadric fit or the ideal shape's
+
+  PetscErrorCode SetFromOptions(MPI_Comm comm);
+  PetscErrorCode Check(MPI_Comm comm) const;
+};
+
+/// The membrane as the operators see it: particles, neighbour lists, densities, normals and the
+/// assembled matrices. Rows are owned particles; column indices are global particle indices.
+class SpamSurface {
+public:
+  SpamSurface() = default;
+  SpamSurface(const SpamSurface &) = delete;
+  SpamSurface &operator=(const SpamSurface &) = delete;
+  ~SpamSurface();
+
+  /// Builds neighbour lists, densities and normals (and curvature when curv != nullptr).
+  /// geom supplies exact normals when params.normals == Exact.
+  PetscErrorCode Setup(ParticleSet &ps, const SpamParams &params, const GeometryParams &geom,
+                       const CurvatureParams *curv);
+
+  /// Assembles a Laplacian of the given type (caller destroys it).
+  PetscErrorCode AssembleLaplacian(LaplacianType type, Mat *lap) const;
+  /// Density matrix with entries m W_ij (Eq 21): rho = W 1.
+  PetscErrorCode AssembleDensity(Mat *w) const;
+  /// Gradient (Eq 34) projected on the tangent plane at each row particle: 3N x N, row 3i+d.
+  PetscErrorCode AssembleGradient(Mat *g) const;
+  /// Corrected gradient from the local least-squares fit (exact for linear fields): 3N x N.
+  PetscErrorCode AssembleCorrectedGradient(Mat *g) const;
+  /// Divergence (Eq 38) with kernel gradients projected by the pair-averaged normal: N x 3N.
+  PetscErrorCode AssembleDivergence(Mat *d) const;
+
+  const ParticleSet &particles() const { return *ps_; }
+  const SpamParams &params() const { return params_; }
+  const NeighbourList &neighbours() const { return nl_; }
+  Vec density() const { return rho_; }       ///< rho_i [m_u/um^2]
+  Vec normals() const { return normal_; }    ///< outward unit normals, block size 3
+  Vec curvature() const { return h_; }       ///< H_i [1/um] (nullptr without curvature)
+  const CurvatureReport &curvature_report() const { return curv_report_; }
+  /// Area weights V_i = m / rho_i [um^2] (owned).
+  const std::vector<double> &areas() const { return area_; }
+  /// Smallest neighbour count within radius [um] over all particles (collective).
+  PetscErrorCode MinNeighbours(double radius, PetscInt *min) const;
+  /// True when every particle has enough neighbours for the corrected operator (collective).
+  PetscErrorCode CorrectedAvailable(bool *ok) const;
+  /// Mean, minimum and maximum neighbour count within sigma.
+  PetscErrorCode NeighbourStats(double *mean, PetscInt *min, PetscInt *max) const;
+
+private:
+  PetscErrorCode Preallocated(PetscInt row_dof, PetscInt col_dof, double radius, Mat *a) const;
+  PetscErrorCode CorrectedWeights(PetscInt i, std::vector<PetscInt> &cols,
+                                  std::vector<double> &lap, std::vector<Vec3> &grad) const;
+
+  ParticleSet *ps_ = nullptr;
+  SpamParams params_;
+  NeighbourList nl_, nl_wide_;
+  Vec rho_ = nullptr, normal_ = nullptr, h_ = nullptr;
+  std::vector<double> rho_l_, area_;
+  std::vector<Vec3> normal_l_;
+  CurvatureReport curv_report_;
+};
+
+} // namespace spamguv

@@ -1,0 +1,33 @@
+// Verification studies driven from the command line (-study NAME).
+#pragma once
+
+#include "spamguv/operators.hpp"
+
+namespace spamguv {
+
+/// Legendre polynomial P_l(x).
+double Legendre(int l, double x);
+
+/// Test mode number k on the shape: Y_l^0 about a tilted axis on closed shapes (eigenvalue
+/// -l(l+1)/R^2 on the sphere), cos(2 pi k x / L) on the patch (eigenvalue -(2 pi k / L)^2).
+struct TestMode {
+  int k;
+  double lambda; ///< exact eigenvalue of the Laplace-Beltrami operator [1/um^2]
+};
+TestMode MakeMode(const GeometryParams &g, int k);
+double ModeValue(const GeometryParams &g, int k, const Vec3 &x);
+
+struct ModeError {
+  double pointwise = 0.0; ///< || L f - lambda f ||_V / || lambda f ||_V
+  double rayleigh = 0.0;  ///< | (f, L f)_V / (f, f)_V - lambda | / | lambda |
+  double rq = 0.0;        ///< the Rayleigh quotient itself [1/um^2]
+};
+
+/// Errors of the assembled Laplacian lap on mode k, with area weights V_i = m / rho_i.
+PetscErrorCode LaplacianModeError(const SpamSurface &s, const GeometryParams &g, Mat lap, int k,
+                                  ModeError *err);
+
+/// -study laplacian: table of operator errors over -study_n and -study_rho_star lists.
+PetscErrorCode RunLaplacianStudy(MPI_Comm comm);
+
+} // namespace spamguv

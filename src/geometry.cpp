@@ -1,0 +1,241 @@
+#include "spamguv/geometry.hpp"
+
+#include "spamguv/checks.hpp"
+#include "spamguv/kernel.hpp"
+#include "spamguv/neighbours.hpp"
+
+#include <cmath>
+
+namespace spamguv {
+
+static const std::vector<std::string> kShapeNames = {"sphere", "ellipsoid", "patch"};
+static const std::vector<std::string> kSurfaceNames = {"smooth", "rough", "raw"};
+
+PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
+  PetscBool set;
+  int shape_i = (int)shape, surface_i = (int)surface;
+  PetscInt naxes = 3;
+  PetscReal ax[3] = {axes[0], axes[1], axes[2]};
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "Vesicle geometry", "spamguv");
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-geom_shape",
+                              "Membrane shape: sphere, ellipsoid or patch (flat, periodic)",
+                              kShapeNames, &shape_i, &set));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-geom_surface",
+                              "Annealing preset: smooth (tight constraint, long anneal), rough "
+                              "(loose constraint, early stop) or raw (no anneal)",
+                              kSurfaceNames, &surface_i, &set));
+  surface = (Surface)surface_i;
+  switch (surface) { // presets first, so that the options below override them
+  case Surface::Smooth: anneal_steps = 3000; constraint_tol = 1e-9; break;
+  case Surface::Rough: anneal_steps = 300; constraint_tol = 0.05; break;
+  case Surface::Raw: anneal_steps = 0; constraint_tol = 1e-9; break;
+  default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown surface preset");
+  }
+  PetscCall(PetscOptionsReal("-geom_radius", "Sphere radius R [um]", nullptr, radius, &radius, nullptr));
+  PetscCall(PetscOptionsRealArray("-geom_axes", "Ellipsoid semi-axes a,b,c [um]", nullptr, ax, &naxes, &set));
+  PetscCheck(!set || naxes == 3, comm, PETSC_ERR_USER_INPUT,
+             "Option -geom_axes needs exactly 3 values (a,b,c in um), got %" PetscInt_FMT, naxes);
+  PetscCall(PetscOptionsReal("-geom_patch_side", "Flat patch side length L [um]", nullptr, patch_side, &patch_side, nullptr));
+  PetscCall(PetscOptionsReal("-geom_rho_star", "Reduced density rho* = N sigma^2 / A (Eq 44) [-]", nullptr, rho_star, &rho_star, nullptr));
+  PetscCall(PetscOptionsInt("-geom_n", "Particle count N (0: from -geom_rho_star) [-]", nullptr, n_particles, &n_particles, nullptr));
+  PetscCall(PetscOptionsInt("-geom_seed", "Seed of the random initial placement [-]", nullptr, seed, &seed, nullptr));
+  PetscCall(PetscOptionsReal("-geom_jitter", "Random displacement of the initial lattice [lattice spacings]", nullptr, jitter, &jitter, nullptr));
+  PetscCall(PetscOptionsReal("-geom_anneal_a", "Annealing pressure constant a, P = a rho^2 (Eq 43) [um^4/(m_u us^2)]", nullptr, anneal_a, &anneal_a, nullptr));
+  PetscCall(PetscOptionsInt("-geom_anneal_steps", "Annealing steps [-]", nullptr, anneal_steps, &anneal_steps, nullptr));
+  PetscCall(PetscOptionsReal("-geom_anneal_cfl", "Annealing step as a fraction of sigma^2/sqrt(a m) [-]", nullptr, anneal_cfl, &anneal_cfl, nullptr));
+  PetscCall(PetscOptionsReal("-geom_anneal_damping", "Annealing velocity damping rate [1/us]", nullptr, anneal_damping, &anneal_damping, nullptr));
+  PetscCall(PetscOptionsReal("-geom_constraint_tol", "Distance a particle may leave the ideal surface before it is projected back [um]", nullptr, constraint_tol, &constraint_tol, nullptr));
+  PetscOptionsEnd();
+  shape = (Shape)shape_i;
+  axes = Vec3(ax[0], ax[1], ax[2]);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
+  PetscFunctionBeginUser;
+  PetscCall(CheckPositive(comm, "-spam_sigma", sigma, "um"));
+  PetscCall(CheckPositive(comm, "-geom_radius", radius, "um"));
+  for (int d = 0; d < 3; ++d) PetscCall(CheckPositive(comm, "-geom_axes", axes[d], "um"));
+  PetscCall(CheckRange(comm, "-geom_patch_side", patch_side, 4.0 * sigma, INFINITY, true, false,
+                       "um (at least 4 sigma)"));
+  PetscCall(CheckPositive(comm, "-geom_rho_star", rho_star, "(dimensionless)"));
+  PetscCheck(n_particles == 0 || n_particles >= 10, comm, PETSC_ERR_USER_INPUT,
+             "Option -geom_n = %" PetscInt_FMT " is out of range: allowed 0 (from -geom_rho_star) or >= 10",
+             n_particles);
+  const PetscInt n = ParticleCount(sigma);
+  PetscCheck(n >= 10, comm, PETSC_ERR_USER_INPUT,
+             "The vesicle would have %" PetscInt_FMT " particles (-geom_rho_star %g, -spam_sigma %g): at least 10 are needed",
+             n, rho_star, sigma);
+  PetscCall(CheckRange(comm, "-geom_jitter", jitter, 0.0, 10.0, true, true, "lattice spacings"));
+  PetscCall(CheckRange(comm, "-geom_anneal_a", anneal_a, 0.0, INFINITY, false, false, "um^4/(m_u us^2)"));
+  PetscCall(CheckIntRange(comm, "-geom_anneal_steps", anneal_steps, 0, 100000000));
+  PetscCall(CheckRange(comm, "-geom_anneal_cfl", anneal_cfl, 0.0, 0.5, false, true, "(dimensionless)"));
+  PetscCall(CheckRange(comm, "-geom_anneal_damping", anneal_damping, 0.0, INFINITY, true, false, "1/us"));
+  PetscCall(CheckRange(comm, "-geom_constraint_tol", constraint_tol, 0.0, 0.5 * sigma, false, true, "um (at most sigma/2)"));
+  PetscFunctionReturn(0);
+}
+
+double GeometryParams::Area() const {
+  switch (shape) {
+  case Shape::Sphere: return 4.0 * M_PI * radius * radius;
+  case Shape::Ellipsoid: { // Knud Thomsen's formula, relative error below 1.1%
+    const double p = 1.6075, a = std::pow(axes[0], p), b = std::pow(axes[1], p), c = std::pow(axes[2], p);
+    return 4.0 * M_PI * std::pow((a * b + a * c + b * c) / 3.0, 1.0 / p);
+  }
+  case Shape::Patch: return patch_side * patch_side;
+  }
+  return 0.0;
+}
+
+PetscInt GeometryParams::ParticleCount(double sigma) const {
+  PetscInt n = n_particles > 0 ? n_particles : (PetscInt)std::llround(rho_star * Area() / (sigma * sigma));
+  if (shape == Shape::Patch) { // a full lattice of nx * nx sites
+    const PetscInt nx = std::max<PetscInt>(1, (PetscInt)std::llround(std::sqrt((double)n)));
+    n = nx * nx;
+  }
+  return n;
+}
+
+double GeometryParams::EquivalentRadius() const { return std::sqrt(Area() / (4.0 * M_PI)); }
+
+Vec3 SurfaceNormal(const GeometryParams &g, const Vec3 &x) {
+  switch (g.shape) {
+  case Shape::Sphere: return x.normalized();
+  case Shape::Ellipsoid: return x.cwiseQuotient(g.axes.cwiseProduct(g.axes)).normalized();
+  case Shape::Patch: return Vec3::UnitZ();
+  }
+  return Vec3::UnitZ();
+}
+
+Vec3 ProjectToSurface(const GeometryParams &g, const Vec3 &x) {
+  switch (g.shape) {
+  case Shape::Sphere: return g.radius * x.normalized();
+  case Shape::Ellipsoid: return x / x.cwiseQuotient(g.axes).norm();
+  case Shape::Patch: return Vec3(x.x(), x.y(), 0.0);
+  }
+  return x;
+}
+
+double SurfaceOffset(const GeometryParams &g, const Vec3 &x) {
+  switch (g.shape) {
+  case Shape::Sphere: return x.norm() - g.radius;
+  case Shape::Ellipsoid: return x.norm() * (1.0 - 1.0 / x.cwiseQuotient(g.axes).norm());
+  case Shape::Patch: return x.z();
+  }
+  return 0.0;
+}
+
+// Initial lattice site of global particle i (Fibonacci lattice on closed shapes, square lattice
+// on the patch), jittered by a hash of (seed, i): contiguous index blocks are compact regions.
+static Vec3 InitialSite(const GeometryParams &g, PetscInt n, PetscInt i) {
+  const double u1 = Uniform01(g.seed, 1, i) - 0.5, u2 = Uniform01(g.seed, 2, i) - 0.5;
+  const double spacing = std::sqrt(g.Area() / n);
+  if (g.shape == Shape::Patch) {
+    const PetscInt nx = (PetscInt)std::llround(std::sqrt((double)n));
+    const double h = g.patch_side / nx;
+    return Vec3((i % nx + 0.5 + g.jitter * u1) * h, (i / nx + 0.5 + g.jitter * u2) * h, 0.0);
+  }
+  const double golden = M_PI * (3.0 - std::sqrt(5.0));
+  const double z = 1.0 - (2.0 * i + 1.0) / n, r = std::sqrt(std::max(0.0, 1.0 - z * z));
+  Vec3 p(r * std::cos(golden * i), r * std::sin(golden * i), z);
+  if (g.shape == Shape::Ellipsoid) p = p.cwiseProduct(g.axes);
+  else p *= g.radius;
+  const Vec3 nrm = SurfaceNormal(g, p);
+  Vec3 e1 = Vec3::UnitZ().cross(nrm);
+  if (e1.norm() < 1e-8) e1 = Vec3::UnitX();
+  e1.normalize();
+  const Vec3 e2 = nrm.cross(e1);
+  return ProjectToSurface(g, p + g.jitter * spacing * (u1 * e1 + u2 * e2));
+}
+
+// Accelerations from the annealing pressure P = a rho^2 I with the symmetrised density: with
+// (P/rho^2) = a for every pair, Eq 26 becomes a repulsive pair force.
+static void AnnealForces(const ParticleSet &ps, const NeighbourList &nl, const LucyKernel &w,
+                         double a, std::vector<Vec3> &acc) {
+  const auto &pos = ps.pos();
+  const double c = 2.0 * a * ps.mass();
+  for (PetscInt i = 0; i < ps.owned(); ++i) {
+    Vec3 s = Vec3::Zero();
+    for (const PetscInt *j = nl.begin(i); j != nl.end(i); ++j) {
+      const Vec3 d = ps.Separation(pos[i], pos[*j]);
+      s += w.dWdr_over_r(d.norm()) * d;
+    }
+    acc[i] = c * s;
+  }
+}
+
+PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma, ParticleSet &ps,
+                            AnnealReport *report) {
+  AnnealReport rep;
+  PetscFunctionBeginUser;
+  PetscCall(RegisterLogEvents());
+  PetscCall(g.Check(comm, sigma));
+  PetscCall(PetscLogEventBegin(kEvents.geometry, 0, 0, 0, 0));
+  const PetscInt n = g.ParticleCount(sigma);
+  Periodicity per;
+  if (g.shape == Shape::Patch) per = {true, g.patch_side, g.patch_side};
+  PetscCall(ps.Create(comm, n, 1.0, per));
+  for (PetscInt i = 0; i < ps.owned(); ++i) ps.pos()[i] = InitialSite(g, n, ps.begin() + i);
+  ps.WrapOwned();
+  PetscCall(PetscLogEventEnd(kEvents.geometry, 0, 0, 0, 0));
+
+  if (g.anneal_steps > 0) {
+    PetscCall(PetscLogEventBegin(kEvents.anneal, 0, 0, 0, 0));
+    LucyKernel w(sigma);
+    NeighbourList nl;
+    PetscCall(nl.Build(ps, sigma, 0.3 * sigma));
+    const double dt = g.anneal_cfl * sigma * sigma / std::sqrt(g.anneal_a * ps.mass());
+    const double decay = std::exp(-g.anneal_damping * dt);
+    std::vector<Vec3> vel(ps.owned(), Vec3::Zero()), acc(ps.owned());
+    // a tolerance below 1e-6 um is an exact constraint; otherwise the normal constraint acts only
+    // on particles at the edge of the band |offset| <= tol
+    const bool exact = g.constraint_tol < 1e-6;
+    auto constrain = [&](PetscInt i, Vec3 &v) {
+      if (exact || std::abs(SurfaceOffset(g, ps.pos()[i])) >= (1.0 - 1e-9) * g.constraint_tol) {
+        const Vec3 nrm = SurfaceNormal(g, ps.pos()[i]);
+        v -= v.dot(nrm) * nrm;
+      }
+    };
+    AnnealForces(ps, nl, w, g.anneal_a, acc);
+    for (PetscInt i = 0; i < ps.owned(); ++i) constrain(i, acc[i]);
+    for (PetscInt step = 0; step < g.anneal_steps; ++step) {
+      for (PetscInt i = 0; i < ps.owned(); ++i) {
+        vel[i] = decay * (vel[i] + 0.5 * dt * acc[i]);
+        Vec3 &x = ps.pos()[i];
+        x += dt * vel[i];
+        if (exact || std::abs(SurfaceOffset(g, x)) > g.constraint_tol) {
+          const Vec3 on = ProjectToSurface(g, x);
+          x = exact ? on : on + g.constraint_tol * (x - on).normalized();
+          ++rep.projections;
+        }
+        constrain(i, vel[i]);
+      }
+      ps.WrapOwned();
+      bool rebuilt;
+      PetscCall(nl.Update(ps, &rebuilt));
+      AnnealForces(ps, nl, w, g.anneal_a, acc);
+      for (PetscInt i = 0; i < ps.owned(); ++i) {
+        constrain(i, acc[i]);
+        vel[i] += 0.5 * dt * acc[i];
+        constrain(i, vel[i]);
+      }
+      ++rep.steps;
+    }
+    double loc[2] = {0.0, 0.0}, glob[2];
+    for (PetscInt i = 0; i < ps.owned(); ++i) {
+      loc[0] += 0.5 * ps.mass() * vel[i].squaredNorm();
+      loc[1] = std::max(loc[1], std::abs(SurfaceOffset(g, ps.pos()[i])));
+    }
+    PetscCallMPI(MPIU_Allreduce(&loc[0], &glob[0], 1, MPI_DOUBLE, MPI_SUM, comm));
+    PetscCallMPI(MPIU_Allreduce(&loc[1], &glob[1], 1, MPI_DOUBLE, MPI_MAX, comm));
+    rep.kinetic = glob[0] / n;
+    rep.max_offset = glob[1];
+    rep.neighbour_builds = nl.builds();
+    PetscCall(PetscLogEventEnd(kEvents.anneal, 0, 0, 0, 0));
+  }
+  if (report) *report = rep;
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv

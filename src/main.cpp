@@ -1,0 +1,37 @@
+// spamguv: lipid domains on giant unilamellar vesicles with smooth particle applied mechanics.
+//
+// Sample runs:
+//   spamguv                                   default scene (annealed smooth vesicle)
+//   spamguv -scene rough-vesicle -curv_estimator quadric
+//   spamguv -study laplacian -study_n 4000,16000 -study_rho_star 2,8
+//   mpiexec -n 2 spamguv -scene vesicle -log_view
+#include "spamguv/operators.hpp"
+#include "spamguv/report.hpp"
+#include "spamguv/scene.hpp"
+#include "spamguv/study.hpp"
+
+#include <slepcsys.h>
+
+static const char help[] = "spamguv: SPAM composition dynamics on vesicles.\n"
+                           "Choose a scene with -scene NAME or a study with -study NAME; -help lists all options.\n";
+
+int main(int argc, char **argv) {
+  using namespace spamguv;
+  PetscCall(SlepcInitialize(&argc, &argv, nullptr, help));
+  PetscCall(RegisterLogEvents());
+  char study[64] = "none";
+  PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "spamguv", "spamguv");
+  PetscCall(PetscOptionsString("-study", "Study to run instead of a scene: none or laplacian", nullptr, study, study, sizeof(study), nullptr));
+  PetscOptionsEnd();
+  if (std::string(study) == "laplacian") {
+    PetscCall(RunLaplacianStudy(PETSC_COMM_WORLD));
+  } else {
+    PetscCheck(std::string(study) == "none", PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
+               "Unknown study '%s' (option -study); known studies: none, laplacian", study);
+    SceneSpec scene;
+    PetscCall(LoadScene(PETSC_COMM_WORLD, &scene));
+    PetscCall(RunScene(PETSC_COMM_WORLD, scene));
+  }
+  PetscCall(SlepcFinalize());
+  return 0;
+}
