@@ -23,7 +23,8 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
                               "Laplacian: seed (div of grad, Eqs 34, 38), brookshaw (direct pairwise) or "
                               "corrected (local least squares, exact for polynomials)",
                               LaplacianNames(), &lap, nullptr));
-  PetscCall(PetscOptionsReal("-spam_corrected_support", "Support radius of the corrected operator [sigma]", nullptr, corrected_support, &corrected_support, nullptr));
+  PetscCall(PetscOptionsReal("-spam_corrected_neighbours", "Mean neighbour count in the support of the corrected operator [-]", nullptr, corrected_neighbours, &corrected_neighbours, nullptr));
+  PetscCall(PetscOptionsReal("-spam_corrected_support", "Support radius of the corrected operator [sigma]; 0: from -spam_corrected_neighbours", nullptr, corrected_support, &corrected_support, nullptr));
   PetscCall(PetscOptionsInt("-spam_corrected_degree", "Polynomial degree of the corrected operator [-]", nullptr, corrected_degree, &corrected_degree, nullptr));
   PetscCall(PetscOptionsReal("-spam_skin", "Verlet skin of the neighbour lists [sigma]", nullptr, skin, &skin, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-spam_normals",
@@ -37,7 +38,8 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
 PetscErrorCode SpamParams::Check(MPI_Comm comm) const {
   PetscFunctionBeginUser;
   PetscCall(CheckPositive(comm, "-spam_sigma", sigma, "um"));
-  PetscCall(CheckRange(comm, "-spam_corrected_support", corrected_support, 1.0, 10.0, true, true, "sigma"));
+  PetscCall(CheckRange(comm, "-spam_corrected_support", corrected_support, 0.0, 10.0, true, true, "sigma (0: from -spam_corrected_neighbours)"));
+  PetscCall(CheckRange(comm, "-spam_corrected_neighbours", corrected_neighbours, 6.0, 500.0, true, true, "(count)"));
   PetscCall(CheckIntRange(comm, "-spam_corrected_degree", corrected_degree, 2, 4));
   PetscCall(CheckRange(comm, "-spam_skin", skin, 0.0, 2.0, true, true, "sigma"));
   PetscFunctionReturn(0);
@@ -59,8 +61,10 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
   params_ = params;
   const double s = params.sigma, skin = params.skin * s;
   const double fit_radius = (curv ? curv->width : 3.0) * s;
-  const double op_radius = s * (params.laplacian == LaplacianType::Corrected
-                                    ? std::max(1.0, params.corrected_support) : 1.0);
+  support_ = params.corrected_support > 0
+                 ? params.corrected_support * s
+                 : std::sqrt(params.corrected_neighbours * geom.Area() / (M_PI * ps.size()));
+  const double op_radius = params.laplacian == LaplacianType::Corrected ? std::max(s, support_) : s;
   // the wider list first: it sets the ghost layer that the narrower one reuses
   PetscCall(nl_wide_.Build(ps, std::max(fit_radius, op_radius), skin));
   PetscCall(nl_.Build(ps, op_radius, skin));
@@ -139,7 +143,7 @@ PetscErrorCode SpamSurface::MinNeighbours(double radius, PetscInt *min) const {
 }
 
 PetscErrorCode SpamSurface::CorrectedAvailable(bool *ok) const {
-  const double h = params_.corrected_support * params_.sigma;
+  const double h = support_;
   const PetscInt p = params_.corrected_degree, nb = (p + 1) * (p + 2) / 2;
   PetscInt min;
   PetscFunctionBeginUser;
@@ -286,7 +290,7 @@ PetscErrorCode SpamSurface::CorrectedWeights(PetscInt i, std::vector<PetscInt> &
                                              std::vector<double> &lap,
                                              std::vector<Vec3> &grad) const {
   const ParticleSet &ps = *ps_;
-  const double h = params_.corrected_support * params_.sigma;
+  const double h = support_;
   const LucyKernel w(h);
   const int p = (int)params_.corrected_degree;
   const Vec3 &n = normal_l_[i];
@@ -314,9 +318,8 @@ PetscErrorCode SpamSurface::CorrectedWeights(PetscInt i, std::vector<PetscInt> &
              "Surface was set up without the corrected operator's support (use -spam_laplacian corrected)");
   PetscCheck(np >= nb + 2, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
              "The corrected operator of degree %d needs at least %d neighbours within "
-             "-spam_corrected_support %g sigma, particle %" PetscInt_FMT " has %d: raise "
-             "-spam_corrected_support or -geom_rho_star",
-             p, nb + 1, params_.corrected_support, ps.gid(i), np - 1);
+             "%g um, particle %" PetscInt_FMT " has %d: raise -spam_corrected_neighbours",
+             p, nb + 1, h, ps.gid(i), np - 1);
   Eigen::MatrixXd b(np, nb);
   for (int k = 0; k < np; ++k)
     for (int c = 0; c < nb; ++c)
@@ -327,7 +330,7 @@ PetscErrorCode SpamSurface::CorrectedWeights(PetscInt i, std::vector<PetscInt> &
   const double rcond = ldlt.rcond();
   PetscCheck(ldlt.info() == Eigen::Success && rcond > 1e-12, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
              "The corrected operator's least-squares fit is singular at particle %" PetscInt_FMT
-             " (%d neighbours, rcond %g): raise -spam_corrected_support or lower -spam_corrected_degree",
+             " (%d neighbours, rcond %g): raise -spam_corrected_neighbours or lower -spam_corrected_degree",
              ps.gid(i), np - 1, rcond);
   Eigen::VectorXd e_lap = Eigen::VectorXd::Zero(nb), e_x = e_lap, e_y = e_lap;
   for (int c = 0; c < nb; ++c) {
@@ -358,7 +361,7 @@ PetscErrorCode SpamSurface::AssembleCorrectedGradient(Mat *out) const {
   std::vector<Vec3> grad;
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
-  PetscCall(Preallocated(3, 1, params_.corrected_support * params_.sigma, out));
+  PetscCall(Preallocated(3, 1, support_, out));
   for (PetscInt i = 0; i < ps.owned(); ++i) {
     PetscCall(CorrectedWeights(i, cols, lap, grad));
     const PetscInt nc = (PetscInt)cols.size();
@@ -423,7 +426,7 @@ PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) cons
     std::vector<double> lap;
     std::vector<Vec3> grad;
     PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
-    PetscCall(Preallocated(1, 1, params_.corrected_support * params_.sigma, out));
+    PetscCall(Preallocated(1, 1, support_, out));
     for (PetscInt i = 0; i < ps.owned(); ++i) {
       PetscCall(CorrectedWeights(i, cols, lap, grad));
       gcols.resize(cols.size());

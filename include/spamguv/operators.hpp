@@ -18,8 +18,9 @@ const std::vector<std::string> &LaplacianNames();
 struct SpamParams {
   double sigma = 1.0;                       ///< kernel cutoff sigma [um]
   LaplacianType laplacian = LaplacianType::Seed;
-  double corrected_support = 2.0;           ///< support radius of the corrected operator [sigma]
-  PetscInt corrected_degree = 2;            ///< polynomial degree of the corrected operator [-]
+  double corrected_support = 0.0;           ///< support radius of the corrected operator [sigma]; 0: by count
+  double corrected_neighbours = 30.0;       ///< mean neighbour count in that support [-]
+  PetscInt corrected_degree = 4;            ///< polynomial degree of the corrected operator [-]
   double skin = 0.3;                        ///< Verlet skin of the neighbour lists [sigma]
   NormalSource normals = NormalSource::Fit; ///< local normals: quadric fit or the ideal shape's
 
@@ -55,6 +56,7 @@ public:
   const ParticleSet &particles() const { return *ps_; }
   const SpamParams &params() const { return params_; }
   const NeighbourList &neighbours() const { return nl_; }
+  double corrected_support() const { return support_; } ///< [um]
   Vec density() const { return rho_; }       ///< rho_i [m_u/um^2]
   Vec normals() const { return normal_; }    ///< outward unit normals, block size 3
   Vec curvature() const { return h_; }       ///< H_i [1/um] (nullptr without curvature)
@@ -77,6 +79,7 @@ private:
   SpamParams params_;
   NeighbourList nl_, nl_wide_;
   Vec rho_ = nullptr, normal_ = nullptr, h_ = nullptr;
+  double support_ = 0.0; // support radius of the corrected operator [um]
   std::vector<double> rho_l_, area_;
   std::vector<Vec3> normal_l_;
   CurvatureReport curv_report_;
