@@ -7,6 +7,7 @@ namespace spamguv {
 
 static std::string Bound(double v) {
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  if (std::isnan(v)) return "nan";
   char buf[64];
   snprintf(buf, sizeof(buf), "%g", v);
   return buf;
@@ -18,7 +19,7 @@ PetscErrorCode CheckRange(MPI_Comm comm, const char opt[], double value, double 
   const bool ok_lo = lo_inclusive ? value >= lo : value > lo;
   const bool ok_hi = hi_inclusive ? value <= hi : value < hi;
   PetscCheck(std::isfinite(value) && ok_lo && ok_hi, comm, PETSC_ERR_USER_INPUT,
-             "Option %s = %g is out of range: allowed %s%s, %s%s %s", opt, value,
+             "Option %s = %s is out of range: allowed %s%s, %s%s %s", opt, Bound(value).c_str(),
              lo_inclusive ? "[" : "(", Bound(lo).c_str(), Bound(hi).c_str(),
              hi_inclusive ? "]" : ")", unit);
   PetscFunctionReturn(0);

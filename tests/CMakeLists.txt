@@ -1,1 +1,64 @@
 find_package(GTest REQUIRED)
+
+set(SPAMGUV_TEST_ENV "OMPI_ALLOW_RUN_AS_ROOT=1;OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1;OMPI_MCA_rmaps_base_oversubscribe=1")
+set(SPAMGUV_OPTIONS_LEFT_FAIL "Option left|WARNING! There are options you set that were not used")
+
+add_library(spamguv_test_main OBJECT test_main.cpp)
+target_include_directories(spamguv_test_main PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(spamguv_test_main PUBLIC spamguv_core GTest::gtest)
+
+function(spamguv_gtest name label)
+  add_executable(${name} ${ARGN} $<TARGET_OBJECTS:spamguv_test_main>)
+  target_link_libraries(${name} PRIVATE spamguv_core GTest::gtest)
+  target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+  add_test(NAME ${name} COMMAND ${name} -options_left)
+  set_tests_properties(${name} PROPERTIES LABELS "${label}" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+    FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
+endfunction()
+
+spamguv_gtest(unit_tests unit
+  unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
+  unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp)
+spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
+
+# the same binary under two ranks: parallel results against a serial build inside the run
+add_executable(mpi_tests mpi/test_parallel.cpp $<TARGET_OBJECTS:spamguv_test_main>)
+target_link_libraries(mpi_tests PRIVATE spamguv_core GTest::gtest)
+target_include_directories(mpi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+add_test(NAME mpi_tests COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:mpi_tests> -options_left)
+set_tests_properties(mpi_tests PROPERTIES LABELS "mpi" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}|\\[  FAILED  \\]")
+
+# whole-program runs: each scene on 1 and 2 ranks, all options used
+foreach(scene vesicle rough-vesicle patch)
+  add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -options_left)
+  add_test(NAME scene_${scene}_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
+    $<TARGET_FILE:spamguv> -scene ${scene} -options_left)
+  set_tests_properties(scene_${scene}_np1 scene_${scene}_np2 PROPERTIES LABELS "regression"
+    ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
+    PASS_REGULAR_EXPRESSION "There are no unused options")
+endforeach()
+
+# bad input: each case must exit non-zero with its specific message
+set(SPAMGUV_EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_fail.sh)
+function(spamguv_bad_input name regex)
+  add_test(NAME bad_${name} COMMAND ${SPAMGUV_EXPECT_FAIL} "${regex}" $<TARGET_FILE:spamguv> ${ARGN})
+  set_tests_properties(bad_${name} PROPERTIES LABELS "unit;bad-input" ENVIRONMENT "${SPAMGUV_TEST_ENV}")
+endfunction()
+spamguv_bad_input(sigma_zero "Option -spam_sigma = 0 is out of range" -spam_sigma 0)
+spamguv_bad_input(sigma_negative "Option -spam_sigma = -1 is out of range" -spam_sigma -1)
+spamguv_bad_input(rho_star_zero "Option -geom_rho_star = 0 is out of range" -geom_rho_star 0)
+spamguv_bad_input(radius_negative "Option -geom_radius = -2 is out of range" -geom_radius -2)
+spamguv_bad_input(too_few_particles "Option -geom_n = 5 is out of range: allowed 0 \\(from -geom_rho_star\\) or >= 10" -geom_n 5)
+spamguv_bad_input(too_few_from_density "at least 10 are needed" -geom_rho_star 0.001)
+spamguv_bad_input(unknown_laplacian "Unknown value 'fancy' for option -spam_laplacian; known values: seed, brookshaw, corrected" -spam_laplacian fancy)
+spamguv_bad_input(unknown_scene "Unknown scene 'nowhere' \\(option -scene\\); known scenes: vesicle" -scene nowhere)
+spamguv_bad_input(unknown_shape "Unknown value 'torus' for option -geom_shape" -geom_shape torus)
+spamguv_bad_input(unknown_study "Unknown study 'fourier' \\(option -study\\)" -study fourier)
+spamguv_bad_input(unknown_estimator "Unknown value 'magic' for option -curv_estimator" -curv_estimator magic)
+spamguv_bad_input(axes_count "Option -geom_axes needs exactly 3 values" -geom_shape ellipsoid -geom_axes 1,2)
+spamguv_bad_input(degree_range "Option -spam_corrected_degree = 7 is out of range" -spam_corrected_degree 7)
+spamguv_bad_input(corrected_too_few "The corrected operator of degree 4 needs at least 16 neighbours" -spam_laplacian corrected -spam_corrected_neighbours 8)
+spamguv_bad_input(constraint_tol "Option -geom_constraint_tol = 2 is out of range" -geom_constraint_tol 2)
+spamguv_bad_input(patch_small "Option -geom_patch_side = 2 is out of range" -scene patch -geom_patch_side 2)
+spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)

@@ -1,0 +1,141 @@
+// Run under mpiexec -n 2: every result built on all ranks must equal the serial result built on
+// PETSC_COMM_SELF inside the same run (positions bitwise, matrices to 1e-12).
+#include "spamguv/operators.hpp"
+#include "test_util.hpp"
+
+using namespace spamguv;
+
+// The whole of a parallel matrix as a sequential matrix on rank 0 (nullptr elsewhere).
+static PetscErrorCode GatherToZero(Mat a, Mat *seq) {
+  PetscMPIInt rank;
+  PetscInt m, n;
+  IS rows, cols;
+  Mat *sub;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(PetscObjectComm((PetscObject)a), &rank));
+  PetscCall(MatGetSize(a, &m, &n));
+  PetscCall(ISCreateStride(PETSC_COMM_SELF, rank ? 0 : m, 0, 1, &rows));
+  PetscCall(ISCreateStride(PETSC_COMM_SELF, rank ? 0 : n, 0, 1, &cols));
+  PetscCall(MatCreateSubMatrices(a, 1, &rows, &cols, MAT_INITIAL_MATRIX, &sub));
+  *seq = nullptr;
+  if (!rank) PetscCall(MatDuplicate(sub[0], MAT_COPY_VALUES, seq));
+  PetscCall(MatDestroySubMatrices(1, &sub));
+  PetscCall(ISDestroy(&rows));
+  PetscCall(ISDestroy(&cols));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode RelativeDifference(Mat par, Mat ser, double *diff) {
+  Mat whole;
+  double ref;
+  PetscFunctionBeginUser;
+  PetscCall(GatherToZero(par, &whole));
+  *diff = 0;
+  if (whole) {
+    PetscCall(MatNorm(ser, NORM_FROBENIUS, &ref));
+    PetscCall(MatAXPY(whole, -1.0, ser, DIFFERENT_NONZERO_PATTERN));
+    PetscCall(MatNorm(whole, NORM_FROBENIUS, diff));
+    *diff /= ref;
+    PetscCall(MatDestroy(&whole));
+  }
+  PetscCallMPI(MPI_Bcast(diff, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD));
+  PetscFunctionReturn(0);
+}
+
+struct Pair {
+  GeometryParams g;
+  SpamParams sp;
+  CurvatureParams cp;
+  ParticleSet par, ser;
+  SpamSurface spar, sser;
+  PetscErrorCode Build() {
+    PetscFunctionBeginUser;
+    PetscCall(BuildVesicle(PETSC_COMM_WORLD, g, sp.sigma, par, nullptr));
+    PetscCall(BuildVesicle(PETSC_COMM_SELF, g, sp.sigma, ser, nullptr));
+    PetscCall(spar.Setup(par, sp, g, &cp));
+    PetscCall(sser.Setup(ser, sp, g, &cp));
+    PetscFunctionReturn(0);
+  }
+};
+
+static PetscErrorCode SamePositions(Pair &p, bool *same) {
+  Vec x, x0;
+  VecScatter sc;
+  PetscFunctionBeginUser;
+  PetscCall(p.par.CreateVectorField("x", &x));
+  PetscCall(p.par.PositionsToVec(x));
+  PetscCall(VecScatterCreateToZero(x, &sc, &x0));
+  PetscCall(VecScatterBegin(sc, x, x0, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterEnd(sc, x, x0, INSERT_VALUES, SCATTER_FORWARD));
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(PETSC_COMM_WORLD, &rank));
+  int ok = 1;
+  if (!rank) {
+    const PetscScalar *a;
+    PetscCall(VecGetArrayRead(x0, &a));
+    for (PetscInt i = 0; i < p.ser.owned(); ++i)
+      for (int d = 0; d < 3; ++d) ok = ok && a[3 * i + d] == p.ser.pos()[i][d];
+    PetscCall(VecRestoreArrayRead(x0, &a));
+  }
+  PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, PETSC_COMM_WORLD));
+  *same = ok;
+  PetscCall(VecScatterDestroy(&sc));
+  PetscCall(VecDestroy(&x0));
+  PetscCall(VecDestroy(&x));
+  PetscFunctionReturn(0);
+}
+
+static void CheckScene(Pair &p) {
+  ASSERT_EQ(p.Build(), 0);
+  PetscMPIInt size;
+  MPI_Comm_size(PETSC_COMM_WORLD, &size);
+  EXPECT_EQ(size, 2) << "run this test under mpiexec -n 2";
+  bool same = false;
+  ASSERT_EQ(SamePositions(p, &same), 0);
+  EXPECT_TRUE(same) << "the vesicle depends on the rank count";
+  for (auto t : {LaplacianType::Seed, LaplacianType::Brookshaw, LaplacianType::Corrected}) {
+    if (t == LaplacianType::Corrected && p.sp.laplacian != LaplacianType::Corrected) continue;
+    Mat a, b;
+    double diff = 1;
+    ASSERT_EQ(p.spar.AssembleLaplacian(t, &a), 0);
+    ASSERT_EQ(p.sser.AssembleLaplacian(t, &b), 0);
+    ASSERT_EQ(RelativeDifference(a, b, &diff), 0);
+    EXPECT_LT(diff, 1e-12) << LaplacianNames()[(int)t];
+    MatDestroy(&a);
+    MatDestroy(&b);
+  }
+  Mat a, b;
+  double diff = 1;
+  ASSERT_EQ(p.spar.AssembleGradient(&a), 0);
+  ASSERT_EQ(p.sser.AssembleGradient(&b), 0);
+  ASSERT_EQ(RelativeDifference(a, b, &diff), 0);
+  EXPECT_LT(diff, 1e-12) << "gradient";
+  MatDestroy(&a);
+  MatDestroy(&b);
+  const CurvatureReport &rp = p.spar.curvature_report(), &rs = p.sser.curvature_report();
+  EXPECT_NEAR(rp.mean_lap_rho, rs.mean_lap_rho, 1e-13);
+  EXPECT_NEAR(rp.max_h, rs.max_h, 1e-12);
+  EXPECT_NEAR(rp.min_h, rs.min_h, 1e-12);
+}
+
+TEST(Parallel, SphereMatchesSerial) {
+  Pair p;
+  p.g = test::Sphere(0, 2.0, Surface::Smooth, 300);
+  p.sp.laplacian = LaplacianType::Corrected;
+  CheckScene(p);
+}
+
+TEST(Parallel, RoughSphereMatchesSerial) {
+  Pair p;
+  p.g = test::Sphere(0, 2.0, Surface::Rough, 300);
+  CheckScene(p);
+}
+
+TEST(Parallel, PeriodicPatchMatchesSerial) {
+  Pair p;
+  p.g.shape = Shape::Patch;
+  p.g.patch_side = 16.0;
+  p.g.anneal_steps = 300;
+  p.sp.laplacian = LaplacianType::Corrected;
+  CheckScene(p);
+}
