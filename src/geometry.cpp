@@ -27,9 +27,9 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
                               kSurfaceNames, &surface_i, &set));
   surface = (Surface)surface_i;
   switch (surface) { // presets first, so that the options below override them
-  case Surface::Smooth: anneal_steps = 3000; constraint_tol = 1e-9; break;
-  case Surface::Rough: anneal_steps = 300; constraint_tol = 0.05; break;
-  case Surface::Raw: anneal_steps = 0; constraint_tol = 1e-9; break;
+  case Surface::Smooth: anneal_steps = 3000; constraint_tol = 1e-9; bumps = 0; break;
+  case Surface::Rough: anneal_steps = 300; constraint_tol = 0.05; bumps = 60; break;
+  case Surface::Raw: anneal_steps = 0; constraint_tol = 1e-9; bumps = 0; break;
   default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown surface preset");
   }
   PetscCall(PetscOptionsReal("-geom_radius", "Sphere radius R [um]", nullptr, radius, &radius, nullptr));
@@ -46,6 +46,9 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-geom_anneal_cfl", "Annealing step as a fraction of sigma^2/sqrt(a m) [-]", nullptr, anneal_cfl, &anneal_cfl, nullptr));
   PetscCall(PetscOptionsReal("-geom_anneal_damping", "Annealing velocity damping rate [1/us]", nullptr, anneal_damping, &anneal_damping, nullptr));
   PetscCall(PetscOptionsReal("-geom_constraint_tol", "Distance a particle may leave the ideal surface before it is projected back [um]", nullptr, constraint_tol, &constraint_tol, nullptr));
+  PetscCall(PetscOptionsInt("-geom_bumps", "Number of seeded Gaussian dents and bulges added after the anneal [-]", nullptr, bumps, &bumps, nullptr));
+  PetscCall(PetscOptionsReal("-geom_bump_amplitude", "Largest height of a dent or bulge [um]", nullptr, bump_amplitude, &bump_amplitude, nullptr));
+  PetscCall(PetscOptionsReal("-geom_bump_width", "Width (standard deviation) of a dent or bulge [um]", nullptr, bump_width, &bump_width, nullptr));
   PetscOptionsEnd();
   shape = (Shape)shape_i;
   axes = Vec3(ax[0], ax[1], ax[2]);
@@ -57,8 +60,8 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
   PetscCall(CheckPositive(comm, "-spam_sigma", sigma, "um"));
   PetscCall(CheckPositive(comm, "-geom_radius", radius, "um"));
   for (int d = 0; d < 3; ++d) PetscCall(CheckPositive(comm, "-geom_axes", axes[d], "um"));
-  PetscCall(CheckRange(comm, "-geom_patch_side", patch_side, 4.0 * sigma, INFINITY, true, false,
-                       "um (at least 4 sigma)"));
+  PetscCall(CheckRange(comm, "-geom_patch_side", patch_side, 8.0 * sigma, INFINITY, true, false,
+                       "um (at least 8 sigma, so that no kernel sees a periodic image twice)"));
   PetscCall(CheckPositive(comm, "-geom_rho_star", rho_star, "(dimensionless)"));
   PetscCheck(n_particles == 0 || n_particles >= 10, comm, PETSC_ERR_USER_INPUT,
              "Option -geom_n = %" PetscInt_FMT " is out of range: allowed 0 (from -geom_rho_star) or >= 10",
@@ -72,6 +75,9 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
   PetscCall(CheckIntRange(comm, "-geom_anneal_steps", anneal_steps, 0, 100000000));
   PetscCall(CheckRange(comm, "-geom_anneal_cfl", anneal_cfl, 0.0, 0.5, false, true, "(dimensionless)"));
   PetscCall(CheckRange(comm, "-geom_anneal_damping", anneal_damping, 0.0, INFINITY, true, false, "1/us"));
+  PetscCall(CheckIntRange(comm, "-geom_bumps", bumps, 0, 100000));
+  PetscCall(CheckRange(comm, "-geom_bump_amplitude", bump_amplitude, 0.0, 0.5 * sigma, true, true, "um (at most sigma/2)"));
+  PetscCall(CheckRange(comm, "-geom_bump_width", bump_width, 0.5 * sigma, 0.5 * EquivalentRadius(), true, true, "um"));
   PetscCall(CheckRange(comm, "-geom_constraint_tol", constraint_tol, 0.0, 0.5 * sigma, false, true, "um (at most sigma/2)"));
   PetscFunctionReturn(0);
 }
@@ -149,6 +155,29 @@ static Vec3 InitialSite(const GeometryParams &g, PetscInt n, PetscInt i) {
   return ProjectToSurface(g, p + g.jitter * spacing * (u1 * e1 + u2 * e2));
 }
 
+double SurfaceBumps(const GeometryParams &g, const Vec3 &x) {
+  // bump k: centre on the unit sphere (or in the patch) and amplitude in [-A, A], from the seed
+  double h = 0.0;
+  for (PetscInt k = 0; k < g.bumps; ++k) {
+    const double u = Uniform01(g.seed, 10, k), v = Uniform01(g.seed, 11, k), a = 2.0 * Uniform01(g.seed, 12, k) - 1.0;
+    double d2;
+    if (g.shape == Shape::Patch) {
+      const Vec3 c(u * g.patch_side, v * g.patch_side, 0.0);
+      Vec3 d = x - c;
+      d.x() -= g.patch_side * std::round(d.x() / g.patch_side);
+      d.y() -= g.patch_side * std::round(d.y() / g.patch_side);
+      d.z() = 0.0;
+      d2 = d.squaredNorm();
+    } else {
+      const double z = 2.0 * u - 1.0, r = std::sqrt(1.0 - z * z), phi = 2.0 * M_PI * v;
+      const Vec3 c(r * std::cos(phi), r * std::sin(phi), z);
+      d2 = (x.normalized() - c).squaredNorm() * g.EquivalentRadius() * g.EquivalentRadius();
+    }
+    h += a * g.bump_amplitude * std::exp(-0.5 * d2 / (g.bump_width * g.bump_width));
+  }
+  return h;
+}
+
 // Accelerations from the annealing pressure P = a rho^2 I with the symmetrised density: with
 // (P/rho^2) = a for every pair, Eq 26 becomes a repulsive pair force.
 static void AnnealForces(const ParticleSet &ps, const NeighbourList &nl, const LucyKernel &w,
@@ -188,14 +217,14 @@ PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma
     const double dt = g.anneal_cfl * sigma * sigma / std::sqrt(g.anneal_a * ps.mass());
     const double decay = std::exp(-g.anneal_damping * dt);
     std::vector<Vec3> vel(ps.owned(), Vec3::Zero()), acc(ps.owned());
-    // a tolerance below 1e-6 um is an exact constraint; otherwise the normal constraint acts only
-    // on particles at the edge of the band |offset| <= tol
+    // a tolerance below 1e-6 um is an exact constraint; otherwise particles move freely inside the
+    // band |offset| <= tol and, at its edge, only the normal part pointing out of the band is removed
     const bool exact = g.constraint_tol < 1e-6;
     auto constrain = [&](PetscInt i, Vec3 &v) {
-      if (exact || std::abs(SurfaceOffset(g, ps.pos()[i])) >= (1.0 - 1e-9) * g.constraint_tol) {
-        const Vec3 nrm = SurfaceNormal(g, ps.pos()[i]);
-        v -= v.dot(nrm) * nrm;
-      }
+      const Vec3 nrm = SurfaceNormal(g, ps.pos()[i]);
+      const double off = SurfaceOffset(g, ps.pos()[i]), vn = v.dot(nrm);
+      const double edge = (1.0 - 1e-9) * g.constraint_tol;
+      if (exact || (off >= edge && vn > 0) || (off <= -edge && vn < 0)) v -= vn * nrm;
     };
     AnnealForces(ps, nl, w, g.anneal_a, acc);
     for (PetscInt i = 0; i < ps.owned(); ++i) constrain(i, acc[i]);
@@ -233,6 +262,12 @@ PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma
     rep.max_offset = glob[1];
     rep.neighbour_builds = nl.builds();
     PetscCall(PetscLogEventEnd(kEvents.anneal, 0, 0, 0, 0));
+  }
+  if (g.bumps > 0 && g.bump_amplitude > 0) {
+    for (PetscInt i = 0; i < ps.owned(); ++i) ps.pos()[i] += SurfaceBumps(g, ps.pos()[i]) * SurfaceNormal(g, ps.pos()[i]);
+    double loc = 0.0;
+    for (PetscInt i = 0; i < ps.owned(); ++i) loc = std::max(loc, std::abs(SurfaceOffset(g, ps.pos()[i])));
+    PetscCallMPI(MPIU_Allreduce(&loc, &rep.max_offset, 1, MPI_DOUBLE, MPI_MAX, comm));
   }
   if (report) *report = rep;
   PetscFunctionReturn(0);

@@ -21,13 +21,15 @@ int main(int argc, char **argv) {
   PetscCall(RegisterLogEvents());
   char study[64] = "none";
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "spamguv", "spamguv");
-  PetscCall(PetscOptionsString("-study", "Study to run instead of a scene: none or laplacian", nullptr, study, study, sizeof(study), nullptr));
+  PetscCall(PetscOptionsString("-study", "Study to run instead of a scene: none, laplacian or bench", nullptr, study, study, sizeof(study), nullptr));
   PetscOptionsEnd();
   if (std::string(study) == "laplacian") {
     PetscCall(RunLaplacianStudy(PETSC_COMM_WORLD));
+  } else if (std::string(study) == "bench") {
+    PetscCall(RunSpamBenchmark(PETSC_COMM_WORLD));
   } else {
     PetscCheck(std::string(study) == "none", PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
-               "Unknown study '%s' (option -study); known studies: none, laplacian", study);
+               "Unknown study '%s' (option -study); known studies: none, laplacian, bench", study);
     SceneSpec scene;
     PetscCall(LoadScene(PETSC_COMM_WORLD, &scene));
     PetscCall(RunScene(PETSC_COMM_WORLD, scene));

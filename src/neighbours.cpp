@@ -83,47 +83,47 @@ PetscErrorCode NeighbourList::Build(ParticleSet &ps, double cutoff, double skin)
     }
   cell_start.push_back(nl);
 
-  auto neighbour_cells = [&](PetscInt k, std::vector<std::int64_t> &cells) {
-    cells.clear();
-    const std::int64_t c[3] = {cx[k], cy[k], cz[k]};
+  // cell by cell: the candidates of the 27 surrounding cells are gathered (sorted by global
+  // index) once and filtered for each owned particle of the cell, so rows come out sorted
+  std::vector<std::vector<PetscInt>> rows(no);
+  std::vector<std::pair<PetscInt, PetscInt>> cand; // (gid, local index)
+  const double r2max = reach * reach;
+  for (size_t c = 0; c + 1 < cell_start.size(); ++c) {
+    bool has_owned = false;
+    for (PetscInt s = cell_start[c]; s < cell_start[c + 1]; ++s) has_owned |= keyed[s].second < no;
+    if (!has_owned) continue;
+    const PetscInt k0 = keyed[cell_start[c]].second;
+    cand.clear();
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy)
         for (int dx = -1; dx <= 1; ++dx) {
-          std::int64_t q[3] = {c[0] + dx, c[1] + dy, c[2] + dz};
+          std::int64_t q[3] = {cx[k0] + dx, cy[k0] + dy, cz[k0] + dz};
           bool ok = true;
           for (int d = 0; d < 3; ++d) {
             if (d < 2 && g.wrap[d]) q[d] = ((q[d] % g.n[d]) + g.n[d]) % g.n[d];
             else if (q[d] < 0 || q[d] >= g.n[d]) ok = false;
           }
-          if (ok) cells.push_back(g.Key(q[0], q[1], q[2]));
+          if (!ok) continue;
+          const auto it = std::lower_bound(cell_key.begin(), cell_key.end(), g.Key(q[0], q[1], q[2]));
+          if (it == cell_key.end() || *it != g.Key(q[0], q[1], q[2])) continue;
+          const size_t cc = it - cell_key.begin();
+          for (PetscInt s = cell_start[cc]; s < cell_start[cc + 1]; ++s)
+            cand.emplace_back(ps.gid(keyed[s].second), keyed[s].second);
         }
-    std::sort(cells.begin(), cells.end());
-    cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
-  };
-
-  offset_.assign(no + 1, 0);
-  index_.clear();
-  index_.reserve((size_t)no * 16);
-  std::vector<std::int64_t> cells;
-  std::vector<std::pair<PetscInt, PetscInt>> row; // (gid, local index)
-  const double r2max = reach * reach;
-  for (PetscInt i = 0; i < no; ++i) {
-    neighbour_cells(i, cells);
-    row.clear();
-    for (std::int64_t key : cells) {
-      auto it = std::lower_bound(cell_key.begin(), cell_key.end(), key);
-      if (it == cell_key.end() || *it != key) continue;
-      const size_t c = it - cell_key.begin();
-      for (PetscInt s = cell_start[c]; s < cell_start[c + 1]; ++s) {
-        const PetscInt j = keyed[s].second;
-        if (j == i) continue;
-        if (ps.Separation(pos[i], pos[j]).squaredNorm() < r2max) row.emplace_back(ps.gid(j), j);
-      }
+    std::sort(cand.begin(), cand.end());
+    for (PetscInt s = cell_start[c]; s < cell_start[c + 1]; ++s) {
+      const PetscInt i = keyed[s].second;
+      if (i >= no) continue;
+      std::vector<PetscInt> &row = rows[i];
+      row.clear();
+      for (const auto &e : cand)
+        if (e.second != i && ps.Separation(pos[i], pos[e.second]).squaredNorm() < r2max) row.push_back(e.second);
     }
-    std::sort(row.begin(), row.end());
-    for (const auto &e : row) index_.push_back(e.second);
-    offset_[i + 1] = (PetscInt)index_.size();
   }
+  offset_.assign(no + 1, 0);
+  for (PetscInt i = 0; i < no; ++i) offset_[i + 1] = offset_[i] + (PetscInt)rows[i].size();
+  index_.resize(offset_[no]);
+  for (PetscInt i = 0; i < no; ++i) std::copy(rows[i].begin(), rows[i].end(), index_.begin() + offset_[i]);
   reference_.assign(pos.begin(), pos.begin() + no);
   epoch_ = ps.epoch();
   ++builds_;

@@ -46,15 +46,19 @@ PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
                         rsum / ps.size() / rho0, rmin / rho0, rmax / rho0, rho0));
   if (scene.curvature) {
     const CurvatureReport &c = surf.curvature_report();
-    PetscCall(PetscPrintf(comm, "  curvature: <lap rho> = %.5g m_u/um^4, apparent radius (Omega = 1) %.4g um, Omega used %.5g um^4/m_u\n",
-                          c.mean_lap_rho, c.apparent_radius, c.omega));
+    PetscCall(PetscPrintf(comm, "  curvature (%s estimator): <lap rho> = %.5g m_u/um^4, apparent radius (Omega = 1) %.4g um",
+                          cp.estimator == CurvatureEstimator::Density ? "density" : "quadric", c.mean_lap_rho, c.apparent_radius));
+    if (cp.estimator == CurvatureEstimator::Density) PetscCall(PetscPrintf(comm, ", Omega %.5g um^4/m_u", c.omega));
+    PetscCall(PetscPrintf(comm, "\n"));
     PetscCall(PetscPrintf(comm, "  H [1/um]: mean %.5f (sphere of equal area: %.5f), min %.5f, max %.5f, rms deviation %.5f\n",
                           c.mean_h, -2.0 / g.EquivalentRadius(), c.min_h, c.max_h, c.rms_dev_h));
   }
-  ModeError e;
-  PetscCall(LaplacianModeError(surf, g, lap, 2, &e));
-  PetscCall(PetscPrintf(comm, "  %s Laplacian on mode 2: Rayleigh-quotient error %.3f%%, pointwise %.3f%%\n",
-                        LaplacianNames()[(int)sp.laplacian].c_str(), 100 * e.rayleigh, 100 * e.pointwise));
+  if (g.shape != Shape::Ellipsoid) { // the test modes are eigenfunctions on the sphere and the patch only
+    ModeError e;
+    PetscCall(LaplacianModeError(surf, g, lap, 2, &e));
+    PetscCall(PetscPrintf(comm, "  %s Laplacian on mode 2: Rayleigh-quotient error %.3f%%, pointwise %.3f%%\n",
+                          LaplacianNames()[(int)sp.laplacian].c_str(), 100 * e.rayleigh, 100 * e.pointwise));
+  }
   PetscCall(PetscPrintf(comm, "  wall time: vesicle %.3f s, operators %.3f s\n", t1 - t0, t2 - t1));
   PetscCall(MatViewFromOptions(lap, nullptr, "-laplacian_view"));
   PetscCall(VecViewFromOptions(surf.curvature() ? surf.curvature() : surf.density(), nullptr, "-field_view"));

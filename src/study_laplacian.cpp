@@ -89,6 +89,8 @@ PetscErrorCode RunLaplacianStudy(MPI_Comm comm) {
   PetscCall(PetscOptionsString("-study_output", "CSV file of the study's table", nullptr, out, out, sizeof(out), nullptr));
   PetscOptionsEnd();
   PetscCall(CheckIntRange(comm, "-study_kmax", kmax, 1, 64));
+  PetscCheck(g.shape != Shape::Ellipsoid, comm, PETSC_ERR_USER_INPUT,
+             "-study laplacian needs -geom_shape sphere or patch (exact eigenfunctions known), not ellipsoid");
   for (PetscInt q = 0; q < nn; ++q) PetscCall(CheckIntRange(comm, "-study_n", nlist[q], 10, 100000000));
   for (PetscInt q = 0; q < nr; ++q) PetscCall(CheckPositive(comm, "-study_rho_star", rlist[q], "(dimensionless)"));
 

@@ -60,5 +60,5 @@ spamguv_bad_input(axes_count "Option -geom_axes needs exactly 3 values" -geom_sh
 spamguv_bad_input(degree_range "Option -spam_corrected_degree = 7 is out of range" -spam_corrected_degree 7)
 spamguv_bad_input(corrected_too_few "The corrected operator of degree 4 needs at least 16 neighbours" -spam_laplacian corrected -spam_corrected_neighbours 8)
 spamguv_bad_input(constraint_tol "Option -geom_constraint_tol = 2 is out of range" -geom_constraint_tol 2)
-spamguv_bad_input(patch_small "Option -geom_patch_side = 2 is out of range" -scene patch -geom_patch_side 2)
+spamguv_bad_input(patch_small "Option -geom_patch_side = 5 is out of range: allowed \\[8, inf\\)" -scene patch -geom_patch_side 5)
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)

@@ -25,6 +25,9 @@ struct GeometryParams {
   double anneal_cfl = 0.05;                ///< step as a fraction of sigma^2/sqrt(a m) [-]
   double anneal_damping = 2.0;             ///< velocity damping rate [1/us]
   double constraint_tol = 1e-9;            ///< allowed distance off the surface before projection [um]
+  PetscInt bumps = 0;                      ///< seeded Gaussian dents and bulges added after the anneal [-]
+  double bump_amplitude = 0.15;            ///< largest height of a bump [um]
+  double bump_width = 1.5;                 ///< standard deviation of a bump [um]
 
   /// Reads -geom_* options (after the preset chosen by -geom_surface); sigma [um] is the kernel
   /// cutoff the density refers to.
@@ -41,6 +44,8 @@ struct GeometryParams {
 Vec3 SurfaceNormal(const GeometryParams &g, const Vec3 &x);
 /// Projects x onto the ideal surface (radially for sphere and ellipsoid, z = 0 for the patch).
 Vec3 ProjectToSurface(const GeometryParams &g, const Vec3 &x);
+/// Normal displacement of the seeded dents and bulges at x (rough surfaces) [um].
+double SurfaceBumps(const GeometryParams &g, const Vec3 &x);
 /// Signed distance-like measure of x from the ideal surface [um].
 double SurfaceOffset(const GeometryParams &g, const Vec3 &x);
 

@@ -8,8 +8,8 @@ namespace spamguv {
 /// Legendre polynomial P_l(x).
 double Legendre(int l, double x);
 
-/// Test mode number k on the shape: Y_l^0 about a tilted axis on closed shapes (eigenvalue
-/// -l(l+1)/R^2 on the sphere), cos(2 pi k x / L) on the patch (eigenvalue -(2 pi k / L)^2).
+/// Test mode number k: Y_l^0 about a tilted axis on the sphere (eigenvalue -l(l+1)/R^2),
+/// cos(2 pi k x / L) on the patch (eigenvalue -(2 pi k / L)^2). Not eigenfunctions on an ellipsoid.
 struct TestMode {
   int k;
   double lambda; ///< exact eigenvalue of the Laplace-Beltrami operator [1/um^2]
@@ -26,6 +26,9 @@ struct ModeError {
 /// Errors of the assembled Laplacian lap on mode k, with area weights V_i = m / rho_i.
 PetscErrorCode LaplacianModeError(const SpamSurface &s, const GeometryParams &g, Mat lap, int k,
                                   ModeError *err);
+
+/// -study bench: neighbour-search throughput and operator-assembly times over -bench_n.
+PetscErrorCode RunSpamBenchmark(MPI_Comm comm);
 
 /// -study laplacian: table of operator errors over -study_n and -study_rho_star lists.
 PetscErrorCode RunLaplacianStudy(MPI_Comm comm);
