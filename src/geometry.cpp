@@ -76,8 +76,12 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
   PetscCall(CheckRange(comm, "-geom_anneal_cfl", anneal_cfl, 0.0, 0.5, false, true, "(dimensionless)"));
   PetscCall(CheckRange(comm, "-geom_anneal_damping", anneal_damping, 0.0, INFINITY, true, false, "1/us"));
   PetscCall(CheckIntRange(comm, "-geom_bumps", bumps, 0, 100000));
-  PetscCall(CheckRange(comm, "-geom_bump_amplitude", bump_amplitude, 0.0, 0.5 * sigma, true, true, "um (at most sigma/2)"));
-  PetscCall(CheckRange(comm, "-geom_bump_width", bump_width, 0.5 * sigma, 0.5 * EquivalentRadius(), true, true, "um"));
+  if (bumps > 0) {
+    PetscCall(CheckRange(comm, "-geom_bump_amplitude", bump_amplitude, 0.0, 0.1 * EquivalentRadius(), true, true,
+                         "um (at most a tenth of the radius)"));
+    PetscCall(CheckRange(comm, "-geom_bump_width", bump_width, 0.0, 0.5 * EquivalentRadius(), false, true,
+                         "um (at most half the radius)"));
+  }
   PetscCall(CheckRange(comm, "-geom_constraint_tol", constraint_tol, 0.0, 0.5 * sigma, false, true, "um (at most sigma/2)"));
   PetscFunctionReturn(0);
 }

@@ -5,6 +5,8 @@
 
 namespace spamguv {
 
+PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene);
+
 PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
   GeometryParams g;
   SpamParams sp;
@@ -14,6 +16,7 @@ PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
   AnnealReport ar;
   PetscMPIInt size;
   PetscFunctionBeginUser;
+  if (scene.composition) PetscFunctionReturn(RunComposition(comm, scene));
   PetscCall(g.SetFromOptions(comm));
   PetscCall(sp.SetFromOptions(comm));
   if (scene.curvature) PetscCall(cp.SetFromOptions(comm));

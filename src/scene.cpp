@@ -10,6 +10,11 @@ const std::vector<SceneSpec> &SceneRegistry() {
       {"vesicle", "Annealed smooth vesicle (R = 12.6 um, rho* = 2): density, operators and curvature diagnostics", true},
       {"rough-vesicle", "Annealed rough vesicle: loose constraint, early stop", true},
       {"patch", "Flat periodic patch: operators against Fourier modes", false},
+      {"smooth-static-ch", "Smooth static vesicle, Cahn-Hilliard, a* = 0.2, Lambda* = 8, 700 us (Figs 1b, 2a)", true, true},
+      {"smooth-static-lg", "Smooth static vesicle, Landau-Ginzburg with composition-stat, a* = 0.2, Lambda* = 8, 700 us (Figs 1b, 2a)", true, true},
+      {"rough-static-ch", "Rough static vesicle, Cahn-Hilliard, a* = 0.4, Lambda* = 5, 700 us (Fig 1a)", true, true},
+      {"rough-static-lg", "Rough static vesicle, Landau-Ginzburg with composition-stat, a* = 0.4, Lambda* = 5, 700 us (Fig 1a)", true, true},
+      {"flat-spinodal", "Spinodal decomposition on a flat periodic patch, Cahn-Hilliard with the quartic well, no curvature", false, true},
   };
   return scenes;
 }

@@ -12,7 +12,8 @@ namespace spamguv {
 struct SceneSpec {
   std::string name;
   std::string description;
-  bool curvature = true; ///< build the curvature field H
+  bool curvature = true;    ///< build the curvature field H (composition scenes: only with a coupling)
+  bool composition = false; ///< evolve the composition (CH or LG) on a static membrane
 };
 
 /// Known scenes.

@@ -1,0 +1,91 @@
+// Composition dynamics on PETSc TS: Cahn-Hilliard (Eqs 16-17, 42) and Landau-Ginzburg with a
+// composition-stat (Eqs 12-14, 41) on the assembled SPAM Laplacian L:
+//   CH: dphi/dt = M* L mu,          LG: dphi/dt = -Gamma* mu - alpha,
+//   mu = -kappa L phi + V*'(phi) + dC/dphi(H).
+// One problem object serves every -ts_type: implicit (IFunction + exact IJacobian), IMEX (the
+// stiff linear part implicit, the rest explicit) and explicit (RHSFunction).
+#pragma once
+
+#include "spamguv/free_energy.hpp"
+#include "spamguv/operators.hpp"
+
+#include <petscts.h>
+
+namespace spamguv {
+
+enum class Dynamics { CahnHilliard, LandauGinzburg };
+enum class CompositionStat { Feedback, Projection, None };
+enum class Formulation { Auto, Implicit, Imex, Explicit };
+
+struct CompositionParams {
+  Dynamics dynamics = Dynamics::CahnHilliard;
+  double mobility = 20.0;     ///< M* (Table 1) [um^4/us]
+  double gamma = 2.0;         ///< Gamma* (Table 1) [um^2/us]
+  CompositionStat stat = CompositionStat::Feedback;
+  double stat_gain = 1.0;     ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
+  Formulation formulation = Formulation::Auto;
+
+  PetscErrorCode SetFromOptions(MPI_Comm comm);
+  PetscErrorCode Check(MPI_Comm comm) const;
+};
+
+class CompositionProblem {
+public:
+  CompositionProblem() = default;
+  CompositionProblem(const CompositionProblem &) = delete;
+  CompositionProblem &operator=(const CompositionProblem &) = delete;
+  ~CompositionProblem();
+
+  /// lap: the run's Laplacian (referenced); h: curvature (nullptr when there is no coupling);
+  /// area: membrane area A [um^2], so that each particle weighs A/N in the energy.
+  PetscErrorCode Setup(const SpamSurface &surface, Mat lap, Vec h, const FreeEnergyParams &fe,
+                       const CompositionParams &cp, double area);
+  /// Creates the TS with defaults (BDF, adaptive), reads -ts_* options and attaches the functions
+  /// the chosen type needs. phi0 gives the layout and the initial mean for the composition-stat.
+  PetscErrorCode CreateTS(Vec phi0, TS *ts);
+
+  PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
+  /// Full right-hand side R(phi) with the current alpha.
+  PetscErrorCode RightHandSide(Vec phi, Vec r) const;
+  /// dR/dphi assembled into j (created on first use, pattern reused afterwards).
+  PetscErrorCode Linearisation(Vec phi, Mat *j);
+  PetscErrorCode Energy(Vec phi, FreeEnergy *e) const;
+  /// sum_i phi_i (equal particle masses: the conserved total composition).
+  PetscErrorCode TotalComposition(Vec phi, double *total) const;
+
+  Formulation formulation() const { return used_; }
+  double alpha() const { return alpha_; }
+  void set_alpha(double a) { alpha_ = a; }
+  const CompositionParams &params() const { return cp_; }
+  const FreeEnergyParams &free_energy() const { return fe_; }
+  Mat laplacian() const { return lap_; }
+  PetscInt size() const { return n_; }
+
+  // TS callbacks
+  static PetscErrorCode IFunctionImplicit(TS, PetscReal, Vec, Vec, Vec, void *);
+  static PetscErrorCode IJacobianImplicit(TS, PetscReal, Vec, Vec, PetscReal, Mat, Mat, void *);
+  static PetscErrorCode IFunctionImex(TS, PetscReal, Vec, Vec, Vec, void *);
+  static PetscErrorCode IJacobianImex(TS, PetscReal, Vec, Vec, PetscReal, Mat, Mat, void *);
+  static PetscErrorCode RHSFunctionImex(TS, PetscReal, Vec, Vec, void *);
+  static PetscErrorCode RHSFunctionFull(TS, PetscReal, Vec, Vec, void *);
+  static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
+  static PetscErrorCode PostStep(TS);
+
+private:
+  PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
+  PetscErrorCode ExplicitPart(Vec phi, Vec r) const;              // R minus its stiff linear part
+  PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
+  PetscErrorCode ProjectionCorrection(Mat pmat, PetscReal shift_sign, Mat *amat);
+
+  const SpamSurface *surface_ = nullptr;
+  FreeEnergyParams fe_;
+  CompositionParams cp_;
+  Mat lap_ = nullptr, lap2_ = nullptr, b_ = nullptr, jr_ = nullptr, jac_ = nullptr, stiff_ = nullptr;
+  Mat lrc_ = nullptr, u_ = nullptr, v_ = nullptr; // rank-one correction of the projection
+  Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr, res2_ = nullptr;
+  double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0;
+  PetscInt n_ = 0;
+  Formulation used_ = Formulation::Implicit;
+};
+
+} // namespace spamguv

@@ -1,0 +1,16 @@
+// Spectra of the assembled operators with SLEPc: eigenpairs nearest a target (shift-and-invert)
+// and extreme eigenvalues, for verification against exact spectra and for stiffness estimates.
+#pragma once
+
+#include <petscmat.h>
+
+namespace spamguv {
+
+/// The eigenpair of a (real spectrum expected) nearest target; v must have a's layout.
+/// symmetric selects the Hermitian solver.
+PetscErrorCode NearestEigenpair(Mat a, double target, bool symmetric, double *lambda, Vec v);
+
+/// Eigenvalue of largest magnitude (real part) of a.
+PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda);
+
+} // namespace spamguv

@@ -1,0 +1,399 @@
+#include "spamguv/composition.hpp"
+
+#include "spamguv/checks.hpp"
+
+#include <cstring>
+
+namespace spamguv {
+
+static const std::vector<std::string> kDynamicsNames = {"ch", "lg"};
+static const std::vector<std::string> kStatNames = {"feedback", "projection", "none"};
+static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "imex", "explicit"};
+
+PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
+  int d = (int)dynamics, s = (int)stat, f = (int)formulation;
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics", "Dynamics: ch (Cahn-Hilliard, Eq 17) or lg (Landau-Ginzburg, Eq 14)",
+                              kDynamicsNames, &d, nullptr));
+  PetscCall(PetscOptionsReal("-comp_mobility", "CH mobility M* (Table 1) [um^4/us]", nullptr, mobility, &mobility, nullptr));
+  PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr, gamma, &gamma, nullptr));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_stat",
+                              "LG composition-stat: feedback (integral, Eq 41), projection (exact) or none", kStatNames, &s, nullptr));
+  PetscCall(PetscOptionsReal("-comp_stat_gain", "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]", nullptr,
+                             stat_gain, &stat_gain, nullptr));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_formulation",
+                              "TS formulation: auto (from -ts_type), implicit, imex (stiff linear part implicit) or explicit",
+                              kFormulationNames, &f, nullptr));
+  PetscOptionsEnd();
+  dynamics = (Dynamics)d;
+  stat = (CompositionStat)s;
+  formulation = (Formulation)f;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
+  PetscFunctionBeginUser;
+  PetscCall(CheckRange(comm, "-comp_mobility", mobility, 0.0, INFINITY, false, false, "um^4/us"));
+  PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
+  PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
+  PetscFunctionReturn(0);
+}
+
+CompositionProblem::~CompositionProblem() {
+  MatDestroy(&lap2_);
+  MatDestroy(&b_);
+  MatDestroy(&jr_);
+  MatDestroy(&jac_);
+  MatDestroy(&stiff_);
+  MatDestroy(&lrc_);
+  MatDestroy(&u_);
+  MatDestroy(&v_);
+  VecDestroy(&coupling_);
+  VecDestroy(&work_);
+  VecDestroy(&work2_);
+  VecDestroy(&res_);
+  VecDestroy(&res2_);
+}
+
+PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h, const FreeEnergyParams &fe,
+                                         const CompositionParams &cp, double area) {
+  PetscFunctionBeginUser;
+  PetscCall(fe.Check(surface.particles().comm()));
+  PetscCall(cp.Check(surface.particles().comm()));
+  PetscCheck(fe.coupling == Coupling::None || h, surface.particles().comm(), PETSC_ERR_ARG_WRONGSTATE,
+             "Curvature coupling needs the curvature field");
+  surface_ = &surface;
+  fe_ = fe;
+  cp_ = cp;
+  lap_ = lap;
+  h_ = h;
+  n_ = surface.particles().size();
+  weight_ = area / n_;
+  PetscCall(MatCreateVecs(lap, &work_, &work2_));
+  PetscCall(VecDuplicate(work_, &coupling_));
+  PetscCall(VecSet(coupling_, 0.0));
+  if (h_) { // dC/dphi does not depend on phi: computed once
+    const PetscScalar *hh;
+    PetscScalar *c;
+    PetscInt nl;
+    PetscCall(VecGetLocalSize(h_, &nl));
+    PetscCall(VecGetArrayRead(h_, &hh));
+    PetscCall(VecGetArray(coupling_, &c));
+    for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
+    PetscCall(VecRestoreArray(coupling_, &c));
+    PetscCall(VecRestoreArrayRead(h_, &hh));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::LocalTerms(Vec phi, Vec out, bool second) const {
+  const PetscScalar *p, *c;
+  PetscScalar *o;
+  PetscInt nl;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetLocalSize(phi, &nl));
+  PetscCall(VecGetArrayRead(phi, &p));
+  PetscCall(VecGetArrayRead(coupling_, &c));
+  PetscCall(VecGetArray(out, &o));
+  for (PetscInt i = 0; i < nl; ++i) o[i] = second ? fe_.d2V(p[i]) : fe_.dV(p[i]) + c[i];
+  PetscCall(VecRestoreArray(out, &o));
+  PetscCall(VecRestoreArrayRead(coupling_, &c));
+  PetscCall(VecRestoreArrayRead(phi, &p));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::ChemicalPotential(Vec phi, Vec mu) const {
+  PetscFunctionBeginUser;
+  PetscCall(LocalTerms(phi, work2_, false));
+  PetscCall(MatMult(lap_, phi, mu));
+  PetscCall(VecAYPX(mu, -fe_.kappa, work2_)); // mu = -kappa L phi + V*' + dC
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::RightHandSide(Vec phi, Vec r) const {
+  PetscFunctionBeginUser;
+  PetscCall(ChemicalPotential(phi, work_));
+  if (cp_.dynamics == Dynamics::CahnHilliard) {
+    PetscCall(MatMult(lap_, work_, r));
+    PetscCall(VecScale(r, cp_.mobility));
+  } else {
+    PetscCall(VecCopy(work_, r));
+    PetscCall(VecScale(r, -cp_.gamma));
+    if (cp_.stat == CompositionStat::Feedback) PetscCall(VecShift(r, -alpha_));
+    if (cp_.stat == CompositionStat::Projection) {
+      PetscScalar s;
+      PetscCall(VecSum(r, &s));
+      PetscCall(VecShift(r, -s / n_));
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+// dR/dphi: CH M* L B, LG -Gamma* B, with B = diag(V*'') - kappa L (the projection's rank-one part
+// is added by the callers).
+PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
+  PetscFunctionBeginUser;
+  if (!b_) PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &b_));
+  else PetscCall(MatCopy(lap_, b_, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(b_, -fe_.kappa));
+  PetscCall(LocalTerms(phi, work_, true));
+  PetscCall(MatDiagonalSet(b_, work_, ADD_VALUES));
+  if (cp_.dynamics == Dynamics::CahnHilliard) {
+    PetscCall(MatMatMult(lap_, b_, jr_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT, &jr_));
+    PetscCall(MatScale(jr_, cp_.mobility));
+  } else {
+    if (!jr_) PetscCall(MatDuplicate(b_, MAT_COPY_VALUES, &jr_));
+    else PetscCall(MatCopy(b_, jr_, SAME_NONZERO_PATTERN));
+    PetscCall(MatScale(jr_, -cp_.gamma));
+  }
+  *j = jr_;
+  PetscFunctionReturn(0);
+}
+
+// The stiff linear part K of R (IMEX): CH -M* kappa L^2, LG Gamma* kappa L.
+PetscErrorCode CompositionProblem::StiffMatrix(Mat *k) {
+  PetscFunctionBeginUser;
+  if (!stiff_) {
+    if (cp_.dynamics == Dynamics::CahnHilliard) {
+      PetscCall(MatMatMult(lap_, lap_, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &stiff_));
+      PetscCall(MatScale(stiff_, -cp_.mobility * fe_.kappa));
+    } else {
+      PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &stiff_));
+      PetscCall(MatScale(stiff_, cp_.gamma * fe_.kappa));
+    }
+  }
+  *k = stiff_;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::ExplicitPart(Vec phi, Vec r) const {
+  PetscFunctionBeginUser;
+  PetscCall(RightHandSide(phi, r));
+  PetscCall(MatMult(stiff_, phi, work_));
+  PetscCall(VecAXPY(r, -1.0, work_));
+  PetscFunctionReturn(0);
+}
+
+// The exact projection makes dR/dphi = -Gamma* (B - 1 (1^T B) / N): a sparse part (pmat) plus a
+// rank-one term, applied matrix-free through MATLRC; the preconditioner sees the sparse part.
+PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, PetscReal sign, Mat *amat) {
+  PetscFunctionBeginUser;
+  if (!lrc_) {
+    PetscInt nl;
+    PetscCall(MatGetLocalSize(pmat, &nl, nullptr));
+    PetscCall(MatCreateDense(PetscObjectComm((PetscObject)pmat), nl, PETSC_DECIDE, n_, 1, nullptr, &u_));
+    PetscCall(MatDuplicate(u_, MAT_DO_NOT_COPY_VALUES, &v_));
+    PetscCall(MatCreateLRC(pmat, u_, nullptr, v_, &lrc_));
+  }
+  Vec ucol, vcol;
+  PetscCall(MatDenseGetColumnVecWrite(u_, 0, &ucol));
+  PetscCall(VecSet(ucol, sign * cp_.gamma / n_));
+  PetscCall(MatDenseRestoreColumnVecWrite(u_, 0, &ucol));
+  PetscCall(MatDenseGetColumnVecWrite(v_, 0, &vcol));
+  PetscCall(VecSet(work_, 1.0));
+  PetscCall(MatMultTranspose(b_, work_, vcol));
+  PetscCall(MatDenseRestoreColumnVecWrite(v_, 0, &vcol));
+  PetscCall(MatAssemblyBegin(lrc_, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(lrc_, MAT_FINAL_ASSEMBLY));
+  *amat = lrc_;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal, Vec u, Vec udot, Vec f, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(p->RightHandSide(u, f));
+  PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - R(u)
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, PetscReal shift, Mat a, Mat pmat,
+                                                     void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Mat jr;
+  PetscFunctionBeginUser;
+  PetscCall(p->Linearisation(u, &jr));
+  PetscCall(MatCopy(jr, pmat, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(pmat, -1.0));
+  PetscCall(MatShift(pmat, shift));
+  if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Projection) {
+    Mat lrc;
+    PetscCall(p->ProjectionCorrection(pmat, -1.0, &lrc));
+  } else if (a != pmat) {
+    PetscCall(MatAssemblyBegin(a, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(a, MAT_FINAL_ASSEMBLY));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IFunctionImex(TS, PetscReal, Vec u, Vec udot, Vec f, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(MatMult(p->stiff_, u, f));
+  PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - K u
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscReal shift, Mat, Mat pmat, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(MatCopy(p->stiff_, pmat, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(pmat, -1.0));
+  PetscCall(MatShift(pmat, shift));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal, Vec u, Vec g, void *ctx) {
+  return static_cast<CompositionProblem *>(ctx)->ExplicitPart(u, g);
+}
+
+PetscErrorCode CompositionProblem::RHSFunctionFull(TS, PetscReal, Vec u, Vec g, void *ctx) {
+  return static_cast<CompositionProblem *>(ctx)->RightHandSide(u, g);
+}
+
+PetscErrorCode CompositionProblem::RHSJacobianFull(TS, PetscReal, Vec u, Mat, Mat pmat, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Mat jr;
+  PetscFunctionBeginUser;
+  PetscCall(p->Linearisation(u, &jr));
+  PetscCall(MatCopy(jr, pmat, SAME_NONZERO_PATTERN));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::PostStep(TS ts) {
+  CompositionProblem *p;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &p));
+  if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Feedback) {
+    PetscReal t, t0;
+    Vec u;
+    double total = 0.0;
+    PetscCall(TSGetTime(ts, &t));
+    PetscCall(TSGetPrevTime(ts, &t0));
+    PetscCall(TSGetSolution(ts, &u));
+    PetscCall(p->TotalComposition(u, &total));
+    p->alpha_ += p->cp_.stat_gain * (t - t0) * (total / p->n_ - p->mean0_); // integral feedback (Eq 41)
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::TotalComposition(Vec phi, double *total) const {
+  PetscScalar s;
+  PetscFunctionBeginUser;
+  PetscCall(VecSum(phi, &s));
+  *total = s;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::Energy(Vec phi, FreeEnergy *e) const {
+  const PetscScalar *p, *lp, *hh = nullptr;
+  PetscInt nl;
+  double loc[4] = {0, 0, 0, 0}, glob[4];
+  PetscFunctionBeginUser;
+  PetscCall(MatMult(lap_, phi, work_));
+  PetscCall(VecGetLocalSize(phi, &nl));
+  PetscCall(VecGetArrayRead(phi, &p));
+  PetscCall(VecGetArrayRead(work_, &lp));
+  if (h_) PetscCall(VecGetArrayRead(h_, &hh));
+  for (PetscInt i = 0; i < nl; ++i) {
+    loc[0] += -0.5 * fe_.kappa * p[i] * lp[i];
+    loc[1] += fe_.V(p[i]);
+    loc[2] += hh ? fe_.C(p[i], hh[i]) : 0.0;
+  }
+  if (h_) PetscCall(VecRestoreArrayRead(h_, &hh));
+  PetscCall(VecRestoreArrayRead(work_, &lp));
+  PetscCall(VecRestoreArrayRead(phi, &p));
+  PetscCallMPI(MPIU_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)phi)));
+  e->mixing = weight_ * glob[0];
+  e->demixing = weight_ * glob[1];
+  e->coupling = weight_ * glob[2];
+  e->seed_eq46 = (2.0 * glob[0] / fe_.kappa + glob[1] + glob[2]); // sum_j (|grad phi_j|^2 + V*_j + C_j)
+  PetscFunctionReturn(0);
+}
+
+static bool IsExplicitType(TSType t) {
+  for (const char *e : {TSEULER, TSRK, TSSSP, TSMPRK})
+    if (!std::strcmp(t, e)) return true;
+  return false;
+}
+
+PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
+  SNES snes;
+  KSP ksp;
+  PC pc;
+  PetscMPIInt size;
+  TSType type;
+  double total = 0.0;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscCall(TotalComposition(phi0, &total));
+  mean0_ = total / n_;
+  if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Feedback) {
+    PetscCall(ChemicalPotential(phi0, work_)); // start with d<phi>/dt = 0
+    PetscScalar s;
+    PetscCall(VecSum(work_, &s));
+    alpha_ = -cp_.gamma * s / n_;
+  }
+  PetscCall(TSCreate(comm, ts));
+  PetscCall(TSSetApplicationContext(*ts, this));
+  PetscCall(TSSetProblemType(*ts, TS_NONLINEAR));
+  PetscCall(TSSetType(*ts, TSBDF));
+  PetscCall(TSSetMaxTime(*ts, 700.0));
+  PetscCall(TSSetTimeStep(*ts, 1e-3));
+  PetscCall(TSSetExactFinalTime(*ts, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSSetMaxSNESFailures(*ts, -1));
+  PetscCall(TSGetSNES(*ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPSetType(ksp, KSPPREONLY));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCSetType(pc, PCLU)); // defaults: the CH Jacobian is indefinite and ILU fails on it
+  if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  PetscCall(TSSetFromOptions(*ts));
+  PetscCall(TSGetType(*ts, &type));
+  used_ = cp_.formulation;
+  if (used_ == Formulation::Auto)
+    used_ = IsExplicitType(type) ? Formulation::Explicit : !std::strcmp(type, TSARKIMEX) ? Formulation::Imex : Formulation::Implicit;
+  PetscCheck(used_ != Formulation::Explicit || IsExplicitType(type), comm, PETSC_ERR_USER_INPUT,
+             "-comp_formulation explicit needs an explicit -ts_type (euler, rk, ssp, mprk), not %s", type);
+  PetscCheck(used_ == Formulation::Explicit || !IsExplicitType(type), comm, PETSC_ERR_USER_INPUT,
+             "-ts_type %s is explicit: use -comp_formulation explicit or auto", type);
+  PetscCheck(used_ != Formulation::Imex || !std::strcmp(type, TSARKIMEX) || !std::strcmp(type, TSROSW), comm,
+             PETSC_ERR_USER_INPUT, "-comp_formulation imex needs -ts_type arkimex or rosw, not %s", type);
+  Mat jr;
+  PetscCall(Linearisation(phi0, &jr));
+  if (!res_) PetscCall(VecDuplicate(phi0, &res_));
+  if (!res2_) PetscCall(VecDuplicate(phi0, &res2_));
+  switch (used_) {
+  case Formulation::Implicit: {
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    Mat amat = jac_;
+    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
+      PetscCall(ProjectionCorrection(jac_, -1.0, &amat));
+    PetscCall(TSSetIFunction(*ts, res_, IFunctionImplicit, this));
+    PetscCall(TSSetIJacobian(*ts, amat, jac_, IJacobianImplicit, this));
+    if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(*ts, PETSC_TRUE));
+    break;
+  }
+  case Formulation::Imex: {
+    Mat k;
+    PetscCall(StiffMatrix(&k));
+    if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetIFunction(*ts, res_, IFunctionImex, this));
+    PetscCall(TSSetIJacobian(*ts, jac_, jac_, IJacobianImex, this));
+    PetscCall(TSSetRHSFunction(*ts, res2_, RHSFunctionImex, this));
+    break;
+  }
+  case Formulation::Explicit:
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetRHSFunction(*ts, res2_, RHSFunctionFull, this));
+    PetscCall(TSSetRHSJacobian(*ts, jac_, jac_, RHSJacobianFull, this));
+    break;
+  default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown formulation");
+  }
+  PetscCall(TSSetPostStep(*ts, PostStep));
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv

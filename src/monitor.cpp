@@ -1,0 +1,92 @@
+#include "spamguv/monitor.hpp"
+
+#include "spamguv/checks.hpp"
+
+#include <cstdio>
+
+namespace spamguv {
+
+PetscErrorCode MonitorParams::SetFromOptions(MPI_Comm comm) {
+  char buf[PETSC_MAX_PATH_LEN];
+  PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(buf, file.c_str(), sizeof(buf)));
+  PetscOptionsBegin(comm, nullptr, "Monitor", "spamguv");
+  PetscCall(PetscOptionsString("-mon_file", "CSV time series of energy, composition and iterations (empty: none)", nullptr, buf, buf, sizeof(buf), nullptr));
+  PetscCall(PetscOptionsReal("-mon_progress", "Wall time between progress lines (0: none) [s]", nullptr, progress_interval, &progress_interval, nullptr));
+  PetscCall(PetscOptionsInt("-mon_every", "Write the time series every this many steps [-]", nullptr, every, &every, nullptr));
+  PetscOptionsEnd();
+  file = buf;
+  PetscCall(CheckRange(comm, "-mon_progress", progress_interval, 0.0, INFINITY, true, false, "s"));
+  PetscCall(CheckIntRange(comm, "-mon_every", every, 1, PETSC_MAX_INT));
+  PetscFunctionReturn(0);
+}
+
+CompositionMonitor::~CompositionMonitor() {
+  if (fp_) fclose(fp_);
+}
+
+PetscErrorCode CompositionMonitor::Attach(TS ts, Vec phi0) {
+  PetscMPIInt rank;
+  PetscFunctionBeginUser;
+  PetscCall(problem_.TotalComposition(phi0, &total0_));
+  PetscCall(VecNorm(phi0, NORM_1, &scale_));
+  if (scale_ == 0.0) scale_ = 1.0;
+  PetscCall(TSGetMaxTime(ts, &tmax_));
+  PetscCallMPI(MPI_Comm_rank(PetscObjectComm((PetscObject)ts), &rank));
+  if (!rank && !mp_.file.empty()) {
+    fp_ = fopen((mp_.file + ".partial").c_str(), "w");
+    PetscCheck(fp_, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot write the monitor file %s.partial (option -mon_file)", mp_.file.c_str());
+    fprintf(fp_, "step,time,dt,energy,mixing,demixing,coupling,seed_eq46,total_composition,composition_drift,phi_min,phi_max,"
+                 "alpha,rejections,newton_its,krylov_its,wall\n");
+  }
+  wall0_ = last_progress_ = MPI_Wtime();
+  PetscCall(TSMonitorSet(ts, Callback, this, nullptr));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, Vec u, void *ctx) {
+  auto *m = static_cast<CompositionMonitor *>(ctx);
+  FreeEnergy e;
+  double total, pmin, pmax, dt;
+  PetscInt rej, nits, kits;
+  PetscFunctionBeginUser;
+  PetscCall(m->problem_.Energy(u, &e));
+  PetscCall(m->problem_.TotalComposition(u, &total));
+  PetscCall(VecMin(u, nullptr, &pmin));
+  PetscCall(VecMax(u, nullptr, &pmax));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetStepRejections(ts, &rej));
+  PetscCall(TSGetSNESIterations(ts, &nits));
+  PetscCall(TSGetKSPIterations(ts, &kits));
+  if (m->have_last_ && e.total() > m->last_.total()) {
+    ++m->increases_;
+    m->worst_increase_ = std::max(m->worst_increase_, (e.total() - m->last_.total()) / std::max(1e-300, std::abs(m->last_.total())));
+  }
+  m->last_ = e;
+  m->have_last_ = true;
+  const double drift = std::abs(total - m->total0_) / m->scale_, now = MPI_Wtime();
+  if (m->fp_ && step % m->mp_.every == 0)
+    fprintf(m->fp_, "%d,%.10g,%.6g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e,%.8g,%.8g,%.8g,%d,%d,%d,%.4f\n", (int)step, t, dt, e.total(),
+            e.mixing, e.demixing, e.coupling, e.seed_eq46, total, drift, pmin, pmax, m->problem_.alpha(), (int)rej, (int)nits,
+            (int)kits, now - m->wall0_);
+  if (m->mp_.progress_interval > 0 && now - m->last_progress_ >= m->mp_.progress_interval) {
+    const double frac = m->tmax_ > 0 ? t / m->tmax_ : 0.0, eta = frac > 0 ? (now - m->wall0_) * (1 - frac) / frac : 0.0;
+    PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts), "  t = %10.4f us (%5.1f%%) step %6d dt %.3e E %.6g drift %.1e ETA %.0f s\n", t,
+                          100 * frac, (int)step, dt, e.total(), drift, eta));
+    m->last_progress_ = now;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionMonitor::Finish() {
+  PetscFunctionBeginUser;
+  if (fp_) {
+    const bool ok = fclose(fp_) == 0;
+    fp_ = nullptr;
+    PetscCheck(ok && std::rename((mp_.file + ".partial").c_str(), mp_.file.c_str()) == 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+               "Cannot finish the monitor file %s", mp_.file.c_str());
+  }
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv

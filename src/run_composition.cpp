@@ -1,0 +1,123 @@
+// A composition run on a static membrane: build the vesicle and operators the scene needs (the
+// curvature only with a coupling), set phi0, advance with TS, report.
+#include "spamguv/initial.hpp"
+#include "spamguv/monitor.hpp"
+#include "spamguv/report.hpp"
+
+namespace spamguv {
+
+// Pearson correlation of two fields over all particles.
+static PetscErrorCode Correlation(Vec a, Vec b, double *r) {
+  const PetscScalar *x, *y;
+  PetscInt nl, n;
+  double loc[5] = {0, 0, 0, 0, 0}, g[5];
+  PetscFunctionBeginUser;
+  PetscCall(VecGetLocalSize(a, &nl));
+  PetscCall(VecGetSize(a, &n));
+  PetscCall(VecGetArrayRead(a, &x));
+  PetscCall(VecGetArrayRead(b, &y));
+  for (PetscInt i = 0; i < nl; ++i) {
+    loc[0] += x[i];
+    loc[1] += y[i];
+    loc[2] += x[i] * x[i];
+    loc[3] += y[i] * y[i];
+    loc[4] += x[i] * y[i];
+  }
+  PetscCall(VecRestoreArrayRead(a, &x));
+  PetscCall(VecRestoreArrayRead(b, &y));
+  PetscCallMPI(MPIU_Allreduce(loc, g, 5, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)a)));
+  const double mx = g[0] / n, my = g[1] / n, cxy = g[4] / n - mx * my, vx = g[2] / n - mx * mx, vy = g[3] / n - my * my;
+  *r = vx > 0 && vy > 0 ? cxy / std::sqrt(vx * vy) : 0.0;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
+  GeometryParams g;
+  SpamParams sp;
+  CurvatureParams cp;
+  FreeEnergyParams fe;
+  CompositionParams comp;
+  InitialParams ip;
+  MonitorParams mp;
+  ParticleSet ps;
+  SpamSurface surf;
+  CompositionProblem problem;
+  Mat lap;
+  Vec phi;
+  TS ts;
+  PetscMPIInt size;
+  PetscFunctionBeginUser;
+  PetscCall(g.SetFromOptions(comm));
+  PetscCall(sp.SetFromOptions(comm));
+  PetscCall(fe.SetFromOptions(comm));
+  PetscCall(comp.SetFromOptions(comm));
+  PetscCall(ip.SetFromOptions(comm));
+  PetscCall(mp.SetFromOptions(comm));
+  PetscCall(fe.Check(comm));
+  PetscCall(comp.Check(comm));
+  PetscCall(ip.Check(comm));
+  const bool curved = fe.coupling != Coupling::None;
+  if (curved) PetscCall(cp.SetFromOptions(comm));
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  const double t0 = MPI_Wtime();
+  PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
+  PetscCall(surf.Setup(ps, sp, g, curved ? &cp : nullptr));
+  PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
+  PetscCall(problem.Setup(surf, lap, surf.curvature(), fe, comp, g.Area()));
+  PetscCall(ps.CreateField("phi", &phi));
+  PetscCall(SetInitialComposition(ps, ip, phi));
+  PetscCall(problem.CreateTS(phi, &ts));
+  CompositionMonitor monitor(problem, mp);
+  PetscCall(monitor.Attach(ts, phi));
+  const double t1 = MPI_Wtime();
+  PetscCall(PetscPrintf(comm, "spamguv %s (%s): scene %s on %d rank(s)\n  %s\n", SPAMGUV_VERSION, SPAMGUV_REVISION, scene.name.c_str(),
+                        size, scene.description.c_str()));
+  TSType type;
+  PetscCall(TSGetType(ts, &type));
+  const char *form[] = {"auto", "implicit", "imex", "explicit"};
+  PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, %s dynamics, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
+                        sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
+                        form[(int)problem.formulation()], t1 - t0));
+  PetscCall(TSSolve(ts, phi));
+  const double t2 = MPI_Wtime();
+  PetscCall(monitor.Finish());
+
+  PetscReal tf;
+  PetscInt steps, rej, nits, kits;
+  TSConvergedReason reason;
+  PetscCall(TSGetTime(ts, &tf));
+  PetscCall(TSGetStepNumber(ts, &steps));
+  PetscCall(TSGetStepRejections(ts, &rej));
+  PetscCall(TSGetSNESIterations(ts, &nits));
+  PetscCall(TSGetKSPIterations(ts, &kits));
+  PetscCall(TSGetConvergedReason(ts, &reason));
+  FreeEnergy e;
+  double total = 0.0, pmin, pmax;
+  PetscCall(problem.Energy(phi, &e));
+  PetscCall(problem.TotalComposition(phi, &total));
+  PetscCall(VecMin(phi, nullptr, &pmin));
+  PetscCall(VecMax(phi, nullptr, &pmax));
+  PetscCall(PetscPrintf(comm, "  reached t = %g us (%s) in %" PetscInt_FMT " steps, %" PetscInt_FMT " rejected, %" PetscInt_FMT
+                              " Newton and %" PetscInt_FMT " Krylov iterations, %.2f s wall\n",
+                        tf, TSConvergedReasons[reason], steps, rej, nits, kits, t2 - t1));
+  PetscCall(PetscPrintf(comm, "  free energy %.6g = mixing %.6g + demixing %.6g + coupling %.6g; seed's Eq 46 sum %.6g\n", e.total(), e.mixing,
+                        e.demixing, e.coupling, e.seed_eq46));
+  PetscCall(PetscPrintf(comm, "  total composition %.3e (drift %.2e of sum |phi0|), phi in [%.4f, %.4f]\n", total,
+                        std::abs(total - monitor.initial_total()) / monitor.total_scale(), pmin, pmax));
+  if (comp.dynamics == Dynamics::CahnHilliard)
+    PetscCall(PetscPrintf(comm, "  free-energy increases between accepted steps: %" PetscInt_FMT " (largest relative %.2e)\n",
+                          monitor.energy_increases(), monitor.largest_increase()));
+  else PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.alpha()));
+  if (curved) {
+    double r = 0.0;
+    PetscCall(Correlation(phi, surf.curvature(), &r));
+    PetscCall(PetscPrintf(comm, "  correlation of phi with H: %.3f (mean H %.4f 1/um)\n", r, surf.curvature_report().mean_h));
+  }
+  PetscCall(VecViewFromOptions(phi, nullptr, "-phi_final_view"));
+  PetscCall(TSDestroy(&ts));
+  PetscCall(VecDestroy(&phi));
+  PetscCall(MatDestroy(&lap));
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv

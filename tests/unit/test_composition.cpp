@@ -1,0 +1,221 @@
+#include "spamguv/composition.hpp"
+#include "spamguv/initial.hpp"
+#include "test_util.hpp"
+
+using namespace spamguv;
+
+struct CompFixture {
+  GeometryParams g;
+  SpamParams sp;
+  CurvatureParams cp;
+  FreeEnergyParams fe;
+  CompositionParams comp;
+  ParticleSet ps;
+  SpamSurface s;
+  CompositionProblem problem;
+  Mat lap = nullptr;
+  Vec phi = nullptr;
+  ~CompFixture() {
+    MatDestroy(&lap);
+    VecDestroy(&phi);
+  }
+  PetscErrorCode Build(double amplitude = 0.8) {
+    PetscFunctionBeginUser;
+    PetscCall(BuildVesicle(PETSC_COMM_SELF, g, sp.sigma, ps, nullptr));
+    PetscCall(s.Setup(ps, sp, g, fe.coupling != Coupling::None ? &cp : nullptr));
+    PetscCall(s.AssembleLaplacian(sp.laplacian, &lap));
+    PetscCall(problem.Setup(s, lap, s.curvature(), fe, comp, g.Area()));
+    PetscCall(ps.CreateField("phi", &phi));
+    InitialParams ip;
+    ip.type = InitialType::Noise;
+    ip.amplitude = amplitude;
+    ip.mean = 0.05;
+    PetscCall(SetInitialComposition(ps, ip, phi));
+    PetscFunctionReturn(0);
+  }
+};
+
+// Taylor test of the TS residual: || F(u + e v, udot + a e v) - F(u, udot) - e J v || = O(e^2),
+// with J = dF/du + a dF/dudot from the IJacobian (or dR/du for the explicit form).
+static PetscErrorCode TaylorRates(CompFixture &f, double *rate, double *remainder) {
+  TS ts;
+  Vec v, u1, udot, udot1, f0, f1, jv;
+  Mat a, p;
+  const double shift = 7.0;
+  PetscFunctionBeginUser;
+  PetscCall(f.problem.CreateTS(f.phi, &ts));
+  PetscCall(VecDuplicate(f.phi, &v));
+  PetscCall(VecDuplicate(f.phi, &u1));
+  PetscCall(VecDuplicate(f.phi, &udot));
+  PetscCall(VecDuplicate(f.phi, &udot1));
+  PetscCall(VecDuplicate(f.phi, &f0));
+  PetscCall(VecDuplicate(f.phi, &f1));
+  PetscCall(VecDuplicate(f.phi, &jv));
+  InitialParams ip;
+  ip.type = InitialType::Noise;
+  ip.seed = 9;
+  PetscCall(SetInitialComposition(f.ps, ip, v));
+  PetscCall(VecSet(udot, 0.3));
+  PetscCall(TSGetIJacobian(ts, &a, &p, nullptr, nullptr));
+  const bool explicit_form = f.problem.formulation() == Formulation::Explicit;
+  // IMEX: the implicit part F alone, against its own Jacobian
+  const PetscBool imex = f.problem.formulation() == Formulation::Imex ? PETSC_TRUE : PETSC_FALSE;
+  if (explicit_form) {
+    PetscCall(TSGetRHSJacobian(ts, &a, &p, nullptr, nullptr));
+    PetscCall(TSComputeRHSJacobian(ts, 0.0, f.phi, a, p));
+    PetscCall(TSComputeRHSFunction(ts, 0.0, f.phi, f0));
+  } else {
+    PetscCall(TSComputeIJacobian(ts, 0.0, f.phi, udot, shift, a, p, imex));
+    PetscCall(TSComputeIFunction(ts, 0.0, f.phi, udot, f0, imex));
+  }
+  PetscCall(MatMult(a, v, jv));
+  double err[2];
+  for (int k = 0; k < 2; ++k) {
+    const double e = 1e-4 / (1 << k);
+    PetscCall(VecWAXPY(u1, e, v, f.phi));
+    PetscCall(VecWAXPY(udot1, shift * e, v, udot));
+    if (explicit_form) PetscCall(TSComputeRHSFunction(ts, 0.0, u1, f1));
+    else PetscCall(TSComputeIFunction(ts, 0.0, u1, udot1, f1, imex));
+    PetscCall(VecAXPY(f1, -1.0, f0));
+    PetscCall(VecAXPY(f1, -e, jv));
+    PetscCall(VecNorm(f1, NORM_2, &err[k]));
+  }
+  *rate = std::log2(err[0] / err[1]);
+  double jn;
+  PetscCall(VecNorm(jv, NORM_2, &jn));
+  *remainder = err[1] / (0.5e-4 * jn);
+  for (Vec *w : {&v, &u1, &udot, &udot1, &f0, &f1, &jv}) PetscCall(VecDestroy(w));
+  PetscCall(TSDestroy(&ts));
+  PetscFunctionReturn(0);
+}
+
+struct JacCase {
+  Dynamics dyn;
+  Potential pot;
+  Coupling cpl;
+  CompositionStat stat;
+  Formulation form;
+};
+
+TEST(Composition, JacobiansAreExact) {
+  std::vector<JacCase> cases;
+  for (auto dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg})
+    for (auto pot : {Potential::Landau, Potential::Quartic})
+      for (auto cpl : {Coupling::Quadratic, Coupling::Linear})
+        cases.push_back({dyn, pot, cpl, CompositionStat::Feedback, Formulation::Implicit});
+  cases.push_back({Dynamics::LandauGinzburg, Potential::Landau, Coupling::Quadratic, CompositionStat::Projection, Formulation::Implicit});
+  cases.push_back({Dynamics::CahnHilliard, Potential::Landau, Coupling::Quadratic, CompositionStat::Feedback, Formulation::Imex});
+  cases.push_back({Dynamics::LandauGinzburg, Potential::Quartic, Coupling::Linear, CompositionStat::Feedback, Formulation::Imex});
+  for (const auto &c : cases) {
+    CompFixture f;
+    f.g = test::Sphere(600, 2.0, Surface::Rough, 50);
+    f.g.bumps = 20;
+    f.sp.sigma = test::SigmaFor(f.g);
+    f.fe.potential = c.pot;
+    f.fe.coupling = c.cpl;
+    f.comp.dynamics = c.dyn;
+    f.comp.stat = c.stat;
+    f.comp.formulation = c.form;
+    ASSERT_EQ(f.Build(), 0);
+    // the implicit part of the IMEX split is linear: its residual is exact to round-off
+    if (c.form == Formulation::Imex) PetscOptionsSetValue(nullptr, "-ts_type", "arkimex");
+    double rate = 0, rem = 1;
+    ASSERT_EQ(TaylorRates(f, &rate, &rem), 0);
+    if (c.form == Formulation::Imex) {
+      PetscOptionsClearValue(nullptr, "-ts_type");
+      EXPECT_LT(rem, 1e-9); // linear: the Taylor remainder is round-off
+    } else {
+      EXPECT_GT(rate, 1.9) << "dynamics " << (int)c.dyn << " potential " << (int)c.pot << " coupling " << (int)c.cpl << " stat " << (int)c.stat;
+    }
+  }
+}
+
+// mu is the variational derivative of the discrete energy when L is symmetric (Brookshaw):
+// E(phi + e v) - E(phi) = e (A/N) mu.v + O(e^2).
+static PetscErrorCode EnergyDerivativeRate(CompFixture &f, double *rate) {
+  Vec v, mu, u1;
+  FreeEnergy e0, e1;
+  PetscScalar dot;
+  PetscFunctionBeginUser;
+  PetscCall(VecDuplicate(f.phi, &v));
+  PetscCall(VecDuplicate(f.phi, &mu));
+  PetscCall(VecDuplicate(f.phi, &u1));
+  InitialParams ip;
+  ip.type = InitialType::Noise;
+  ip.seed = 3;
+  PetscCall(SetInitialComposition(f.ps, ip, v));
+  PetscCall(f.problem.ChemicalPotential(f.phi, mu));
+  PetscCall(VecDot(mu, v, &dot));
+  PetscCall(f.problem.Energy(f.phi, &e0));
+  const double w = f.g.Area() / f.ps.size();
+  double err[2];
+  for (int k = 0; k < 2; ++k) {
+    const double e = 1e-3 / (1 << k);
+    PetscCall(VecWAXPY(u1, e, v, f.phi));
+    PetscCall(f.problem.Energy(u1, &e1));
+    err[k] = std::abs(e1.total() - e0.total() - e * w * dot);
+  }
+  *rate = std::log2(err[0] / err[1]);
+  PetscCall(VecDestroy(&v));
+  PetscCall(VecDestroy(&mu));
+  PetscCall(VecDestroy(&u1));
+  PetscFunctionReturn(0);
+}
+
+TEST(Composition, ChemicalPotentialIsTheEnergyDerivative) {
+  for (auto pot : {Potential::Landau, Potential::Quartic}) {
+    CompFixture f;
+    f.g = test::Sphere(600, 2.0, Surface::Smooth, 50);
+    f.sp.sigma = test::SigmaFor(f.g);
+    f.sp.laplacian = LaplacianType::Brookshaw;
+    f.fe.potential = pot;
+    ASSERT_EQ(f.Build(), 0);
+    double rate = 0;
+    ASSERT_EQ(EnergyDerivativeRate(f, &rate), 0);
+    EXPECT_GT(rate, 1.9);
+  }
+}
+
+TEST(Composition, BadInput) {
+  FreeEnergyParams fe;
+  fe.n = 2;
+  fe.m = 2;
+  EXPECT_NE(test::Quietly([&] { return fe.Check(PETSC_COMM_SELF); }), 0);
+  fe = FreeEnergyParams{};
+  fe.c_alpha = 1;
+  fe.c_beta = -1;
+  EXPECT_NE(test::Quietly([&] { return fe.Check(PETSC_COMM_SELF); }), 0);
+  CompositionParams cp;
+  cp.mobility = -1;
+  EXPECT_NE(test::Quietly([&] { return cp.Check(PETSC_COMM_SELF); }), 0);
+  cp = CompositionParams{};
+  cp.gamma = 0;
+  EXPECT_NE(test::Quietly([&] { return cp.Check(PETSC_COMM_SELF); }), 0);
+}
+
+TEST(InitialComposition, RandomHasZeroMeanAndExpressionsEvaluate) {
+  ParticleSet ps;
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, test::Sphere(500, 2.0, Surface::Raw), 1.0, ps, nullptr), 0);
+  Vec phi;
+  ps.CreateField("phi", &phi);
+  InitialParams ip;
+  ASSERT_EQ(SetInitialComposition(ps, ip, phi), 0);
+  PetscScalar s;
+  VecSum(phi, &s);
+  EXPECT_LT(std::abs(s), 1e-12);
+  ip.type = InitialType::Expression;
+  ip.expression = "z / 12.6 + cos(phi) * sin(theta)";
+  ASSERT_EQ(SetInitialComposition(ps, ip, phi), 0);
+  const PetscScalar *a;
+  VecGetArrayRead(phi, &a);
+  double err = 0;
+  for (PetscInt i = 0; i < ps.owned(); ++i) {
+    const Vec3 &x = ps.pos()[i];
+    err = std::max(err, std::abs(a[i] - (x.z() / 12.6 + x.x() / x.norm())));
+  }
+  VecRestoreArrayRead(phi, &a);
+  EXPECT_LT(err, 1e-12);
+  ip.expression = "z +* 2";
+  EXPECT_NE(test::Quietly([&] { return SetInitialComposition(ps, ip, phi); }), 0);
+  VecDestroy(&phi);
+}
