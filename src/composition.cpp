@@ -12,6 +12,7 @@ static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
+  int pcv = (int)ch_pc;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics", "Dynamics: ch (Cahn-Hilliard, Eq 17) or lg (Landau-Ginzburg, Eq 14)",
@@ -25,7 +26,12 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_formulation",
                               "TS formulation: auto (from -ts_type), implicit, imex (stiff linear part implicit) or explicit",
                               kFormulationNames, &f, nullptr));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
+                              "CH linear solves: factored (shift (I - s L)^2, -fact_ KSP), mixed (exact (phi, mu) block solve, "
+                              "-mixed_ KSP) or assembled (-pc_type on the Jacobian)",
+                              {"mixed", "factored", "assembled"}, &pcv, nullptr));
   PetscOptionsEnd();
+  ch_pc = (ChPreconditioner)pcv;
   dynamics = (Dynamics)d;
   stat = (CompositionStat)s;
   formulation = (Formulation)f;
@@ -54,6 +60,144 @@ CompositionProblem::~CompositionProblem() {
   VecDestroy(&work2_);
   VecDestroy(&res_);
   VecDestroy(&res2_);
+  MatDestroy(&fact_);
+  MatDestroy(&factor_);
+  KSPDestroy(&inner_);
+  VecDestroy(&mixed_x_);
+  VecDestroy(&d2v_);
+  VecDestroy(&mixed_b_);
+}
+
+// The (phi, mu) block system of a CH Newton step, rows 2i (phi) and 2i+1 (mu) of particle i:
+//   shift dphi - M* L dmu = r,   dmu - B dphi = 0,
+// whose Schur complement is J = shift I - M* L B: one sparse solve gives J^-1 r exactly, with
+// blocks of L's stencil instead of the wider stencil of L B.
+PetscErrorCode CompositionProblem::AssembleMixed() {
+  PetscInt rstart, rend;
+  PetscFunctionBeginUser;
+  PetscCall(MatGetOwnershipRange(lap_, &rstart, &rend));
+  if (!fact_) {
+    std::vector<PetscInt> dnz(2 * (rend - rstart)), onz(2 * (rend - rstart));
+    for (PetscInt i = rstart; i < rend; ++i) {
+      PetscInt nc;
+      const PetscInt *cols;
+      PetscCall(MatGetRow(lap_, i, &nc, &cols, nullptr));
+      PetscInt d = 0;
+      for (PetscInt k = 0; k < nc; ++k) d += cols[k] >= rstart && cols[k] < rend;
+      dnz[2 * (i - rstart)] = d + 1; // L block plus the shift on the diagonal
+      onz[2 * (i - rstart)] = nc - d;
+      dnz[2 * (i - rstart) + 1] = d + 1; // B block plus the identity
+      onz[2 * (i - rstart) + 1] = nc - d;
+      PetscCall(MatRestoreRow(lap_, i, &nc, &cols, nullptr));
+    }
+    PetscCall(MatCreateAIJ(PetscObjectComm((PetscObject)lap_), 2 * (rend - rstart), 2 * (rend - rstart), 2 * n_, 2 * n_, 0, dnz.data(), 0,
+                           onz.data(), &fact_));
+    PetscCall(MatCreateVecs(fact_, &mixed_x_, &mixed_b_));
+  }
+  const PetscScalar *f2 = nullptr;
+  if (!imex_b_) PetscCall(VecGetArrayRead(d2v_, &f2)); // V*'' at the linearisation point
+  std::vector<PetscInt> c2;
+  std::vector<PetscScalar> v2;
+  for (PetscInt i = rstart; i < rend; ++i) {
+    PetscInt nc;
+    const PetscInt *cols;
+    const PetscScalar *vals;
+    PetscCall(MatGetRow(lap_, i, &nc, &cols, &vals));
+    c2.resize(nc + 1);
+    v2.resize(nc + 1);
+    const PetscInt rphi = 2 * i, rmu = 2 * i + 1;
+    for (PetscInt k = 0; k < nc; ++k) {
+      c2[k] = 2 * cols[k] + 1;
+      v2[k] = -cp_.mobility * vals[k];
+    }
+    c2[nc] = rphi;
+    v2[nc] = shift_;
+    PetscCall(MatSetValues(fact_, 1, &rphi, nc + 1, c2.data(), v2.data(), INSERT_VALUES));
+    bool diag = false;
+    for (PetscInt k = 0; k < nc; ++k) {
+      c2[k] = 2 * cols[k];
+      v2[k] = fe_.kappa * vals[k] - (cols[k] == i && f2 ? f2[i - rstart] : 0.0); // -B
+      diag |= cols[k] == i;
+    }
+    PetscCheck(diag, PETSC_COMM_SELF, PETSC_ERR_PLIB, "Laplacian row without a diagonal entry");
+    c2[nc] = rmu;
+    v2[nc] = 1.0;
+    PetscCall(MatSetValues(fact_, 1, &rmu, nc + 1, c2.data(), v2.data(), INSERT_VALUES));
+    PetscCall(MatRestoreRow(lap_, i, &nc, &cols, &vals));
+  }
+  if (f2) PetscCall(VecRestoreArrayRead(d2v_, &f2));
+  PetscCall(MatAssemblyBegin(fact_, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(fact_, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
+  CompositionProblem *p;
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &p));
+  if (p->cp_.ch_pc == ChPreconditioner::Mixed) {
+    PetscCall(p->AssembleMixed());
+    PetscCall(p->SetUpInnerSolver(pc, "mixed_", p->fact_));
+    PetscFunctionReturn(0);
+  }
+  // P = shift (I - s L)^2 = shift I - 2 sqrt(M* kappa shift) L + M* kappa L^2
+  p->s_ = std::sqrt(p->cp_.mobility * p->fe_.kappa / p->shift_);
+  if (!p->factor_) PetscCall(MatDuplicate(p->lap_, MAT_COPY_VALUES, &p->factor_));
+  else PetscCall(MatCopy(p->lap_, p->factor_, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(p->factor_, -p->s_));
+  PetscCall(MatShift(p->factor_, 1.0));
+  PetscCall(p->SetUpInnerSolver(pc, "fact_", p->factor_));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a) {
+  PetscFunctionBeginUser;
+  if (!inner_) {
+    PC ipc;
+    PetscMPIInt size;
+    PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)pc), &size));
+    PetscCall(KSPCreate(PetscObjectComm((PetscObject)pc), &inner_));
+    PetscCall(KSPSetOptionsPrefix(inner_, prefix));
+    PetscCall(KSPSetType(inner_, KSPPREONLY));
+    PetscCall(KSPGetPC(inner_, &ipc));
+    PetscCall(PCSetType(ipc, PCLU));
+    if (size > 1) PetscCall(PCFactorSetMatSolverType(ipc, MATSOLVERMUMPS));
+    PetscCall(KSPSetFromOptions(inner_));
+  }
+  PetscCall(KSPSetOperators(inner_, a, a));
+  PetscCall(KSPSetUp(inner_));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
+  CompositionProblem *p;
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &p));
+  if (p->cp_.ch_pc == ChPreconditioner::Mixed) {
+    const PetscScalar *in;
+    PetscScalar *out;
+    PetscInt nl;
+    PetscCall(VecGetLocalSize(x, &nl));
+    PetscCall(VecGetArrayRead(x, &in));
+    PetscCall(VecGetArray(p->mixed_b_, &out));
+    for (PetscInt i = 0; i < nl; ++i) {
+      out[2 * i] = in[i];
+      out[2 * i + 1] = 0.0;
+    }
+    PetscCall(VecRestoreArray(p->mixed_b_, &out));
+    PetscCall(VecRestoreArrayRead(x, &in));
+    PetscCall(KSPSolve(p->inner_, p->mixed_b_, p->mixed_x_));
+    PetscCall(VecGetArrayRead(p->mixed_x_, &in));
+    PetscCall(VecGetArray(y, &out));
+    for (PetscInt i = 0; i < nl; ++i) out[i] = in[2 * i];
+    PetscCall(VecRestoreArray(y, &out));
+    PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
+  } else {
+    PetscCall(KSPSolve(p->inner_, x, p->work2_));
+    PetscCall(KSPSolve(p->inner_, p->work2_, y));
+    PetscCall(VecScale(y, 1.0 / p->shift_));
+  }
+  PetscFunctionReturn(0);
 }
 
 PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h, const FreeEnergyParams &fe,
@@ -137,8 +281,9 @@ PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
   if (!b_) PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &b_));
   else PetscCall(MatCopy(lap_, b_, SAME_NONZERO_PATTERN));
   PetscCall(MatScale(b_, -fe_.kappa));
-  PetscCall(LocalTerms(phi, work_, true));
-  PetscCall(MatDiagonalSet(b_, work_, ADD_VALUES));
+  if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
+  PetscCall(LocalTerms(phi, d2v_, true));
+  PetscCall(MatDiagonalSet(b_, d2v_, ADD_VALUES));
   if (cp_.dynamics == Dynamics::CahnHilliard) {
     PetscCall(MatMatMult(lap_, b_, jr_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT, &jr_));
     PetscCall(MatScale(jr_, cp_.mobility));
@@ -213,6 +358,7 @@ PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, 
   auto *p = static_cast<CompositionProblem *>(ctx);
   Mat jr;
   PetscFunctionBeginUser;
+  p->shift_ = shift;
   PetscCall(p->Linearisation(u, &jr));
   PetscCall(MatCopy(jr, pmat, SAME_NONZERO_PATTERN));
   PetscCall(MatScale(pmat, -1.0));
@@ -238,6 +384,7 @@ PetscErrorCode CompositionProblem::IFunctionImex(TS, PetscReal, Vec u, Vec udot,
 PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscReal shift, Mat, Mat pmat, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
+  p->shift_ = shift;
   PetscCall(MatCopy(p->stiff_, pmat, SAME_NONZERO_PATTERN));
   PetscCall(MatScale(pmat, -1.0));
   PetscCall(MatShift(pmat, shift));
@@ -346,10 +493,21 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCall(TSSetMaxSNESFailures(*ts, -1));
   PetscCall(TSGetSNES(*ts, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
-  PetscCall(KSPSetType(ksp, KSPPREONLY));
   PetscCall(KSPGetPC(ksp, &pc));
-  PetscCall(PCSetType(pc, PCLU)); // defaults: the CH Jacobian is indefinite and ILU fails on it
-  if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
+    PetscCall(KSPSetType(ksp, KSPGMRES));
+    PetscCall(KSPSetTolerances(ksp, 1e-10, 1e-50, PETSC_DEFAULT, 500));
+    PetscCall(KSPGMRESSetRestart(ksp, 100));
+    PetscCall(PCSetType(pc, PCSHELL));
+    PetscCall(PCShellSetContext(pc, this));
+    PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
+    PetscCall(PCShellSetApply(pc, ChPcApply));
+    PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - s L)^2"));
+  } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
+    PetscCall(KSPSetType(ksp, KSPPREONLY));
+    PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it
+    if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  }
   PetscCall(TSSetFromOptions(*ts));
   PetscCall(TSGetType(*ts, &type));
   used_ = cp_.formulation;
@@ -377,6 +535,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     break;
   }
   case Formulation::Imex: {
+    imex_b_ = true;
     Mat k;
     PetscCall(StiffMatrix(&k));
     if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));

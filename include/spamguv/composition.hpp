@@ -16,6 +16,7 @@ namespace spamguv {
 enum class Dynamics { CahnHilliard, LandauGinzburg };
 enum class CompositionStat { Feedback, Projection, None };
 enum class Formulation { Auto, Implicit, Imex, Explicit };
+enum class ChPreconditioner { Mixed, Factored, Assembled };
 
 struct CompositionParams {
   Dynamics dynamics = Dynamics::CahnHilliard;
@@ -23,6 +24,9 @@ struct CompositionParams {
   double gamma = 2.0;         ///< Gamma* (Table 1) [um^2/us]
   CompositionStat stat = CompositionStat::Feedback;
   double stat_gain = 1.0;     ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
+  /// CH linear solves: mixed (exact, through the sparse (phi, mu) block system), factored
+  /// (shift (I - s L)^2 with two Laplacian-like solves) or assembled (-pc_type on the Jacobian)
+  ChPreconditioner ch_pc = ChPreconditioner::Factored;
   Formulation formulation = Formulation::Auto;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
@@ -70,6 +74,9 @@ public:
   static PetscErrorCode RHSFunctionFull(TS, PetscReal, Vec, Vec, void *);
   static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
   static PetscErrorCode PostStep(TS);
+  // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
+  static PetscErrorCode ChPcSetUp(PC);
+  static PetscErrorCode ChPcApply(PC, Vec, Vec);
 
 private:
   PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
@@ -83,7 +90,15 @@ private:
   Mat lap_ = nullptr, lap2_ = nullptr, b_ = nullptr, jr_ = nullptr, jac_ = nullptr, stiff_ = nullptr;
   Mat lrc_ = nullptr, u_ = nullptr, v_ = nullptr; // rank-one correction of the projection
   Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr, res2_ = nullptr;
-  double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0;
+  double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
+  Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
+  Mat factor_ = nullptr; // factored: I - s L
+  KSP inner_ = nullptr;  // the mixed or factored inner solver
+  double s_ = 0.0;
+  PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a);
+  Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
+  bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation
+  PetscErrorCode AssembleMixed();
   PetscInt n_ = 0;
   Formulation used_ = Formulation::Implicit;
 };
