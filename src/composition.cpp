@@ -425,6 +425,16 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
   PetscFunctionReturn(0);
 }
 
+// A stage with Inf or NaN (a failed linear solve, an explicit scheme past its limit) is outside the
+// domain: TSAdapt rejects the step and retries with a smaller one instead of propagating it.
+PetscErrorCode CompositionProblem::FiniteStage(TS, PetscReal, Vec y, PetscBool *accept) {
+  PetscReal norm;
+  PetscFunctionBeginUser;
+  PetscCall(VecNorm(y, NORM_INFINITY, &norm));
+  *accept = PetscIsInfOrNanReal(norm) ? PETSC_FALSE : PETSC_TRUE;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::TotalComposition(Vec phi, double *total) const {
   PetscScalar s;
   PetscFunctionBeginUser;
@@ -552,6 +562,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown formulation");
   }
   PetscCall(TSSetPostStep(*ts, PostStep));
+  PetscCall(TSSetFunctionDomainError(*ts, FiniteStage));
   PetscFunctionReturn(0);
 }
 

@@ -39,6 +39,17 @@ foreach(scene vesicle rough-vesicle patch)
     PASS_REGULAR_EXPRESSION "There are no unused options")
 endforeach()
 
+# composition scenes: a short stretch of each on 1 and 2 ranks
+foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal)
+  add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 2
+    -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv -options_left)
+  add_test(NAME scene_${scene}_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>
+    -scene ${scene} -ts_max_time 2 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np2.csv -options_left)
+  set_tests_properties(scene_${scene}_np1 scene_${scene}_np2 PROPERTIES LABELS "regression"
+    ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
+    PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
+endforeach()
+
 # bad input: each case must exit non-zero with its specific message
 set(SPAMGUV_EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_fail.sh)
 function(spamguv_bad_input name regex)
@@ -61,4 +72,14 @@ spamguv_bad_input(degree_range "Option -spam_corrected_degree = 7 is out of rang
 spamguv_bad_input(corrected_too_few "The corrected operator of degree 4 needs at least 16 neighbours" -spam_laplacian corrected -spam_corrected_neighbours 8)
 spamguv_bad_input(constraint_tol "Option -geom_constraint_tol = 2 is out of range" -geom_constraint_tol 2)
 spamguv_bad_input(patch_small "Option -geom_patch_side = 5 is out of range: allowed \\[8, inf\\)" -scene patch -geom_patch_side 5)
+spamguv_bad_input(unknown_ts_type "Unknown TS type: nosuch" -scene smooth-static-ch -ts_type nosuch)
+spamguv_bad_input(unknown_potential "Unknown value 'sextic' for option -fe_potential; known values: landau, quartic" -scene smooth-static-ch -fe_potential sextic)
+spamguv_bad_input(n_not_above_m "Options -fe_n = 2 and -fe_m = 2 need n > m" -scene smooth-static-ch -fe_n 2)
+spamguv_bad_input(negative_mobility "Option -comp_mobility = -1 is out of range" -scene smooth-static-ch -comp_mobility -1)
+spamguv_bad_input(bad_expression "Option -init_expression 'z \\+\\* 2' does not parse" -scene smooth-static-ch -init_type expression -init_expression "z +* 2")
+spamguv_bad_input(missing_init_file "Option -init_file: cannot read /nonexistent/phi.h5" -scene smooth-static-ch -init_type file -init_file /nonexistent/phi.h5)
+spamguv_bad_input(explicit_with_implicit_type "-comp_formulation explicit needs an explicit -ts_type" -scene smooth-static-ch -comp_formulation explicit -ts_type bdf)
+spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dynamics" -scene smooth-static-ch -comp_dynamics ginzburg)
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)
+
+spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)

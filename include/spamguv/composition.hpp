@@ -74,6 +74,7 @@ public:
   static PetscErrorCode RHSFunctionFull(TS, PetscReal, Vec, Vec, void *);
   static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
   static PetscErrorCode PostStep(TS);
+  static PetscErrorCode FiniteStage(TS, PetscReal, Vec, PetscBool *);
   // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
   static PetscErrorCode ChPcSetUp(PC);
   static PetscErrorCode ChPcApply(PC, Vec, Vec);

@@ -139,3 +139,69 @@ TEST(Parallel, PeriodicPatchMatchesSerial) {
   p.sp.laplacian = LaplacianType::Corrected;
   CheckScene(p);
 }
+
+#include "spamguv/composition.hpp"
+#include "spamguv/initial.hpp"
+
+// CH and LG on two ranks against one: fixed steps, so both runs take the same steps; the states
+// agree to the linear solver's tolerance.
+static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
+  GeometryParams g = test::Sphere(600, 2.0, Surface::Rough, 100);
+  g.bumps = 20;
+  SpamParams sp;
+  sp.sigma = test::SigmaFor(g);
+  CurvatureParams cp;
+  FreeEnergyParams fe;
+  CompositionParams comp;
+  comp.dynamics = dyn;
+  ParticleSet ps;
+  SpamSurface s;
+  CompositionProblem problem;
+  Mat lap;
+  Vec phi;
+  TS ts;
+  PetscFunctionBeginUser;
+  PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
+  PetscCall(s.Setup(ps, sp, g, &cp));
+  PetscCall(s.AssembleLaplacian(sp.laplacian, &lap));
+  PetscCall(problem.Setup(s, lap, s.curvature(), fe, comp, g.Area()));
+  PetscCall(ps.CreateField("phi", &phi));
+  PetscCall(SetInitialComposition(ps, InitialParams{}, phi));
+  PetscCall(problem.CreateTS(phi, &ts));
+  PetscCall(TSSetTimeStep(ts, 0.05));
+  PetscCall(TSSetMaxTime(ts, 5.0));
+  TSAdapt adapt;
+  PetscCall(TSGetAdapt(ts, &adapt));
+  PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
+  PetscCall(TSSolve(ts, phi));
+  VecScatter sc;
+  PetscCall(VecScatterCreateToZero(phi, &sc, out_x0));
+  PetscCall(VecScatterBegin(sc, phi, *out_x0, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterEnd(sc, phi, *out_x0, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterDestroy(&sc));
+  PetscCall(TSDestroy(&ts));
+  PetscCall(VecDestroy(&phi));
+  PetscCall(MatDestroy(&lap));
+  PetscFunctionReturn(0);
+}
+
+TEST(Parallel, CompositionDynamicsMatchSerial) {
+  for (auto dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg}) {
+    Vec par, ser;
+    ASSERT_EQ(EvolveOn(PETSC_COMM_WORLD, dyn, &par), 0);
+    ASSERT_EQ(EvolveOn(PETSC_COMM_SELF, dyn, &ser), 0);
+    PetscMPIInt rank;
+    MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+    double diff = 0, ref = 1;
+    if (!rank) {
+      VecNorm(ser, NORM_2, &ref);
+      VecAXPY(ser, -1.0, par);
+      VecNorm(ser, NORM_2, &diff);
+    }
+    MPI_Bcast(&diff, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
+    MPI_Bcast(&ref, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
+    EXPECT_LT(diff / ref, 1e-8) << (dyn == Dynamics::CahnHilliard ? "CH" : "LG");
+    VecDestroy(&par);
+    VecDestroy(&ser);
+  }
+}

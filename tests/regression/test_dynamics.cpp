@@ -1,0 +1,246 @@
+// Composition dynamics against exact answers: conservation for every implicit and IMEX TS type,
+// free-energy decay, and linear growth rates against the CH and LG dispersion relations.
+#include "spamguv/composition.hpp"
+#include "spamguv/initial.hpp"
+#include "spamguv/monitor.hpp"
+#include "spamguv/spectrum.hpp"
+#include "spamguv/study.hpp"
+#include "test_util.hpp"
+
+using namespace spamguv;
+
+struct DynRun {
+  GeometryParams g;
+  SpamParams sp;
+  CurvatureParams cp;
+  FreeEnergyParams fe;
+  CompositionParams comp;
+  ParticleSet ps;
+  SpamSurface s;
+  CompositionProblem problem;
+  Mat lap = nullptr;
+  Vec phi = nullptr;
+  ~DynRun() {
+    MatDestroy(&lap);
+    VecDestroy(&phi);
+  }
+  PetscErrorCode Build(MPI_Comm comm = PETSC_COMM_SELF) {
+    PetscFunctionBeginUser;
+    PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
+    PetscCall(s.Setup(ps, sp, g, fe.coupling != Coupling::None ? &cp : nullptr));
+    PetscCall(s.AssembleLaplacian(sp.laplacian, &lap));
+    PetscCall(problem.Setup(s, lap, s.curvature(), fe, comp, g.Area()));
+    PetscCall(ps.CreateField("phi", &phi));
+    PetscFunctionReturn(0);
+  }
+};
+
+// Sets options for one run (cleared again by the caller).
+static void SetOptions(const std::vector<std::pair<const char *, const char *>> &opts) {
+  for (const auto &o : opts) PetscOptionsSetValue(nullptr, o.first, o.second);
+}
+static void ClearOptions(const std::vector<std::pair<const char *, const char *>> &opts) {
+  for (const auto &o : opts) PetscOptionsClearValue(nullptr, o.first);
+}
+
+struct Outcome {
+  double drift = 1, tf = 0;
+  PetscInt increases = -1, steps = 0;
+  TSConvergedReason reason = TS_CONVERGED_ITERATING;
+};
+
+static PetscErrorCode Evolve(DynRun &r, const std::vector<std::pair<const char *, const char *>> &opts, Outcome *o) {
+  TS ts;
+  MonitorParams mp;
+  mp.file = "";
+  mp.progress_interval = 0;
+  PetscFunctionBeginUser;
+  SetOptions(opts);
+  PetscCall(r.problem.CreateTS(r.phi, &ts));
+  CompositionMonitor mon(r.problem, mp);
+  PetscCall(mon.Attach(ts, r.phi));
+  PetscCall(TSSolve(ts, r.phi));
+  double total;
+  PetscCall(r.problem.TotalComposition(r.phi, &total));
+  o->drift = std::abs(total - mon.initial_total()) / mon.total_scale();
+  o->increases = mon.energy_increases();
+  PetscCall(TSGetTime(ts, &o->tf));
+  PetscCall(TSGetStepNumber(ts, &o->steps));
+  PetscCall(TSGetConvergedReason(ts, &o->reason));
+  PetscCall(TSDestroy(&ts));
+  ClearOptions(opts);
+  PetscFunctionReturn(0);
+}
+
+// Every implicit and IMEX type keeps sum(phi) to 1e-10 of sum |phi0| over 700 us; beuler and BDF
+// with adaptive steps never raise the free energy (full Newton).
+TEST(CahnHilliard, ConservesCompositionForEveryImplicitType) {
+  const std::vector<std::vector<std::pair<const char *, const char *>>> types = {
+      {{"-ts_type", "beuler"}},
+      {{"-ts_type", "cn"}},
+      {{"-ts_type", "theta"}, {"-ts_theta_theta", "0.6"}},
+      {{"-ts_type", "bdf"}, {"-ts_bdf_order", "2"}},
+      {{"-ts_type", "bdf"}, {"-ts_bdf_order", "4"}},
+      {{"-ts_type", "arkimex"}, {"-ts_arkimex_fully_implicit", "1"}},
+  };
+  for (const auto &t : types) {
+    DynRun r;
+    r.g = test::Sphere(600, 2.0, Surface::Rough, 100);
+    r.g.bumps = 20;
+    r.sp.sigma = test::SigmaFor(r.g);
+    if (std::string(t[0].second) == "arkimex") r.comp.formulation = Formulation::Implicit;
+    ASSERT_EQ(r.Build(), 0);
+    InitialParams ip;
+    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+    auto opts = t;
+    opts.push_back({"-ts_max_time", "700"});
+    opts.push_back({"-ts_adapt_type", "basic"});
+    opts.push_back({"-ts_dt", "1e-3"});
+    opts.push_back({"-ts_rtol", "1e-3"});
+    opts.push_back({"-ts_atol", "1e-3"});
+    Outcome o;
+    ASSERT_EQ(Evolve(r, opts, &o), 0) << t[0].second;
+    std::string name;
+    for (const auto &kv : t) name += std::string(kv.first) + " " + kv.second + " ";
+    std::printf("  %-60s steps %5d drift %.2e energy increases %d\n", name.c_str(), (int)o.steps, o.drift, (int)o.increases);
+    std::fflush(stdout);
+    EXPECT_NEAR(o.tf, 700.0, 1e-9) << name;
+    EXPECT_EQ(o.reason, TS_CONVERGED_TIME) << name;
+    EXPECT_LT(o.drift, 1e-10) << name;
+    if (name.find("beuler") != std::string::npos || name.find("bdf") != std::string::npos) {
+      EXPECT_EQ(o.increases, 0) << name;
+    }
+  }
+}
+
+// Rosenbrock-W (linearly implicit): at steps above ~5 us a stage of the phi^10 potential
+// overflows on this small vesicle and the step cannot be rescued, so the step is capped; 100 us.
+TEST(CahnHilliard, RosenbrockConserves) {
+  DynRun r;
+  r.g = test::Sphere(600, 2.0, Surface::Rough, 100);
+  r.g.bumps = 20;
+  r.sp.sigma = test::SigmaFor(r.g);
+  ASSERT_EQ(r.Build(), 0);
+  InitialParams ip;
+  ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+  Outcome o;
+  ASSERT_EQ(Evolve(r, {{"-ts_type", "rosw"}, {"-ts_adapt_dt_max", "2"}, {"-ts_max_time", "100"}, {"-ts_dt", "1e-3"}}, &o), 0);
+  std::printf("  rosw, dt <= 2: steps %5d drift %.2e\n", (int)o.steps, o.drift);
+  EXPECT_NEAR(o.tf, 100.0, 1e-9);
+  EXPECT_LT(o.drift, 1e-10);
+}
+
+// The IMEX split at fixed steps (its explicit part limits the step): conservation to 1e-10 over
+// 50 us. With adaptive steps PETSc 3.18's ARKIMEX loses composition at rejected steps (about 1e-11
+// per rejection); see docs/studies.md.
+TEST(CahnHilliard, ImexConservesAtFixedSteps) {
+  for (const char *scheme : {"1bee", "2c", "3"}) {
+    DynRun r;
+    r.comp.formulation = Formulation::Imex;
+    r.g = test::Sphere(600, 2.0, Surface::Rough, 100);
+    r.g.bumps = 20;
+    r.sp.sigma = test::SigmaFor(r.g);
+    ASSERT_EQ(r.Build(), 0);
+    InitialParams ip;
+    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+    Outcome o;
+    ASSERT_EQ(Evolve(r, {{"-ts_type", "arkimex"}, {"-ts_arkimex_type", scheme}, {"-ts_adapt_type", "none"},
+                         {"-ts_dt", "0.02"}, {"-ts_max_time", "50"}},
+                     &o),
+              0);
+    std::printf("  arkimex %-5s IMEX, fixed dt 0.02: steps %5d drift %.2e\n", scheme, (int)o.steps, o.drift);
+    EXPECT_NEAR(o.tf, 50.0, 1e-9);
+    EXPECT_LT(o.drift, 1e-10) << scheme;
+  }
+}
+
+// A small Fourier mode about phi0 = 0 on a perfect square lattice is an exact eigenvector of the
+// discrete Laplacian (translation invariance); its growth rate must match the dispersion relation
+//   CH: s = M* lambda (-kappa lambda + V*''(0)),   LG: s = -Gamma* (-kappa lambda + V*''(0)),
+// with lambda the operator's own eigenvalue, to 1%.
+static PetscErrorCode GrowthRate(Dynamics dyn, LaplacianType lap, int k, double *measured, double *predicted) {
+  DynRun r;
+  PetscFunctionBeginUser;
+  r.g.shape = Shape::Patch;
+  r.g.patch_side = 16.0;
+  r.g.jitter = 0.0;
+  r.g.anneal_steps = 0;
+  r.sp.laplacian = lap;
+  r.fe.coupling = Coupling::None;
+  r.comp.dynamics = dyn;
+  r.comp.stat = CompositionStat::None;
+  PetscCall(r.Build());
+  Vec f;
+  PetscCall(VecDuplicate(r.phi, &f));
+  PetscCall(test::FillField(r.ps, f, [&](const Vec3 &x) { return ModeValue(r.g, k, x); }));
+  ModeError me;
+  PetscCall(LaplacianModeError(r.s, r.g, r.lap, k, &me));
+  const double lam = me.rq, f2 = r.fe.d2V(0.0);
+  *predicted = dyn == Dynamics::CahnHilliard ? r.comp.mobility * lam * (-r.fe.kappa * lam + f2) : -r.comp.gamma * (-r.fe.kappa * lam + f2);
+  const double eps = 1e-7, tend = 1.0 / std::abs(*predicted);
+  PetscCall(VecCopy(f, r.phi));
+  PetscCall(VecScale(r.phi, eps));
+  char tbuf[32];
+  snprintf(tbuf, sizeof(tbuf), "%.10g", tend);
+  Outcome o;
+  PetscCall(Evolve(r, {{"-ts_type", "bdf"}, {"-ts_bdf_order", "3"}, {"-ts_max_time", tbuf}, {"-ts_rtol", "1e-9"}, {"-ts_atol", "1e-16"}, {"-ts_dt", "1e-4"}}, &o));
+  PetscScalar a, ff;
+  PetscCall(VecDot(r.phi, f, &a));
+  PetscCall(VecDot(f, f, &ff));
+  *measured = std::log(a / ff / eps) / o.tf;
+  PetscCall(VecDestroy(&f));
+  PetscFunctionReturn(0);
+}
+
+TEST(LinearStability, FourierModesFollowTheDispersionRelation) {
+  for (auto dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg})
+    for (auto lap : {LaplacianType::Seed, LaplacianType::Brookshaw})
+      for (int k : {1, 2}) {
+        double s = 0, p = 1;
+        ASSERT_EQ(GrowthRate(dyn, lap, k, &s, &p), 0);
+        std::printf("  %s %-9s k = %d: growth rate %.6e, dispersion relation %.6e\n", dyn == Dynamics::CahnHilliard ? "CH" : "LG",
+                    LaplacianNames()[(int)lap].c_str(), k, s, p);
+        EXPECT_NEAR(s / p, 1.0, 0.01);
+      }
+}
+
+// On the sphere: an eigenvector of the (symmetric) Brookshaw operator from SLEPc near the l = 2
+// eigenvalue -6/R^2; the perturbation grows or decays at the rate its eigenvalue predicts.
+TEST(LinearStability, SphericalModeFollowsTheDispersionRelation) {
+  DynRun r;
+  r.g = test::Sphere(2000, 2.0, Surface::Smooth, 200);
+  r.sp.sigma = test::SigmaFor(r.g);
+  r.sp.laplacian = LaplacianType::Brookshaw;
+  r.fe.coupling = Coupling::None;
+  r.comp.stat = CompositionStat::None;
+  for (auto dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg}) {
+    DynRun q;
+    q.g = r.g;
+    q.sp = r.sp;
+    q.fe = r.fe;
+    q.comp = r.comp;
+    q.comp.dynamics = dyn;
+    ASSERT_EQ(q.Build(), 0);
+    Vec v;
+    VecDuplicate(q.phi, &v);
+    double lam = 0;
+    ASSERT_EQ(NearestEigenpair(q.lap, -6.0 / (12.6 * 12.6), true, &lam, v), 0);
+    const double f2 = q.fe.d2V(0.0);
+    const double pred = dyn == Dynamics::CahnHilliard ? q.comp.mobility * lam * (-lam + f2) : -q.comp.gamma * (-lam + f2);
+    const double eps = 1e-7;
+    VecCopy(v, q.phi);
+    VecScale(q.phi, eps);
+    char tbuf[32];
+    snprintf(tbuf, sizeof(tbuf), "%.10g", 1.0 / std::abs(pred));
+    Outcome o;
+    ASSERT_EQ(Evolve(q, {{"-ts_type", "bdf"}, {"-ts_bdf_order", "3"}, {"-ts_max_time", tbuf}, {"-ts_rtol", "1e-9"}, {"-ts_atol", "1e-16"}, {"-ts_dt", "1e-4"}}, &o), 0);
+    PetscScalar a, vv;
+    VecDot(q.phi, v, &a);
+    VecDot(v, v, &vv);
+    const double s = std::log(a / vv / eps) / o.tf;
+    std::printf("  %s on the sphere, eigenvalue %.6e (exact -6/R^2 = %.6e): growth %.6e, predicted %.6e\n", dyn == Dynamics::CahnHilliard ? "CH" : "LG",
+                lam, -6.0 / (12.6 * 12.6), s, pred);
+    EXPECT_NEAR(s / pred, 1.0, 0.01);
+    VecDestroy(&v);
+  }
+}
