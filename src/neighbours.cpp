@@ -83,10 +83,10 @@ PetscErrorCode NeighbourList::Build(ParticleSet &ps, double cutoff, double skin)
     }
   cell_start.push_back(nl);
 
-  // cell by cell: the candidates of the 27 surrounding cells are gathered (sorted by global
-  // index) once and filtered for each owned particle of the cell, so rows come out sorted
+  // cell by cell: the candidates of the 27 surrounding cells are gathered once and filtered for
+  // each owned particle of the cell
   std::vector<std::vector<PetscInt>> rows(no);
-  std::vector<std::pair<PetscInt, PetscInt>> cand; // (gid, local index)
+  std::vector<std::pair<PetscInt, PetscInt>> cand, row; // (gid, local index)
   const double r2max = reach * reach;
   for (size_t c = 0; c + 1 < cell_start.size(); ++c) {
     bool has_owned = false;
@@ -94,30 +94,37 @@ PetscErrorCode NeighbourList::Build(ParticleSet &ps, double cutoff, double skin)
     if (!has_owned) continue;
     const PetscInt k0 = keyed[cell_start[c]].second;
     cand.clear();
+    auto take = [&](size_t cc) {
+      for (PetscInt s = cell_start[cc]; s < cell_start[cc + 1]; ++s) cand.emplace_back(ps.gid(keyed[s].second), keyed[s].second);
+    };
     for (int dz = -1; dz <= 1; ++dz)
-      for (int dy = -1; dy <= 1; ++dy)
-        for (int dx = -1; dx <= 1; ++dx) {
-          std::int64_t q[3] = {cx[k0] + dx, cy[k0] + dy, cz[k0] + dz};
-          bool ok = true;
-          for (int d = 0; d < 3; ++d) {
-            if (d < 2 && g.wrap[d]) q[d] = ((q[d] % g.n[d]) + g.n[d]) % g.n[d];
-            else if (q[d] < 0 || q[d] >= g.n[d]) ok = false;
-          }
-          if (!ok) continue;
-          const auto it = std::lower_bound(cell_key.begin(), cell_key.end(), g.Key(q[0], q[1], q[2]));
-          if (it == cell_key.end() || *it != g.Key(q[0], q[1], q[2])) continue;
-          const size_t cc = it - cell_key.begin();
-          for (PetscInt s = cell_start[cc]; s < cell_start[cc + 1]; ++s)
-            cand.emplace_back(ps.gid(keyed[s].second), keyed[s].second);
+      for (int dy = -1; dy <= 1; ++dy) {
+        std::int64_t qy = cy[k0] + dy, qz = cz[k0] + dz;
+        if (g.wrap[1]) qy = ((qy % g.n[1]) + g.n[1]) % g.n[1];
+        else if (qy < 0 || qy >= g.n[1]) continue;
+        if (qz < 0 || qz >= g.n[2]) continue;
+        const std::int64_t x0 = cx[k0] - 1, x1 = cx[k0] + 1;
+        if (!g.wrap[0] || (x0 >= 0 && x1 < g.n[0])) { // the three cells of the row are consecutive keys
+          const std::int64_t klo = g.Key(std::max<std::int64_t>(x0, 0), qy, qz), khi = g.Key(std::min<std::int64_t>(x1, g.n[0] - 1), qy, qz);
+          for (auto it = std::lower_bound(cell_key.begin(), cell_key.end(), klo); it != cell_key.end() && *it <= khi; ++it)
+            take(it - cell_key.begin());
+          continue;
         }
-    std::sort(cand.begin(), cand.end());
+        for (int dx = -1; dx <= 1; ++dx) {
+          const std::int64_t qx = ((cx[k0] + dx) % g.n[0] + g.n[0]) % g.n[0];
+          const auto it = std::lower_bound(cell_key.begin(), cell_key.end(), g.Key(qx, qy, qz));
+          if (it != cell_key.end() && *it == g.Key(qx, qy, qz)) take(it - cell_key.begin());
+        }
+      }
     for (PetscInt s = cell_start[c]; s < cell_start[c + 1]; ++s) {
       const PetscInt i = keyed[s].second;
       if (i >= no) continue;
-      std::vector<PetscInt> &row = rows[i];
       row.clear();
       for (const auto &e : cand)
-        if (e.second != i && ps.Separation(pos[i], pos[e.second]).squaredNorm() < r2max) row.push_back(e.second);
+        if (e.second != i && ps.Separation(pos[i], pos[e.second]).squaredNorm() < r2max) row.push_back(e);
+      std::sort(row.begin(), row.end()); // by global index: the same order on any rank count
+      rows[i].resize(row.size());
+      for (size_t k = 0; k < row.size(); ++k) rows[i][k] = row[k].second;
     }
   }
   offset_.assign(no + 1, 0);
