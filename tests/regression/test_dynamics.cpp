@@ -1,7 +1,6 @@
 // Composition dynamics against exact answers: conservation for every implicit and IMEX TS type,
 // free-energy decay, and linear growth rates against the CH and LG dispersion relations.
-#include "spamguv/composition.hpp"
-#include "spamguv/initial.hpp"
+#include "composition_fixture.hpp"
 #include "spamguv/monitor.hpp"
 #include "spamguv/spectrum.hpp"
 #include "spamguv/study.hpp"
@@ -9,31 +8,7 @@
 
 using namespace spamguv;
 
-struct DynRun {
-  GeometryParams g;
-  SpamParams sp;
-  CurvatureParams cp;
-  FreeEnergyParams fe;
-  CompositionParams comp;
-  ParticleSet ps;
-  SpamSurface s;
-  CompositionProblem problem;
-  Mat lap = nullptr;
-  Vec phi = nullptr;
-  ~DynRun() {
-    MatDestroy(&lap);
-    VecDestroy(&phi);
-  }
-  PetscErrorCode Build(MPI_Comm comm = PETSC_COMM_SELF) {
-    PetscFunctionBeginUser;
-    PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
-    PetscCall(s.Setup(ps, sp, g, fe.coupling != Coupling::None ? &cp : nullptr));
-    PetscCall(s.AssembleLaplacian(sp.laplacian, &lap));
-    PetscCall(problem.Setup(s, lap, s.curvature(), fe, comp, g.Area()));
-    PetscCall(ps.CreateField("phi", &phi));
-    PetscFunctionReturn(0);
-  }
-};
+using DynRun = test::CompositionRun;
 
 // Sets options for one run (cleared again by the caller).
 static void SetOptions(const std::vector<std::pair<const char *, const char *>> &opts) {
@@ -85,9 +60,7 @@ TEST(CahnHilliard, ConservesCompositionForEveryImplicitType) {
   };
   for (const auto &t : types) {
     DynRun r;
-    r.g = test::Sphere(600, 2.0, Surface::Rough, 100);
-    r.g.bumps = 20;
-    r.sp.sigma = test::SigmaFor(r.g);
+    test::SmallRoughVesicle(r);
     if (std::string(t[0].second) == "arkimex") r.comp.formulation = Formulation::Implicit;
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
@@ -117,9 +90,7 @@ TEST(CahnHilliard, ConservesCompositionForEveryImplicitType) {
 // overflows on this small vesicle and the step cannot be rescued, so the step is capped; 100 us.
 TEST(CahnHilliard, RosenbrockConserves) {
   DynRun r;
-  r.g = test::Sphere(600, 2.0, Surface::Rough, 100);
-  r.g.bumps = 20;
-  r.sp.sigma = test::SigmaFor(r.g);
+  test::SmallRoughVesicle(r);
   ASSERT_EQ(r.Build(), 0);
   InitialParams ip;
   ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
@@ -137,9 +108,7 @@ TEST(CahnHilliard, ImexConservesAtFixedSteps) {
   for (const char *scheme : {"1bee", "2c", "3"}) {
     DynRun r;
     r.comp.formulation = Formulation::Imex;
-    r.g = test::Sphere(600, 2.0, Surface::Rough, 100);
-    r.g.bumps = 20;
-    r.sp.sigma = test::SigmaFor(r.g);
+    test::SmallRoughVesicle(r);
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);

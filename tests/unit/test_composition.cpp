@@ -1,34 +1,15 @@
-#include "spamguv/composition.hpp"
-#include "spamguv/initial.hpp"
-#include "test_util.hpp"
+#include "composition_fixture.hpp"
 
 using namespace spamguv;
 
-struct CompFixture {
-  GeometryParams g;
-  SpamParams sp;
-  CurvatureParams cp;
-  FreeEnergyParams fe;
-  CompositionParams comp;
-  ParticleSet ps;
-  SpamSurface s;
-  CompositionProblem problem;
-  Mat lap = nullptr;
-  Vec phi = nullptr;
-  ~CompFixture() {
-    MatDestroy(&lap);
-    VecDestroy(&phi);
-  }
-  PetscErrorCode Build(double amplitude = 0.8) {
-    PetscFunctionBeginUser;
-    PetscCall(BuildVesicle(PETSC_COMM_SELF, g, sp.sigma, ps, nullptr));
-    PetscCall(s.Setup(ps, sp, g, fe.coupling != Coupling::None ? &cp : nullptr));
-    PetscCall(s.AssembleLaplacian(sp.laplacian, &lap));
-    PetscCall(problem.Setup(s, lap, s.curvature(), fe, comp, g.Area()));
-    PetscCall(ps.CreateField("phi", &phi));
+// The shared fixture with phi = 0.05 +- 0.8 (seeded noise).
+struct CompFixture : test::CompositionRun {
+  PetscErrorCode Build() {
     InitialParams ip;
+    PetscFunctionBeginUser;
+    PetscCall(CompositionRun::Build());
     ip.type = InitialType::Noise;
-    ip.amplitude = amplitude;
+    ip.amplitude = 0.8;
     ip.mean = 0.05;
     PetscCall(SetInitialComposition(ps, ip, phi));
     PetscFunctionReturn(0);
@@ -108,9 +89,7 @@ TEST(Composition, JacobiansAreExact) {
   cases.push_back({Dynamics::LandauGinzburg, Potential::Quartic, Coupling::Linear, CompositionStat::Feedback, Formulation::Imex});
   for (const auto &c : cases) {
     CompFixture f;
-    f.g = test::Sphere(600, 2.0, Surface::Rough, 50);
-    f.g.bumps = 20;
-    f.sp.sigma = test::SigmaFor(f.g);
+    test::SmallRoughVesicle(f);
     f.fe.potential = c.pot;
     f.fe.coupling = c.cpl;
     f.comp.dynamics = c.dyn;
