@@ -23,7 +23,7 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
                               kShapeNames, &shape_i, &set));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-geom_surface",
                               "Annealing preset: smooth (tight constraint, long anneal), rough "
-                              "(loose constraint, early stop) or raw (no anneal)",
+                              "(loose constraint, early stop, seeded dents and bulges) or raw (no anneal)",
                               kSurfaceNames, &surface_i, &set));
   surface = (Surface)surface_i;
   switch (surface) { // presets first, so that the options below override them

@@ -17,7 +17,7 @@ PetscErrorCode InitialParams::SetFromOptions(MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Initial composition", "spamguv");
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-init_type",
-                              "Initial phi: random (uniform in [-1,1], zero mean), noise (mean +- amplitude) or expression", kInitialNames, &t,
+                              "Initial phi: random (uniform in [-1,1], zero mean), noise (mean +- amplitude), expression or file (HDF5)", kInitialNames, &t,
                               nullptr));
   PetscCall(PetscOptionsInt("-init_seed", "Seed of the random initial composition [-]", nullptr, seed, &seed, nullptr));
   PetscCall(PetscOptionsReal("-init_mean", "Mean composition of the noise type [-]", nullptr, mean, &mean, nullptr));
