@@ -140,7 +140,11 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
     PetscCall(p->SetUpInnerSolver(pc, "mixed_", p->fact_));
     PetscFunctionReturn(0);
   }
-  // P = shift (I - s L)^2 = shift I - 2 sqrt(M* kappa shift) L + M* kappa L^2
+  // P = shift (I - s L)^2 = shift I - 2 sqrt(M* kappa shift) L + M* kappa L^2. P depends on the
+  // shift alone: the factorisation is kept while the shift stays within a factor of 1.5 of the one
+  // it was made for (GMRES absorbs the difference)
+  if (p->factor_ && std::abs(std::log(p->shift_ / p->fact_shift_)) < std::log(1.5)) PetscFunctionReturn(0);
+  p->fact_shift_ = p->shift_;
   p->s_ = std::sqrt(p->cp_.mobility * p->fe_.kappa / p->shift_);
   if (!p->factor_) PetscCall(MatDuplicate(p->lap_, MAT_COPY_VALUES, &p->factor_));
   else PetscCall(MatCopy(p->lap_, p->factor_, SAME_NONZERO_PATTERN));
@@ -195,7 +199,7 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
   } else {
     PetscCall(KSPSolve(p->inner_, x, p->work2_));
     PetscCall(KSPSolve(p->inner_, p->work2_, y));
-    PetscCall(VecScale(y, 1.0 / p->shift_));
+    PetscCall(VecScale(y, 1.0 / p->fact_shift_));
   }
   PetscFunctionReturn(0);
 }

@@ -95,7 +95,7 @@ private:
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
   Mat factor_ = nullptr; // factored: I - s L
   KSP inner_ = nullptr;  // the mixed or factored inner solver
-  double s_ = 0.0;
+  double s_ = 0.0, fact_shift_ = 1.0; // the factored P was made for fact_shift_
   PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a);
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
   bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation
