@@ -5,8 +5,6 @@
 
 namespace spamguv {
 
-PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene);
-
 PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
   GeometryParams g;
   SpamParams sp;

@@ -6,5 +6,7 @@
 namespace spamguv {
 
 PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene);
+/// The composition part of RunScene: evolve phi on the static membrane and report.
+PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene);
 
 } // namespace spamguv
