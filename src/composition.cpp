@@ -326,7 +326,7 @@ PetscErrorCode CompositionProblem::ExplicitPart(Vec phi, Vec r) const {
 
 // The exact projection makes dR/dphi = -Gamma* (B - 1 (1^T B) / N): a sparse part (pmat) plus a
 // rank-one term, applied matrix-free through MATLRC; the preconditioner sees the sparse part.
-PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, PetscReal sign, Mat *amat) {
+PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, Mat *amat) {
   PetscFunctionBeginUser;
   if (!lrc_) {
     PetscInt nl;
@@ -337,7 +337,7 @@ PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, PetscReal sign
   }
   Vec ucol, vcol;
   PetscCall(MatDenseGetColumnVecWrite(u_, 0, &ucol));
-  PetscCall(VecSet(ucol, sign * cp_.gamma / n_));
+  PetscCall(VecSet(ucol, -cp_.gamma / n_)); // the Jacobian's term -(Gamma*/N) 1 (B^T 1)^T
   PetscCall(MatDenseRestoreColumnVecWrite(u_, 0, &ucol));
   PetscCall(MatDenseGetColumnVecWrite(v_, 0, &vcol));
   PetscCall(VecSet(work_, 1.0));
@@ -346,6 +346,15 @@ PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, PetscReal sign
   PetscCall(MatAssemblyBegin(lrc_, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(lrc_, MAT_FINAL_ASSEMBLY));
   *amat = lrc_;
+  PetscFunctionReturn(0);
+}
+
+// out = shift I - x, on x's nonzero pattern (the IJacobian of F = udot - x u)
+static PetscErrorCode ShiftMinus(Mat x, PetscReal shift, Mat out) {
+  PetscFunctionBeginUser;
+  PetscCall(MatCopy(x, out, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(out, -1.0));
+  PetscCall(MatShift(out, shift));
   PetscFunctionReturn(0);
 }
 
@@ -364,12 +373,10 @@ PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, 
   PetscFunctionBeginUser;
   p->shift_ = shift;
   PetscCall(p->Linearisation(u, &jr));
-  PetscCall(MatCopy(jr, pmat, SAME_NONZERO_PATTERN));
-  PetscCall(MatScale(pmat, -1.0));
-  PetscCall(MatShift(pmat, shift));
+  PetscCall(ShiftMinus(jr, shift, pmat));
   if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Projection) {
     Mat lrc;
-    PetscCall(p->ProjectionCorrection(pmat, -1.0, &lrc));
+    PetscCall(p->ProjectionCorrection(pmat, &lrc));
   } else if (a != pmat) {
     PetscCall(MatAssemblyBegin(a, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(a, MAT_FINAL_ASSEMBLY));
@@ -389,9 +396,7 @@ PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscR
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   p->shift_ = shift;
-  PetscCall(MatCopy(p->stiff_, pmat, SAME_NONZERO_PATTERN));
-  PetscCall(MatScale(pmat, -1.0));
-  PetscCall(MatShift(pmat, shift));
+  PetscCall(ShiftMinus(p->stiff_, shift, pmat));
   PetscFunctionReturn(0);
 }
 
@@ -542,7 +547,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
     Mat amat = jac_;
     if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
-      PetscCall(ProjectionCorrection(jac_, -1.0, &amat));
+      PetscCall(ProjectionCorrection(jac_, &amat));
     PetscCall(TSSetIFunction(*ts, res_, IFunctionImplicit, this));
     PetscCall(TSSetIJacobian(*ts, amat, jac_, IJacobianImplicit, this));
     if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(*ts, PETSC_TRUE));

@@ -83,7 +83,7 @@ private:
   PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
   PetscErrorCode ExplicitPart(Vec phi, Vec r) const;              // R minus its stiff linear part
   PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
-  PetscErrorCode ProjectionCorrection(Mat pmat, PetscReal shift_sign, Mat *amat);
+  PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
 
   const SpamSurface *surface_ = nullptr;
   FreeEnergyParams fe_;
