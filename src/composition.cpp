@@ -30,6 +30,10 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                               "CH linear solves: factored (shift (I - s L)^2, -fact_ KSP), mixed (exact (phi, mu) block solve, "
                               "-mixed_ KSP) or assembled (-pc_type on the Jacobian)",
                               {"mixed", "factored", "assembled"}, &pcv, nullptr));
+  PetscCall(PetscOptionsReal("-comp_newton_tol",
+                             "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
+                             "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
+                             nullptr, newton_tol, &newton_tol, nullptr));
   PetscOptionsEnd();
   ch_pc = (ChPreconditioner)pcv;
   dynamics = (Dynamics)d;
@@ -43,6 +47,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_mobility", mobility, 0.0, INFINITY, false, false, "um^4/us"));
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
+  PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
   PetscFunctionReturn(0);
 }
 
@@ -51,6 +56,8 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&b_);
   MatDestroy(&jr_);
   MatDestroy(&jac_);
+  MatDestroy(&shell_);
+  VecDestroy(&newton_prev_);
   MatDestroy(&stiff_);
   MatDestroy(&lrc_);
   MatDestroy(&u_);
@@ -61,8 +68,10 @@ CompositionProblem::~CompositionProblem() {
   VecDestroy(&res_);
   VecDestroy(&res2_);
   MatDestroy(&fact_);
-  MatDestroy(&factor_);
-  KSPDestroy(&inner_);
+  for (int k = 0; k < 2; ++k) {
+    MatDestroy(&factor_[k]);
+    KSPDestroy(&inner_[k]);
+  }
   VecDestroy(&mixed_x_);
   VecDestroy(&d2v_);
   VecDestroy(&mixed_b_);
@@ -131,45 +140,89 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
   PetscFunctionReturn(0);
 }
 
+// The factored preconditioner P = shift (I - s0 L)(I - s1 L) = shift I - M* c L + M* kappa L^2
+// matches the Jacobian shift I - M* L (V*'' - kappa L) with V*'' replaced by a constant c: the
+// mean of V*'' at the linearisation point (0 for the IMEX implicit part). Real roots need
+// c >= 2 sqrt(kappa shift / M*); below that the double root s0 = s1 = sqrt(M* kappa / shift) is used.
+PetscErrorCode CompositionProblem::FactoredRoots(double s[2]) const {
+  PetscFunctionBeginUser;
+  const double prod = cp_.mobility * fe_.kappa / shift_, root = std::sqrt(prod);
+  double c = 0.0;
+  if (!imex_b_ && d2v_) {
+    PetscScalar sum;
+    PetscCall(VecSum(d2v_, &sum));
+    c = PetscRealPart(sum) / n_;
+  }
+  const double sum = std::max(2.0 * root, cp_.mobility * c / shift_);
+  const double disc = std::sqrt(std::max(0.0, sum * sum - 4.0 * prod));
+  s[0] = 0.5 * (sum + disc);
+  s[1] = prod / s[0]; // the small root without cancellation
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   CompositionProblem *p;
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &p));
   if (p->cp_.ch_pc == ChPreconditioner::Mixed) {
     PetscCall(p->AssembleMixed());
-    PetscCall(p->SetUpInnerSolver(pc, "mixed_", p->fact_));
+    PetscCall(p->SetUpInnerSolver(pc, "mixed_", p->fact_, &p->inner_[0], false));
     PetscFunctionReturn(0);
   }
-  // P = shift (I - s L)^2 = shift I - 2 sqrt(M* kappa shift) L + M* kappa L^2. P depends on the
-  // shift alone: the factorisation is kept while the shift stays within a factor of 1.5 of the one
-  // it was made for (GMRES absorbs the difference)
-  if (p->factor_ && std::abs(std::log(p->shift_ / p->fact_shift_)) < std::log(1.5)) PetscFunctionReturn(0);
+  // P depends on the shift and the mean of V*'' alone: each factor is kept while its root stays
+  // within a factor of 1.5 of the one it was made for (GMRES absorbs the difference)
+  double s[2];
+  PetscCall(p->FactoredRoots(s));
   p->fact_shift_ = p->shift_;
-  p->s_ = std::sqrt(p->cp_.mobility * p->fe_.kappa / p->shift_);
-  if (!p->factor_) PetscCall(MatDuplicate(p->lap_, MAT_COPY_VALUES, &p->factor_));
-  else PetscCall(MatCopy(p->lap_, p->factor_, SAME_NONZERO_PATTERN));
-  PetscCall(MatScale(p->factor_, -p->s_));
-  PetscCall(MatShift(p->factor_, 1.0));
-  PetscCall(p->SetUpInnerSolver(pc, "fact_", p->factor_));
+  const bool single = std::abs(std::log(s[0] / s[1])) < 1e-12;
+  for (int k = 0; k < (single ? 1 : 2); ++k) {
+    if (p->factor_[k] && std::abs(std::log(s[k] / p->s_[k])) < std::log(1.5)) continue;
+    p->s_[k] = s[k];
+    if (!p->factor_[k]) PetscCall(MatDuplicate(p->lap_, MAT_COPY_VALUES, &p->factor_[k]));
+    else PetscCall(MatCopy(p->lap_, p->factor_[k], SAME_NONZERO_PATTERN));
+    PetscCall(MatScale(p->factor_[k], -s[k]));
+    PetscCall(MatShift(p->factor_[k], 1.0));
+    PetscCall(p->SetUpInnerSolver(pc, k ? "fact_small_" : "fact_", p->factor_[k], &p->inner_[k], k == 1));
+  }
+  if (single) p->s_[1] = p->s_[0];
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a) {
+// Exact factor solves by default (LU, redundant LU in parallel); the well-conditioned small-root factor
+// I - s1 L, s1 <= sqrt(M* kappa / shift), gets incomplete LU (block Jacobi in parallel).
+PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete) {
   PetscFunctionBeginUser;
-  if (!inner_) {
+  if (!*ksp) {
     PC ipc;
     PetscMPIInt size;
     PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)pc), &size));
-    PetscCall(KSPCreate(PetscObjectComm((PetscObject)pc), &inner_));
-    PetscCall(KSPSetOptionsPrefix(inner_, prefix));
-    PetscCall(KSPSetType(inner_, KSPPREONLY));
-    PetscCall(KSPGetPC(inner_, &ipc));
-    PetscCall(PCSetType(ipc, PCLU));
-    if (size > 1) PetscCall(PCFactorSetMatSolverType(ipc, MATSOLVERMUMPS));
-    PetscCall(KSPSetFromOptions(inner_));
+    PetscCall(KSPCreate(PetscObjectComm((PetscObject)pc), ksp));
+    PetscCall(KSPSetOptionsPrefix(*ksp, prefix));
+    PetscCall(KSPSetType(*ksp, KSPPREONLY));
+    PetscCall(KSPGetPC(*ksp, &ipc));
+    if (incomplete) PetscCall(PCSetType(ipc, size > 1 ? PCBJACOBI : PCILU));
+    else if (size > 1) {
+      // at the N one rank handles in seconds, the parallel triangular solves of MUMPS cost more
+      // than solving the whole factor on every rank; -fact_pc_type hypre scales to large N
+      PetscCall(PCSetType(ipc, PCREDUNDANT));
+    } else PetscCall(PCSetType(ipc, PCLU));
+    PetscCall(KSPSetFromOptions(*ksp));
   }
-  PetscCall(KSPSetOperators(inner_, a, a));
-  PetscCall(KSPSetUp(inner_));
+  PetscCall(KSPSetOperators(*ksp, a, a));
+  PetscCall(KSPSetUp(*ksp));
+  PetscFunctionReturn(0);
+}
+
+// (I - s L) maps constants to themselves and, as 1^T L = 0, keeps sum_i x_i: so does an exact
+// solve. An approximate one (ILU, AMG) is corrected by a constant, which (I - s L) leaves alone,
+// so that GMRES never moves the total composition.
+PetscErrorCode CompositionProblem::InnerSolveKeepingSum(KSP ksp, Vec x, Vec y) const {
+  PetscScalar sx, sy;
+  PetscFunctionBeginUser;
+  PetscCall(KSPSolve(ksp, x, y));
+  PetscCall(VecSum(x, &sx));
+  PetscCall(VecSum(y, &sy));
+  PetscCall(VecShift(y, (sx - sy) / n_));
   PetscFunctionReturn(0);
 }
 
@@ -190,15 +243,16 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
     }
     PetscCall(VecRestoreArray(p->mixed_b_, &out));
     PetscCall(VecRestoreArrayRead(x, &in));
-    PetscCall(KSPSolve(p->inner_, p->mixed_b_, p->mixed_x_));
+    PetscCall(KSPSolve(p->inner_[0], p->mixed_b_, p->mixed_x_));
     PetscCall(VecGetArrayRead(p->mixed_x_, &in));
     PetscCall(VecGetArray(y, &out));
     for (PetscInt i = 0; i < nl; ++i) out[i] = in[2 * i];
     PetscCall(VecRestoreArray(y, &out));
     PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
   } else {
-    PetscCall(KSPSolve(p->inner_, x, p->work2_));
-    PetscCall(KSPSolve(p->inner_, p->work2_, y));
+    const bool single = p->s_[0] == p->s_[1];
+    PetscCall(p->InnerSolveKeepingSum(p->inner_[0], x, p->work2_));
+    PetscCall(p->InnerSolveKeepingSum(p->inner_[single ? 0 : 1], p->work2_, y));
     PetscCall(VecScale(y, 1.0 / p->fact_shift_));
   }
   PetscFunctionReturn(0);
@@ -366,12 +420,51 @@ PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal, Vec u, Vec u
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
+  CompositionProblem *p;
+  PetscFunctionBeginUser;
+  PetscCall(MatShellGetContext(a, &p));
+  PetscCall(MatMult(p->lap_, x, p->work_));
+  PetscCall(VecScale(p->work_, -p->fe_.kappa));
+  PetscCall(VecPointwiseMult(p->work2_, p->d2v_, x));
+  PetscCall(VecAXPY(p->work_, 1.0, p->work2_)); // B x
+  PetscCall(MatMult(p->lap_, p->work_, y));
+  PetscCall(VecAXPBY(y, p->shift_, -p->cp_.mobility, x));
+  PetscFunctionReturn(0);
+}
+
+// The update x_k - x_{k-1} of Newton's last iteration, in the TS's weighted RMS norm, is an
+// estimate of the error left in the stage: below newton_tol of the error tolerance it cannot
+// spoil the step's error estimate (the criterion of the BDF codes of Hindmarsh and Brown).
+PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
+                                                   SNESConvergedReason *reason, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Vec x;
+  PetscFunctionBeginUser;
+  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, nullptr));
+  PetscCall(SNESGetSolution(snes, &x));
+  if (!p->newton_prev_) PetscCall(VecDuplicate(x, &p->newton_prev_));
+  if (it > 0 && *reason == SNES_CONVERGED_ITERATING) {
+    PetscReal wrms, wa, wr;
+    PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_, NORM_2, &wrms, &wa, &wr));
+    if (wrms < p->cp_.newton_tol) *reason = SNES_CONVERGED_SNORM_RELATIVE;
+  }
+  PetscCall(VecCopy(x, p->newton_prev_));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, PetscReal shift, Mat a, Mat pmat,
                                                      void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   Mat jr;
   PetscFunctionBeginUser;
   p->shift_ = shift;
+  if (p->shell_) { // only V*'' at u is needed; the assembly marks the operator as changed
+    PetscCall(p->LocalTerms(u, p->d2v_, true));
+    PetscCall(MatAssemblyBegin(pmat, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(pmat, MAT_FINAL_ASSEMBLY));
+    PetscFunctionReturn(0);
+  }
   PetscCall(p->Linearisation(u, &jr));
   PetscCall(ShiftMinus(jr, shift, pmat));
   if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Projection) {
@@ -515,7 +608,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCall(KSPGetPC(ksp, &pc));
   if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
     PetscCall(KSPSetType(ksp, KSPGMRES));
-    PetscCall(KSPSetTolerances(ksp, 1e-10, 1e-50, PETSC_DEFAULT, 500));
+    PetscCall(KSPSetTolerances(ksp, 1e-2, 1e-50, PETSC_DEFAULT, 500)); // inexact Newton
     PetscCall(KSPGMRESSetRestart(ksp, 100));
     PetscCall(PCSetType(pc, PCSHELL));
     PetscCall(PCShellSetContext(pc, this));
@@ -539,11 +632,26 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCheck(used_ != Formulation::Imex || !std::strcmp(type, TSARKIMEX) || !std::strcmp(type, TSROSW), comm,
              PETSC_ERR_USER_INPUT, "-comp_formulation imex needs -ts_type arkimex or rosw, not %s", type);
   Mat jr;
-  PetscCall(Linearisation(phi0, &jr));
   if (!res_) PetscCall(VecDuplicate(phi0, &res_));
   if (!res2_) PetscCall(VecDuplicate(phi0, &res2_));
+  if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
   switch (used_) {
   case Formulation::Implicit: {
+    if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
+      // the shell preconditioners never look at the assembled Jacobian (with L B's wider stencil)
+      PetscInt nl;
+      PetscCall(VecGetLocalSize(phi0, &nl));
+      if (!shell_) {
+        PetscCall(MatCreateShell(comm, nl, nl, n_, n_, this, &shell_));
+        PetscCall(MatShellSetOperation(shell_, MATOP_MULT, (void (*)(void))ChJacobianMult));
+      }
+      PetscCall(LocalTerms(phi0, d2v_, true));
+      PetscCall(TSSetIFunction(*ts, res_, IFunctionImplicit, this));
+      PetscCall(TSSetIJacobian(*ts, shell_, shell_, IJacobianImplicit, this));
+      if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(*ts, PETSC_TRUE));
+      break;
+    }
+    PetscCall(Linearisation(phi0, &jr));
     if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
     Mat amat = jac_;
     if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
@@ -564,11 +672,16 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     break;
   }
   case Formulation::Explicit:
+    PetscCall(Linearisation(phi0, &jr));
     if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
     PetscCall(TSSetRHSFunction(*ts, res2_, RHSFunctionFull, this));
     PetscCall(TSSetRHSJacobian(*ts, jac_, jac_, RHSJacobianFull, this));
     break;
   default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown formulation");
+  }
+  if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
+    ts_ = *ts;
+    PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));
   }
   PetscCall(TSSetPostStep(*ts, PostStep));
   PetscCall(TSSetFunctionDomainError(*ts, FiniteStage));

@@ -28,6 +28,9 @@ struct CompositionParams {
   /// (shift (I - s L)^2 with two Laplacian-like solves) or assembled (-pc_type on the Jacobian)
   ChPreconditioner ch_pc = ChPreconditioner::Factored;
   Formulation formulation = Formulation::Auto;
+  /// Newton stops once its last update is below this fraction of the TS error tolerance in the
+  /// TS's weighted RMS norm (0: only the -snes_* tolerances)
+  double newton_tol = 0.1;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -78,6 +81,9 @@ public:
   // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
   static PetscErrorCode ChPcSetUp(PC);
   static PetscErrorCode ChPcApply(PC, Vec, Vec);
+  // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L
+  static PetscErrorCode ChJacobianMult(Mat, Vec, Vec);
+  static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal, SNESConvergedReason *, void *);
 
 private:
   PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
@@ -92,11 +98,17 @@ private:
   Mat lrc_ = nullptr, u_ = nullptr, v_ = nullptr; // rank-one correction of the projection
   Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr, res2_ = nullptr;
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
+  TS ts_ = nullptr;      // the TS of NewtonConverged (not owned)
+  Vec newton_prev_ = nullptr;
+  Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
-  Mat factor_ = nullptr; // factored: I - s L
-  KSP inner_ = nullptr;  // the mixed or factored inner solver
-  double s_ = 0.0, fact_shift_ = 1.0; // the factored P was made for fact_shift_
-  PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a);
+  Mat factor_[2] = {nullptr, nullptr}; // factored: I - s_k L
+  KSP inner_[2] = {nullptr, nullptr};  // the mixed (first only) or factored inner solvers
+  double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use
+  double fact_shift_ = 1.0;
+  PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete);
+  PetscErrorCode FactoredRoots(double s[2]) const;
+  PetscErrorCode InnerSolveKeepingSum(KSP ksp, Vec x, Vec y) const;
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
   bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation
   PetscErrorCode AssembleMixed();

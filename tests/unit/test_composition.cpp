@@ -76,6 +76,7 @@ struct JacCase {
   Coupling cpl;
   CompositionStat stat;
   Formulation form;
+  ChPreconditioner pc = ChPreconditioner::Factored; // CH: factored and mixed use the matrix-free Jacobian
 };
 
 TEST(Composition, JacobiansAreExact) {
@@ -85,6 +86,9 @@ TEST(Composition, JacobiansAreExact) {
       for (auto cpl : {Coupling::Quadratic, Coupling::Linear})
         cases.push_back({dyn, pot, cpl, CompositionStat::Feedback, Formulation::Implicit});
   cases.push_back({Dynamics::LandauGinzburg, Potential::Landau, Coupling::Quadratic, CompositionStat::Projection, Formulation::Implicit});
+  for (auto pot : {Potential::Landau, Potential::Quartic}) // the assembled CH Jacobian
+    cases.push_back({Dynamics::CahnHilliard, pot, Coupling::Quadratic, CompositionStat::Feedback, Formulation::Implicit,
+                     ChPreconditioner::Assembled});
   cases.push_back({Dynamics::CahnHilliard, Potential::Landau, Coupling::Quadratic, CompositionStat::Feedback, Formulation::Imex});
   cases.push_back({Dynamics::LandauGinzburg, Potential::Quartic, Coupling::Linear, CompositionStat::Feedback, Formulation::Imex});
   for (const auto &c : cases) {
@@ -95,6 +99,7 @@ TEST(Composition, JacobiansAreExact) {
     f.comp.dynamics = c.dyn;
     f.comp.stat = c.stat;
     f.comp.formulation = c.form;
+    f.comp.ch_pc = c.pc;
     ASSERT_EQ(f.Build(), 0);
     // the implicit part of the IMEX split is linear: its residual is exact to round-off
     if (c.form == Formulation::Imex) PetscOptionsSetValue(nullptr, "-ts_type", "arkimex");
@@ -104,7 +109,7 @@ TEST(Composition, JacobiansAreExact) {
       PetscOptionsClearValue(nullptr, "-ts_type");
       EXPECT_LT(rem, 1e-9); // linear: the Taylor remainder is round-off
     } else {
-      EXPECT_GT(rate, 1.9) << "dynamics " << (int)c.dyn << " potential " << (int)c.pot << " coupling " << (int)c.cpl << " stat " << (int)c.stat;
+      EXPECT_GT(rate, 1.9) << "dynamics " << (int)c.dyn << " potential " << (int)c.pot << " coupling " << (int)c.cpl << " stat " << (int)c.stat << " pc " << (int)c.pc;
     }
   }
 }
