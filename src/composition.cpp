@@ -154,8 +154,12 @@ PetscErrorCode CompositionProblem::FactoredRoots(double s[2]) const {
     c = PetscRealPart(sum) / n_;
   }
   const double sum = std::max(2.0 * root, cp_.mobility * c / shift_);
-  const double disc = std::sqrt(std::max(0.0, sum * sum - 4.0 * prod));
-  s[0] = 0.5 * (sum + disc);
+  const double d2 = sum * sum - 4.0 * prod;
+  if (d2 <= 1e-12 * sum * sum) { // the double root (a rounding-level discriminant included)
+    s[0] = s[1] = root;
+    PetscFunctionReturn(0);
+  }
+  s[0] = 0.5 * (sum + std::sqrt(d2));
   s[1] = prod / s[0]; // the small root without cancellation
   PetscFunctionReturn(0);
 }
@@ -174,7 +178,7 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   double s[2];
   PetscCall(p->FactoredRoots(s));
   p->fact_shift_ = p->shift_;
-  const bool single = std::abs(std::log(s[0] / s[1])) < 1e-12;
+  const bool single = s[0] == s[1];
   for (int k = 0; k < (single ? 1 : 2); ++k) {
     if (p->factor_[k] && std::abs(std::log(s[k] / p->s_[k])) < std::log(1.5)) continue;
     p->s_[k] = s[k];
@@ -663,6 +667,24 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   }
   case Formulation::Imex: {
     imex_b_ = true;
+    {
+      TSAdapt adapt;
+      TSAdaptType atype;
+      PetscCall(TSGetAdapt(*ts, &adapt));
+      PetscCall(TSAdaptGetType(adapt, &atype));
+      if (std::strcmp(atype, TSADAPTNONE))
+        PetscCall(PetscPrintf(comm, "Warning: -comp_formulation imex with -ts_adapt_type %s: PETSc's ARKIMEX roll-back of a rejected "
+                                    "step does not keep the total composition (fixed steps do); use -ts_adapt_type none or the "
+                                    "implicit formulation for conservation\n",
+                              atype));
+    }
+    { // the stage equation is linear: one Newton step with a tight linear solve, unless -ksp_rtol is given
+      const char *prefix;
+      PetscBool set;
+      PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
+      PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
+      if (!set) PetscCall(KSPSetTolerances(ksp, 1e-10, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
+    }
     Mat k;
     PetscCall(StiffMatrix(&k));
     if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
