@@ -672,7 +672,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
       TSAdaptType atype;
       PetscCall(TSGetAdapt(*ts, &adapt));
       PetscCall(TSAdaptGetType(adapt, &atype));
-      if (std::strcmp(atype, TSADAPTNONE))
+      if (!std::strcmp(type, TSARKIMEX) && std::strcmp(atype, TSADAPTNONE))
         PetscCall(PetscPrintf(comm, "Warning: -comp_formulation imex with -ts_adapt_type %s: PETSc's ARKIMEX roll-back of a rejected "
                                     "step does not keep the total composition (fixed steps do); use -ts_adapt_type none or the "
                                     "implicit formulation for conservation\n",

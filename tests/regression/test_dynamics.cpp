@@ -87,7 +87,7 @@ TEST(CahnHilliard, ConservesCompositionForEveryImplicitType) {
 }
 
 // Rosenbrock-W (linearly implicit): at steps above ~5 us a stage of the phi^10 potential
-// overflows on this small vesicle and the step cannot be rescued, so the step is capped; 100 us.
+// overflows on this small vesicle and the step cannot be rescued, so the step is capped at 2 us.
 TEST(CahnHilliard, RosenbrockConserves) {
   DynRun r;
   test::SmallRoughVesicle(r);
@@ -95,9 +95,9 @@ TEST(CahnHilliard, RosenbrockConserves) {
   InitialParams ip;
   ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
   Outcome o;
-  ASSERT_EQ(Evolve(r, {{"-ts_type", "rosw"}, {"-ts_adapt_dt_max", "2"}, {"-ts_max_time", "100"}, {"-ts_dt", "1e-3"}}, &o), 0);
+  ASSERT_EQ(Evolve(r, {{"-ts_type", "rosw"}, {"-ts_adapt_dt_max", "2"}, {"-ts_max_time", "700"}, {"-ts_dt", "1e-3"}}, &o), 0);
   std::printf("  rosw, dt <= 2: steps %5d drift %.2e\n", (int)o.steps, o.drift);
-  EXPECT_NEAR(o.tf, 100.0, 1e-9);
+  EXPECT_NEAR(o.tf, 700.0, 1e-9);
   EXPECT_LT(o.drift, 1e-10);
 }
 
