@@ -625,6 +625,16 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
   }
   PetscCall(TSSetFromOptions(*ts));
+  {
+    PetscReal tmax, dt, atol, rtol;
+    PetscCall(TSGetMaxTime(*ts, &tmax));
+    PetscCall(TSGetTimeStep(*ts, &dt));
+    PetscCall(TSGetTolerances(*ts, &atol, nullptr, &rtol, nullptr));
+    PetscCall(CheckRange(comm, "-ts_max_time", tmax, 0.0, INFINITY, false, false, "us"));
+    PetscCall(CheckRange(comm, "-ts_dt", dt, 0.0, tmax, false, true, "us (up to -ts_max_time)"));
+    PetscCall(CheckRange(comm, "-ts_atol", atol, 0.0, INFINITY, false, false, ""));
+    PetscCall(CheckRange(comm, "-ts_rtol", rtol, 0.0, INFINITY, true, false, ""));
+  }
   PetscCall(TSGetType(*ts, &type));
   used_ = cp_.formulation;
   if (used_ == Formulation::Auto)

@@ -27,7 +27,7 @@ PetscErrorCode ParseOptionsFile(MPI_Comm comm, const std::string &path,
   PetscCheck(in.good(), comm, PETSC_ERR_FILE_OPEN, "Cannot open options file %s", path.c_str());
   const std::string dir = path.find('/') == std::string::npos ? "." : path.substr(0, path.rfind('/'));
   std::string line;
-  int lineno = 0;
+  int lineno = 0, found = 0;
   while (std::getline(in, line)) {
     ++lineno;
     for (unsigned char c : line)
@@ -42,6 +42,7 @@ PetscErrorCode ParseOptionsFile(MPI_Comm comm, const std::string &path,
       PetscCheck((bool)(ls >> value) && !(ls >> extra), comm, PETSC_ERR_USER_INPUT,
                  "%s:%d: expected 'include FILE'", path.c_str(), lineno);
       PetscCall(ParseOptionsFile(comm, dir + "/" + value, entries, depth + 1));
+      ++found;
       continue;
     }
     PetscCheck(key.size() > 1 && key[0] == '-' && !std::isdigit((unsigned char)key[1]), comm, PETSC_ERR_USER_INPUT,
@@ -49,7 +50,9 @@ PetscErrorCode ParseOptionsFile(MPI_Comm comm, const std::string &path,
     std::getline(ls >> std::ws, value);
     while (!value.empty() && std::isspace((unsigned char)value.back())) value.pop_back();
     entries.emplace_back(key, value);
+    ++found;
   }
+  PetscCheck(found > 0, comm, PETSC_ERR_USER_INPUT, "%s: no options in the file (empty options file)", path.c_str());
   PetscFunctionReturn(0);
 }
 
