@@ -17,6 +17,8 @@ PetscErrorCode RegisterLogEvents() {
   PetscCall(PetscLogEventRegister("SpamAssemble", id, &kEvents.assemble));
   PetscCall(PetscLogEventRegister("SpamCurvature", id, &kEvents.curvature));
   PetscCall(PetscLogEventRegister("SpamStudy", id, &kEvents.study));
+  PetscCall(PetscLogEventRegister("SpamOutput", id, &kEvents.output));
+  PetscCall(PetscLogEventRegister("SpamCheckpoint", id, &kEvents.checkpoint));
   done = true;
   PetscFunctionReturn(0);
 }

@@ -44,6 +44,13 @@ PetscErrorCode CompositionMonitor::Attach(TS ts, Vec phi0) {
   PetscFunctionReturn(0);
 }
 
+void CompositionMonitor::Restore(const MonitorState &s) {
+  total0_ = s.total0;
+  scale_ = s.scale;
+  increases_ = s.increases;
+  worst_increase_ = s.worst_increase;
+}
+
 PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, Vec u, void *ctx) {
   auto *m = static_cast<CompositionMonitor *>(ctx);
   FreeEnergy e;

@@ -1,7 +1,8 @@
 // A composition run on a static membrane: build the vesicle and operators the scene needs (the
-// curvature only with a coupling), set phi0, advance with TS, report.
+// curvature only with a coupling), set phi0 (or read it from a checkpoint), advance with TS while
+// writing the output series and checkpoints, report.
+#include "spamguv/checkpoint.hpp"
 #include "spamguv/initial.hpp"
-#include "spamguv/monitor.hpp"
 #include "spamguv/report.hpp"
 
 namespace spamguv {
@@ -31,6 +32,20 @@ static PetscErrorCode Correlation(Vec a, Vec b, double *r) {
   PetscFunctionReturn(0);
 }
 
+// The run's parameters beside the options database, for the provenance of its files.
+static Provenance RunProvenance(const SceneSpec &scene, const ParticleSet &ps, const SpamParams &sp, const FreeEnergyParams &fe,
+                                const CompositionParams &comp, const GeometryParams &g, TSType type) {
+  Provenance p;
+  p.texts = {{"scene", scene.name},
+             {"dynamics", comp.dynamics == Dynamics::CahnHilliard ? "ch" : "lg"},
+             {"laplacian", LaplacianNames()[(int)sp.laplacian]},
+             {"ts_type", type}};
+  p.numbers = {{"particles", (double)ps.size()}, {"sigma_um", sp.sigma},           {"area_um2", g.Area()},
+               {"a_star", fe.a_star},              {"lambda_star", fe.lambda_star}, {"kappa", fe.kappa},
+               {"mobility", comp.mobility},        {"gamma", comp.gamma}};
+  return p;
+}
+
 PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   GeometryParams g;
   SpamParams sp;
@@ -39,6 +54,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   CompositionParams comp;
   InitialParams ip;
   MonitorParams mp;
+  OutputParams op;
+  CheckpointParams ckp;
   ParticleSet ps;
   SpamSurface surf;
   CompositionProblem problem;
@@ -53,6 +70,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(comp.SetFromOptions(comm));
   PetscCall(ip.SetFromOptions(comm));
   PetscCall(mp.SetFromOptions(comm));
+  PetscCall(op.SetFromOptions(comm));
+  PetscCall(ckp.SetFromOptions(comm));
   PetscCall(fe.Check(comm));
   PetscCall(comp.Check(comm));
   PetscCall(ip.Check(comm));
@@ -65,15 +84,47 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
   PetscCall(problem.Setup(surf, lap, surf.curvature(), fe, comp, g.Area()));
   PetscCall(ps.CreateField("phi", &phi));
-  PetscCall(SetInitialComposition(ps, ip, phi));
+  const bool restart = !ckp.restart.empty();
+  RunState state;
+  if (restart) PetscCall(ReadCheckpoint(ps, ckp.restart, phi, &state));
+  else PetscCall(SetInitialComposition(ps, ip, phi));
   PetscCall(problem.CreateTS(phi, &ts));
+  if (restart) PetscCall(ApplyRunState(state, ts, problem));
   CompositionMonitor monitor(problem, mp);
   PetscCall(monitor.Attach(ts, phi));
+  if (restart) monitor.Restore(state.monitor);
+  TSType type;
+  PetscCall(TSGetType(ts, &type));
+  const Provenance prov = RunProvenance(scene, ps, sp, fe, comp, g, type);
+  OutputSeries output(op, prov);
+  Vec x, mu;
+  PetscCall(ps.CreateVectorField("position", &x));
+  PetscCall(ps.PositionsToVec(x));
+  PetscCall(ps.CreateField("mu", &mu));
+  output.AddField(x, false); // a static membrane
+  output.AddField(surf.density(), false);
+  if (curved) output.AddField(surf.curvature(), false);
+  output.AddField(phi, true);
+  output.AddField(mu, true);
+  const bool resume = restart && !op.file.empty() && op.file == state.output_file;
+  PetscCall(output.Attach(
+      ts, [&](Vec u) { return problem.ChemicalPotential(u, mu); }, resume ? &state.output : nullptr, state.time));
+  RunState identity;
+  identity.particles = ps.size();
+  PetscCall(PositionsChecksum(ps, &identity.positions_checksum));
+  identity.init_seed = ip.seed;
+  identity.geom_seed = g.seed;
+  identity.ts_type = type;
+  identity.output_file = op.file;
+  Checkpointer checkpointer(ckp, prov, problem, monitor, output, identity);
+  PetscCall(checkpointer.Attach(ts, state.time));
   const double t1 = MPI_Wtime();
   PetscCall(PetscPrintf(comm, "spamguv %s (%s): scene %s on %d rank(s)\n  %s\n", SPAMGUV_VERSION, SPAMGUV_REVISION, scene.name.c_str(),
                         size, scene.description.c_str()));
-  TSType type;
-  PetscCall(TSGetType(ts, &type));
+  if (restart)
+    PetscCall(PetscPrintf(comm, "  restart from %s at t = %g us, step %" PetscInt_FMT ", dt %g us (saved with -ts_type %s)%s\n", ckp.restart.c_str(),
+                          state.time, state.step, state.dt, state.ts_type.c_str(),
+                          resume ? "; the output series continues" : ""));
   const char *form[] = {"auto", "implicit", "imex", "explicit"};
   PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, %s dynamics, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
                         sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
@@ -115,6 +166,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   }
   PetscCall(VecViewFromOptions(phi, nullptr, "-phi_final_view"));
   PetscCall(TSDestroy(&ts));
+  PetscCall(VecDestroy(&mu));
+  PetscCall(VecDestroy(&x));
   PetscCall(VecDestroy(&phi));
   PetscCall(MatDestroy(&lap));
   PetscFunctionReturn(0);

@@ -24,7 +24,7 @@ using Mat3 = Eigen::Matrix3d;
 PetscErrorCode RegisterLogEvents();
 
 struct LogEvents {
-  PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study;
+  PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study, output, checkpoint;
 };
 extern LogEvents kEvents;
 

@@ -60,6 +60,13 @@ public:
   Formulation formulation() const { return used_; }
   double alpha() const { return alpha_; }
   void set_alpha(double a) { alpha_ = a; }
+  /// The composition-stat's reference mean <phi>_0 (from phi0 in CreateTS).
+  double stat_reference() const { return mean0_; }
+  /// Continues the composition-stat of a checkpointed run; call after CreateTS.
+  void RestoreStat(double alpha, double mean0) {
+    alpha_ = alpha;
+    mean0_ = mean0;
+  }
   const CompositionParams &params() const { return cp_; }
   const FreeEnergyParams &free_energy() const { return fe_; }
   Mat laplacian() const { return lap_; }

@@ -17,6 +17,13 @@ struct MonitorParams {
   PetscErrorCode SetFromOptions(MPI_Comm comm);
 };
 
+/// What the monitor accumulates over a run, kept in checkpoints so a restart continues it.
+struct MonitorState {
+  double total0 = 0.0, scale = 1.0; ///< total composition of phi0 and sum |phi0|, the drift's references [-]
+  PetscInt increases = 0;           ///< free-energy increases between accepted steps [-]
+  double worst_increase = 0.0;      ///< largest relative increase [-]
+};
+
 class CompositionMonitor {
 public:
   CompositionMonitor(CompositionProblem &problem, const MonitorParams &mp) : problem_(problem), mp_(mp) {}
@@ -31,6 +38,9 @@ public:
   PetscInt energy_increases() const { return increases_; }
   double largest_increase() const { return worst_increase_; }
   FreeEnergy last_energy() const { return last_; }
+  MonitorState state() const { return {total0_, scale_, increases_, worst_increase_}; }
+  /// Continues the counters of a checkpointed run; call after Attach.
+  void Restore(const MonitorState &s);
 
 private:
   CompositionProblem &problem_;

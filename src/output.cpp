@@ -1,0 +1,285 @@
+#include "spamguv/output.hpp"
+
+#include "spamguv/checks.hpp"
+#include "spamguv/common.hpp"
+
+#include <petscviewerhdf5.h>
+
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+#include <unistd.h>
+
+namespace spamguv {
+
+PetscErrorCode OutputParams::SetFromOptions(MPI_Comm comm) {
+  char buf[PETSC_MAX_PATH_LEN];
+  PetscBool ow = overwrite ? PETSC_TRUE : PETSC_FALSE;
+  PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(buf, file.c_str(), sizeof(buf)));
+  PetscOptionsBegin(comm, nullptr, "Output", "spamguv");
+  PetscCall(PetscOptionsString("-out_file", "HDF5 time series of the particle fields, indexed by FILE.xmf (XDMF) beside it (empty: none)", nullptr, buf,
+                               buf, sizeof(buf), nullptr));
+  PetscCall(PetscOptionsReal("-out_interval", "Simulated time between outputs, also written at the start and the end [us]", nullptr, interval,
+                             &interval, nullptr));
+  PetscCall(PetscOptionsBool("-out_overwrite", "Replace an existing -out_file", nullptr, ow, &ow, nullptr));
+  PetscOptionsEnd();
+  file = buf;
+  overwrite = ow;
+  PetscCall(CheckPositive(comm, "-out_interval", interval, "us"));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Provenance::Write(PetscViewer v, const std::string &prefix) const {
+  char *options;
+  PetscMPIInt size;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)v), &size));
+  PetscCall(PetscOptionsGetAll(nullptr, &options));
+  std::vector<std::pair<std::string, std::string>> texts_all = {
+      {"program", "spamguv"}, {"version", SPAMGUV_VERSION}, {"revision", SPAMGUV_REVISION}, {"options", options}};
+  PetscCall(PetscFree(options));
+  texts_all.insert(texts_all.end(), texts.begin(), texts.end());
+  for (const auto &[name, value] : texts_all)
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", (prefix + name).c_str(), PETSC_STRING, value.c_str()));
+  const PetscInt ranks = size;
+  PetscCall(PetscViewerHDF5WriteAttribute(v, "/", (prefix + "ranks").c_str(), PETSC_INT, &ranks));
+  for (const auto &[name, value] : numbers)
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", (prefix + name).c_str(), PETSC_REAL, &value));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Schedule::Due(TS ts, double t, double previous, bool *due) const {
+  TSConvergedReason reason;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetConvergedReason(ts, &reason));
+  *due = (t >= next - 1e-9 * interval || reason != TS_CONVERGED_ITERATING) && t > previous;
+  PetscFunctionReturn(0);
+}
+
+void Schedule::Advance(double t) { next = interval * (std::floor(t / interval + 1e-9) + 1.0); }
+
+std::string XdmfPath(const std::string &h5) {
+  for (const std::string ext : {".h5", ".hdf5"})
+    if (h5.size() > ext.size() && h5.compare(h5.size() - ext.size(), ext.size(), ext) == 0)
+      return h5.substr(0, h5.size() - ext.size()) + ".xmf";
+  return h5 + ".xmf";
+}
+
+PetscErrorCode CheckOnRoot(MPI_Comm comm, const std::function<std::string()> &check) {
+  PetscMPIInt rank;
+  char msg[PETSC_MAX_PATH_LEN + 256] = "";
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  if (!rank) PetscCall(PetscStrncpy(msg, check().c_str(), sizeof(msg)));
+  PetscCallMPI(MPI_Bcast(msg, sizeof(msg), MPI_CHAR, 0, comm));
+  PetscCheck(!msg[0], comm, PETSC_ERR_FILE_WRITE, "%s", msg);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CheckWritable(MPI_Comm comm, const std::string &path, const char option[]) {
+  PetscFunctionBeginUser;
+  PetscCall(CheckOnRoot(comm, [&]() -> std::string {
+    const bool existed = access(path.c_str(), F_OK) == 0;
+    FILE *fp = std::fopen(path.c_str(), "a");
+    if (!fp) return std::string("Option ") + option + ": cannot write " + path + ": " + std::strerror(errno);
+    std::fclose(fp);
+    if (!existed) std::remove(path.c_str());
+    return "";
+  }));
+  PetscFunctionReturn(0);
+}
+
+OutputSeries::~OutputSeries() { VecDestroy(&time_); }
+
+void OutputSeries::AddField(Vec v, bool varies) {
+  const char *name;
+  PetscInt bs;
+  PetscObjectGetName((PetscObject)v, &name);
+  VecGetBlockSize(v, &bs);
+  fields_.push_back({v, name, bs, varies});
+}
+
+PetscErrorCode OutputSeries::Attach(TS ts, Prepare prepare, const OutputCursor *resume, double t0) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)ts);
+  PetscMPIInt rank;
+  PetscFunctionBeginUser;
+  if (!enabled()) PetscFunctionReturn(0);
+  PetscCheck(!fields_.empty(), comm, PETSC_ERR_ARG_WRONGSTATE, "An output series needs fields");
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCall(VecGetSize(fields_[0].v, &n_));
+  n_ /= fields_[0].bs;
+  prepare_ = std::move(prepare);
+  schedule_.interval = op_.interval;
+  if (resume) {
+    PetscCall(ReadTimes(comm, resume->count));
+    schedule_.next = resume->next;
+    created_ = resume->count > 0;
+    resumed_ = created_;
+  } else {
+    PetscCall(CheckOnRoot(comm, [&]() -> std::string {
+      if (op_.overwrite || access(op_.file.c_str(), F_OK) != 0) return "";
+      return "Option -out_file " + op_.file + ": the file exists; give -out_overwrite to replace it";
+    }));
+    PetscCall(CheckWritable(comm, op_.file, "-out_file"));
+    schedule_.next = t0;
+  }
+  PetscCall(VecCreateMPI(comm, rank ? 0 : 1, 1, &time_));
+  PetscCall(PetscObjectSetName((PetscObject)time_, "time"));
+  PetscCall(TSMonitorSet(ts, Callback, this, nullptr));
+  PetscFunctionReturn(0);
+}
+
+// The output times already in the file (rank 0 reads them, every rank gets them).
+PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
+  PetscMPIInt rank;
+  long long have = -1;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  times_.clear();
+  if (!rank) {
+    H5E_auto2_t func;
+    void *data;
+    H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    const hid_t f = H5Fopen(op_.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+    const hid_t d = f >= 0 ? H5Dopen2(f, "/time", H5P_DEFAULT) : -1;
+    if (d >= 0) {
+      const hid_t s = H5Dget_space(d);
+      const hssize_t n = H5Sget_simple_extent_npoints(s);
+      times_.resize(n > 0 ? n : 0);
+      if (n >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times_.data()) >= 0) have = n;
+      H5Sclose(s);
+      H5Dclose(d);
+    }
+    if (f >= 0) H5Fclose(f);
+    H5Eset_auto2(H5E_DEFAULT, func, data);
+  }
+  PetscCallMPI(MPI_Bcast(&have, 1, MPI_LONG_LONG, 0, comm));
+  PetscCheck(have >= count, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "Option -out_file %s: the checkpoint continues this series after %" PetscInt_FMT
+             " outputs, but the file %s; give another -out_file to start a new series",
+             op_.file.c_str(), count, have < 0 ? "has no readable /time dataset" : ("has " + std::to_string(have)).c_str());
+  times_.resize(count);
+  PetscCallMPI(MPI_Bcast(times_.data(), (int)count, MPI_DOUBLE, 0, comm));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OutputSeries::Callback(TS ts, PetscInt, PetscReal t, Vec u, void *ctx) {
+  auto *o = static_cast<OutputSeries *>(ctx);
+  bool due;
+  PetscFunctionBeginUser;
+  PetscCall(o->schedule_.Due(ts, t, o->times_.empty() ? -INFINITY : o->times_.back(), &due));
+  if (!due) PetscFunctionReturn(0);
+  PetscCall(PetscLogEventBegin(kEvents.output, 0, 0, 0, 0));
+  PetscCall(o->Write(PetscObjectComm((PetscObject)ts), t, u));
+  o->schedule_.Advance(t);
+  PetscCall(PetscLogEventEnd(kEvents.output, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode OutputSeries::Write(MPI_Comm comm, double t, Vec u) {
+  PetscViewer v;
+  PetscMPIInt rank;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCall(prepare_(u));
+  PetscCall(PetscViewerHDF5Open(comm, op_.file.c_str(), created_ ? FILE_MODE_APPEND : FILE_MODE_WRITE, &v));
+  if (!created_) {
+    PetscCall(prov_.Write(v));
+    PetscInt lo, hi;
+    PetscCall(VecGetOwnershipRange(fields_[0].v, &lo, &hi));
+    lo /= fields_[0].bs;
+    hi /= fields_[0].bs;
+    std::vector<PetscInt> ids(hi - lo);
+    for (PetscInt i = lo; i < hi; ++i) ids[i - lo] = i;
+    IS conn;
+    PetscCall(ISCreateGeneral(comm, hi - lo, ids.data(), PETSC_COPY_VALUES, &conn));
+    PetscCall(PetscObjectSetName((PetscObject)conn, "connectivity"));
+    PetscCall(PetscViewerHDF5PushGroup(v, "/static"));
+    PetscCall(ISView(conn, v));
+    for (const Field &f : fields_)
+      if (!f.varies) PetscCall(VecView(f.v, v));
+    PetscCall(PetscViewerHDF5PopGroup(v));
+    PetscCall(ISDestroy(&conn));
+  } else if (resumed_) { // a restart continues the series: say so beside the first run's provenance
+    PetscInt restarts = 0;
+    PetscCall(PetscViewerHDF5ReadAttribute(v, "/", "restarts", PETSC_INT, &restarts, &restarts));
+    ++restarts;
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", "restarts", PETSC_INT, &restarts));
+    const std::string prefix = "restart" + std::to_string(restarts) + "_";
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", (prefix + "time").c_str(), PETSC_REAL, &t));
+    PetscCall(prov_.Write(v, prefix));
+    resumed_ = false;
+  }
+  PetscCall(PetscViewerHDF5PushTimestepping(v));
+  PetscCall(PetscViewerHDF5SetTimestep(v, (PetscInt)times_.size()));
+  PetscCall(PetscViewerHDF5PushGroup(v, "/fields"));
+  for (const Field &f : fields_)
+    if (f.varies) PetscCall(VecView(f.v, v));
+  PetscCall(PetscViewerHDF5PopGroup(v));
+  if (!rank) PetscCall(VecSetValue(time_, 0, t, INSERT_VALUES));
+  PetscCall(VecAssemblyBegin(time_));
+  PetscCall(VecAssemblyEnd(time_));
+  PetscCall(PetscViewerHDF5PushGroup(v, "/"));
+  PetscCall(VecView(time_, v));
+  PetscCall(PetscViewerHDF5PopGroup(v));
+  PetscCall(PetscViewerHDF5PopTimestepping(v));
+  PetscCall(PetscViewerDestroy(&v));
+  times_.push_back(t);
+  created_ = true;
+  PetscCall(WriteXdmf(comm));
+  PetscFunctionReturn(0);
+}
+
+// One grid per output time; the evolving fields are hyperslabs (one timestep) of their datasets.
+PetscErrorCode OutputSeries::WriteXdmf(MPI_Comm comm) const {
+  PetscFunctionBeginUser;
+  PetscCall(CheckOnRoot(comm, [&]() -> std::string {
+    const std::string h5 = op_.file.substr(op_.file.rfind('/') == std::string::npos ? 0 : op_.file.rfind('/') + 1);
+    const std::string n = std::to_string(n_), nt = std::to_string(times_.size());
+    std::ostringstream x;
+    x.precision(17);
+    auto item = [&](const Field &f, size_t k) {
+      const std::string comp = f.bs > 1 ? " " + std::to_string(f.bs) : "";
+      const std::string dset = h5 + ":/" + (f.varies ? "fields/" : "static/") + f.name;
+      if (!f.varies)
+        return "<DataItem Dimensions=\"" + n + comp + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + dset + "</DataItem>";
+      const std::string rank = f.bs > 1 ? "3" : "2";
+      std::string slab = "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " + n + comp + "\">\n          <DataItem Dimensions=\"3 " +
+                         rank + "\" Format=\"XML\">" + std::to_string(k) + " 0" + (f.bs > 1 ? " 0" : "") + "  1 1" +
+                         (f.bs > 1 ? " 1" : "") + "  1 " + n + comp + "</DataItem>\n          <DataItem Dimensions=\"" + nt + " " + n +
+                         comp + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + dset + "</DataItem>\n        </DataItem>";
+      return slab;
+    };
+    x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
+      << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (size_t k = 0; k < times_.size(); ++k) {
+      x << "    <Grid Name=\"t" << k << "\" GridType=\"Uniform\">\n      <Time Value=\"" << times_[k] << "\"/>\n"
+        << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n"
+        << "        <DataItem Dimensions=\"" << n << " 1\" NumberType=\"Int\" Precision=\"" << sizeof(PetscInt) << "\" Format=\"HDF\">" << h5
+        << ":/static/connectivity</DataItem>\n      </Topology>\n";
+      for (const Field &f : fields_) {
+        if (f.name == "position") x << "      <Geometry GeometryType=\"XYZ\">\n        " << item(f, k) << "\n      </Geometry>\n";
+        else
+          x << "      <Attribute Name=\"" << f.name << "\" AttributeType=\"" << (f.bs > 1 ? "Vector" : "Scalar") << "\" Center=\"Node\">\n        "
+            << item(f, k) << "\n      </Attribute>\n";
+      }
+      x << "    </Grid>\n";
+    }
+    x << "    </Grid>\n  </Domain>\n</Xdmf>\n";
+    const std::string path = XdmfPath(op_.file), tmp = path + ".tmp";
+    std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
+    out << x.str();
+    out.close();
+    if (!out || std::rename(tmp.c_str(), path.c_str()) != 0)
+      return "Option -out_file: cannot write the XDMF index " + path + ": " + std::strerror(errno);
+    return "";
+  }));
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv
