@@ -119,7 +119,7 @@ PetscErrorCode ReadCheckpoint(const ParticleSet &ps, const std::string &file, Ve
   PetscFunctionBeginUser;
   PetscCall(PetscTestFile(file.c_str(), 'r', &exists));
   PetscCheck(exists, comm, PETSC_ERR_FILE_OPEN, "Option -restart: cannot read %s", file.c_str());
-  PetscCall(CheckOnRoot(comm, [&] { return ProbeCheckpoint(file, ps.size()); }));
+  PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_UNEXPECTED, [&] { return ProbeCheckpoint(file, ps.size()); }));
   PetscCall(PetscViewerHDF5Open(comm, file.c_str(), FILE_MODE_READ, &v));
   PetscInt format = 0;
   PetscCall(PetscViewerHDF5ReadAttribute(v, "/", "spamguv_checkpoint", PETSC_INT, nullptr, &format));
@@ -207,7 +207,7 @@ PetscErrorCode Checkpointer::Write(TS ts, Vec u) {
   for (const auto &[name, value] : slots.texts) PetscCall(PetscViewerHDF5WriteAttribute(v, "/", name, PETSC_STRING, value->c_str()));
   PetscCall(prov_.Write(v));
   PetscCall(PetscViewerDestroy(&v));
-  PetscCall(CheckOnRoot(comm, [&]() -> std::string {
+  PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_WRITE, [&]() -> std::string {
     if (std::rename(tmp.c_str(), cp_.file.c_str()) == 0) return "";
     return "Option -checkpoint_file: cannot rename " + tmp + " to " + cp_.file + ": " + std::strerror(errno) +
            "; the previous checkpoint is as it was";

@@ -69,20 +69,20 @@ std::string XdmfPath(const std::string &h5) {
   return h5 + ".xmf";
 }
 
-PetscErrorCode CheckOnRoot(MPI_Comm comm, const std::function<std::string()> &check) {
+PetscErrorCode CheckOnRoot(MPI_Comm comm, PetscErrorCode code, const std::function<std::string()> &check) {
   PetscMPIInt rank;
   char msg[PETSC_MAX_PATH_LEN + 256] = "";
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   if (!rank) PetscCall(PetscStrncpy(msg, check().c_str(), sizeof(msg)));
   PetscCallMPI(MPI_Bcast(msg, sizeof(msg), MPI_CHAR, 0, comm));
-  PetscCheck(!msg[0], comm, PETSC_ERR_FILE_WRITE, "%s", msg);
+  PetscCheck(!msg[0], comm, code, "%s", msg);
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode CheckWritable(MPI_Comm comm, const std::string &path, const char option[]) {
   PetscFunctionBeginUser;
-  PetscCall(CheckOnRoot(comm, [&]() -> std::string {
+  PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_WRITE, [&]() -> std::string {
     const bool existed = access(path.c_str(), F_OK) == 0;
     FILE *fp = std::fopen(path.c_str(), "a");
     if (!fp) return std::string("Option ") + option + ": cannot write " + path + ": " + std::strerror(errno);
@@ -120,7 +120,7 @@ PetscErrorCode OutputSeries::Attach(TS ts, Prepare prepare, const OutputCursor *
     created_ = resume->count > 0;
     resumed_ = created_;
   } else {
-    PetscCall(CheckOnRoot(comm, [&]() -> std::string {
+    PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_OPEN, [&]() -> std::string {
       if (op_.overwrite || access(op_.file.c_str(), F_OK) != 0) return "";
       return "Option -out_file " + op_.file + ": the file exists; give -out_overwrite to replace it";
     }));
@@ -238,7 +238,7 @@ PetscErrorCode OutputSeries::Write(MPI_Comm comm, double t, Vec u) {
 // One grid per output time; the evolving fields are hyperslabs (one timestep) of their datasets.
 PetscErrorCode OutputSeries::WriteXdmf(MPI_Comm comm) const {
   PetscFunctionBeginUser;
-  PetscCall(CheckOnRoot(comm, [&]() -> std::string {
+  PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_WRITE, [&]() -> std::string {
     const std::string h5 = op_.file.substr(op_.file.rfind('/') == std::string::npos ? 0 : op_.file.rfind('/') + 1);
     const std::string n = std::to_string(n_), nt = std::to_string(times_.size());
     std::ostringstream x;

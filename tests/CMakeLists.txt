@@ -82,4 +82,38 @@ spamguv_bad_input(explicit_with_implicit_type "-comp_formulation explicit needs 
 spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dynamics" -scene smooth-static-ch -comp_dynamics ginzburg)
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)
 
+spamguv_bad_input(out_interval_zero "Option -out_interval = 0 is out of range" -scene smooth-static-ch -geom_radius 5 -out_interval 0)
+spamguv_bad_input(checkpoint_interval_negative "Option -checkpoint_interval = -1 is out of range" -scene smooth-static-ch -geom_radius 5 -checkpoint_interval -1)
+spamguv_bad_input(out_dir_missing "Option -out_file: cannot write /nonexistent/dir/run.h5" -scene smooth-static-ch -geom_radius 5 -out_file /nonexistent/dir/run.h5)
+spamguv_bad_input(checkpoint_dir_missing "Option -checkpoint_file: cannot write /nonexistent/dir/ck.h5.tmp" -scene smooth-static-ch -geom_radius 5 -checkpoint_file /nonexistent/dir/ck.h5)
+spamguv_bad_input(restart_missing "Option -restart: cannot read /nonexistent/ck.h5" -scene smooth-static-ch -geom_radius 5 -restart /nonexistent/ck.h5)
+spamguv_bad_input(restart_text "Option -restart [^ ]*/README.md: not an HDF5 file" -scene smooth-static-ch -geom_radius 5 -restart ${CMAKE_SOURCE_DIR}/README.md)
+
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
+
+# output series, XDMF index and checkpoint/restart through whole runs (Debian's python3 with h5py)
+set(SPAMGUV_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py and numpy for the output tests")
+execute_process(COMMAND ${SPAMGUV_PYTHON} -c "import h5py, numpy" RESULT_VARIABLE SPAMGUV_NO_H5PY OUTPUT_QUIET ERROR_QUIET)
+if(SPAMGUV_NO_H5PY)
+  message(WARNING "${SPAMGUV_PYTHON} cannot import h5py: the output tests are not registered")
+else()
+  set(SPAMGUV_OUTPUT_DRIVER ${CMAKE_CURRENT_SOURCE_DIR}/output/output_driver.py)
+  foreach(case xdmf ranks kill bdf failed-write files)
+    add_test(NAME output_${case} COMMAND ${SPAMGUV_PYTHON} ${SPAMGUV_OUTPUT_DRIVER} ${case} $<TARGET_FILE:spamguv>
+      ${CMAKE_CURRENT_BINARY_DIR}/output_${case} ${MPIEXEC_EXECUTABLE})
+    set_tests_properties(output_${case} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}" PASS_REGULAR_EXPRESSION "PASS")
+  endforeach()
+  set_tests_properties(output_ranks PROPERTIES LABELS "mpi")
+  set_tests_properties(output_files PROPERTIES LABELS "unit;bad-input" FIXTURES_SETUP restart_files)
+  set(files ${CMAKE_CURRENT_BINARY_DIR}/output_files)
+  spamguv_bad_input(restart_truncated "Option -restart [^ ]*/truncated.h5: the HDF5 file cannot be opened \\(truncated or damaged\\)"
+    -scene smooth-static-ch -geom_radius 5 -restart ${files}/truncated.h5)
+  spamguv_bad_input(restart_foreign "Option -restart [^ ]*/series.h5: not a spamguv checkpoint"
+    -scene smooth-static-ch -geom_radius 5 -restart ${files}/series.h5)
+  spamguv_bad_input(restart_other_vesicle "the checkpoint holds 628 particles, this run [0-9]+: the geometry options"
+    -scene smooth-static-ch -geom_radius 6 -restart ${files}/ck.h5)
+  spamguv_bad_input(out_file_exists "Option -out_file [^ ]*/series.h5: the file exists; give -out_overwrite to replace it"
+    -scene smooth-static-ch -geom_radius 5 -out_file ${files}/series.h5)
+  set_tests_properties(bad_restart_truncated bad_restart_foreign bad_restart_other_vesicle bad_out_file_exists
+    PROPERTIES FIXTURES_REQUIRED restart_files)
+endif()

@@ -49,8 +49,9 @@ struct OutputCursor {
 /// The XDMF index beside an HDF5 file: run.xmf for run.h5 (FILE.xmf for any other name).
 std::string XdmfPath(const std::string &h5);
 
-/// Runs check on rank 0; a non-empty message it returns fails every rank with that message.
-PetscErrorCode CheckOnRoot(MPI_Comm comm, const std::function<std::string()> &check);
+/// Runs check on rank 0; a non-empty message it returns fails every rank with that message and
+/// the error code.
+PetscErrorCode CheckOnRoot(MPI_Comm comm, PetscErrorCode code, const std::function<std::string()> &check);
 /// Fails on every rank, naming the option, unless rank 0 can open path for appending.
 PetscErrorCode CheckWritable(MPI_Comm comm, const std::string &path, const char option[]);
 

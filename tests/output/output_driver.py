@@ -1,0 +1,271 @@
+#!/usr/bin/python3
+"""Whole-program checks of the HDF5 output, the XDMF index and checkpoint/restart.
+
+Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
+  xdmf         a short run; every dataset the XDMF references is read and checked
+  ranks        the same run on 1 and 2 ranks gives the same datasets (to round-off)
+  kill         a fixed-step run killed with SIGKILL after a checkpoint, restarted, equals an
+               uninterrupted run bitwise (final phi and the whole output series)
+  bdf          an adaptive BDF run stopped after some steps and restarted matches an uninterrupted
+               run to the time-integration tolerance
+  failed-write a checkpoint that cannot be written mid-run stops the run with a clear message and
+               leaves the previous checkpoint readable
+  files        writes the files of the bad-input cases of -restart: a checkpoint, an output series
+               (not a checkpoint) and a truncated checkpoint
+"""
+import os
+import shutil
+import signal
+import subprocess
+import sys
+import time
+import xml.etree.ElementTree as ET
+
+import h5py
+import numpy as np
+
+SMALL = ["-scene", "smooth-static-ch", "-geom_radius", "5", "-mon_file", "", "-mon_progress", "0", "-options_left"]
+FIXED = ["-ts_type", "beuler", "-ts_adapt_type", "none", "-ts_dt", "0.01"]
+
+
+def fail(msg):
+    print("FAIL:", msg)
+    sys.exit(1)
+
+
+def run(cmd, expect_ok=True):
+    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if expect_ok and (p.returncode != 0 or "There are no unused options" not in p.stdout):
+        print(p.stdout)
+        fail(f"exit {p.returncode}: {' '.join(cmd)}")
+    return p
+
+
+def hyperslab_or_dataset(item, base):
+    """Values a DataItem stands for: an HDF reference or a HyperSlab of one."""
+    dims = [int(d) for d in item.get("Dimensions").split()]
+    if item.get("ItemType") == "HyperSlab":
+        sel, ref = list(item)
+        start, stride, count = np.array(sel.text.split(), dtype=int).reshape(3, -1)
+        data = hyperslab_or_dataset(ref, base)
+        index = tuple(slice(a, a + s * c, s) for a, s, c in zip(start, stride, count))
+        values = data[index]
+        if list(values.shape) != list(count):
+            fail(f"hyperslab {start} {count} outside a dataset of shape {data.shape}")
+    else:
+        if item.get("Format") != "HDF":
+            fail("expected HDF data items")
+        fname, path = item.text.strip().split(":", 1)
+        with h5py.File(os.path.join(base, fname), "r") as f:
+            if path not in f:
+                fail(f"{item.text.strip()} is not in the file")
+            values = f[path][()]
+        if list(values.shape) != dims:
+            fail(f"{item.text.strip()}: shape {values.shape}, the XDMF says {dims}")
+    if int(np.prod(values.shape)) != int(np.prod(dims)):
+        fail(f"data item of {values.size} values, Dimensions {dims}")
+    return values
+
+
+def check_xdmf(xmf, fields):
+    """Parses the XDMF, reads every dataset it references; returns the times of its grids."""
+    base = os.path.dirname(xmf)
+    root = ET.parse(xmf).getroot()
+    coll = root.find("Domain/Grid")
+    if coll.get("GridType") != "Collection" or coll.get("CollectionType") != "Temporal":
+        fail("the top grid is not a temporal collection")
+    grids = coll.findall("Grid")
+    h5 = None
+    times = []
+    for g in grids:
+        times.append(float(g.find("Time").get("Value")))
+        topo = g.find("Topology")
+        if topo.get("TopologyType") != "Polyvertex":
+            fail("topology is not Polyvertex")
+        n = int(topo.get("NumberOfElements"))
+        conn = hyperslab_or_dataset(topo.find("DataItem"), base).ravel()
+        if not np.array_equal(conn, np.arange(n)):
+            fail("connectivity is not 0..N-1")
+        xyz = hyperslab_or_dataset(g.find("Geometry/DataItem"), base).reshape(-1, 3)
+        if xyz.shape[0] != n or not np.all(np.isfinite(xyz)):
+            fail("geometry does not give N finite points")
+        names = []
+        for a in g.findall("Attribute"):
+            v = hyperslab_or_dataset(a.find("DataItem"), base)
+            width = 3 if a.get("AttributeType") == "Vector" else 1
+            if v.size != n * width or not np.all(np.isfinite(v)):
+                fail(f"attribute {a.get('Name')} has {v.size} values for {n} points")
+            names.append(a.get("Name"))
+        if sorted(names) != sorted(fields):
+            fail(f"attributes {names}, expected {fields}")
+        h5 = h5 or topo.find("DataItem").text.split(":")[0]
+    with h5py.File(os.path.join(base, h5), "r") as f:
+        stored = f["time"][()].ravel()
+        if not np.array_equal(stored, np.array(times)):
+            fail(f"XDMF times {times} differ from /time {stored}")
+        for name in ("version", "revision", "options", "ranks"):
+            if name not in f.attrs:
+                fail(f"provenance attribute {name} missing")
+    if any(b <= a for a, b in zip(times, times[1:])):
+        fail(f"times not increasing: {times}")
+    return times
+
+
+def datasets(path):
+    out = {}
+    with h5py.File(path, "r") as f:
+        f.visititems(lambda n, o: out.__setitem__(n, o[()]) if isinstance(o, h5py.Dataset) else None)
+    return out
+
+
+def case_xdmf(exe, wd, mpiexec):
+    h5 = os.path.join(wd, "series.h5")
+    run([exe] + SMALL + FIXED + ["-ts_max_time", "1", "-out_file", h5, "-out_interval", "0.3", "-out_overwrite"])
+    times = check_xdmf(os.path.join(wd, "series.xmf"), ["rho", "H", "phi", "mu"])
+    expected = [0.0, 0.3, 0.6, 0.9, 1.0]
+    if not np.allclose(times, expected, atol=1e-9):
+        fail(f"output times {times}, expected {expected}")
+    d = datasets(h5)
+    n = d["static/position"].shape[0]
+    shapes = {"fields/phi": (5, n), "fields/mu": (5, n), "time": (5, 1), "static/rho": (n,), "static/H": (n,)}
+    for k, s in shapes.items():
+        if d[k].shape != s:
+            fail(f"{k}: shape {d[k].shape}, expected {s}")
+    print(f"XDMF with {len(times)} grids of {n} points; every referenced dataset read")
+
+
+def case_ranks(exe, wd, mpiexec):
+    opts = SMALL + FIXED + ["-ts_max_time", "0.5", "-out_interval", "0.25", "-out_overwrite"]
+    one, two = os.path.join(wd, "np1.h5"), os.path.join(wd, "np2.h5")
+    run([exe] + opts + ["-out_file", one])
+    run([mpiexec, "-n", "2", exe] + opts + ["-out_file", two])
+    a, b = datasets(one), datasets(two)
+    if sorted(a) != sorted(b):
+        fail(f"datasets differ: {sorted(a)} vs {sorted(b)}")
+    for k in a:
+        if a[k].shape != b[k].shape:
+            fail(f"{k}: shapes {a[k].shape} and {b[k].shape}")
+        err = np.abs(a[k] - b[k]).max() / max(1.0, np.abs(a[k]).max())
+        if err > 1e-10:
+            fail(f"{k}: 1 and 2 ranks differ by {err:.2e}")
+        print(f"{k} {a[k].shape}: largest difference {err:.1e}")
+    with h5py.File(two, "r") as f:
+        if f.attrs["ranks"] != 2:
+            fail("the 2-rank file does not say ranks = 2")
+    check_xdmf(os.path.join(wd, "np2.xmf"), ["rho", "H", "phi", "mu"])
+
+
+def checkpoint_time(path):
+    try:
+        with h5py.File(path, "r") as f:
+            return float(f.attrs["time"])
+    except (OSError, KeyError):
+        return -1.0
+
+
+def interrupted(exe, wd, opts, stop_at, mode):
+    """Runs until the checkpoint passes stop_at, stops it (kill -9 or -ts_max_steps), restarts."""
+    ck, series = os.path.join(wd, "ck.h5"), os.path.join(wd, "run.h5")
+    for f in (ck, series):
+        if os.path.exists(f):
+            os.remove(f)
+    base = [exe] + opts + ["-checkpoint_file", ck, "-checkpoint_interval", "0.5", "-out_file", series]
+    if mode == "kill":
+        p = subprocess.Popen(base, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        while checkpoint_time(ck) < stop_at:
+            if p.poll() is not None:
+                fail("the run ended before it could be killed")
+            time.sleep(0.02)
+        os.kill(p.pid, signal.SIGKILL)
+        p.wait()
+        print(f"killed with SIGKILL after the checkpoint at t = {checkpoint_time(ck):g} us")
+    else:
+        run(base + ["-ts_max_steps", str(stop_at)])
+        print(f"stopped after {stop_at} steps at t = {checkpoint_time(ck):g} us")
+    final = os.path.join(wd, "restarted_final.h5")
+    out = run(base + ["-restart", ck, "-phi_final_view", f"hdf5:{final}"]).stdout
+    if "the output series continues" not in out:
+        fail("the restart did not continue the output series")
+    return final, series
+
+
+def case_kill(exe, wd, mpiexec):
+    opts = SMALL + FIXED + ["-ts_max_time", "4", "-out_interval", "0.25"]
+    ref_final, ref_series = os.path.join(wd, "ref_final.h5"), os.path.join(wd, "ref.h5")
+    run([exe] + opts + ["-out_file", ref_series, "-out_overwrite", "-phi_final_view", f"hdf5:{ref_final}"])
+    final, series = interrupted(exe, wd, opts, 1.5, "kill")
+    if not np.array_equal(datasets(ref_final)["phi"], datasets(final)["phi"]):
+        fail("the restarted final phi is not bitwise equal to the uninterrupted run's")
+    a, b = datasets(ref_series), datasets(series)
+    for k in a:
+        if not np.array_equal(a[k], b[k]):
+            fail(f"series dataset {k} differs from the uninterrupted run's")
+    check_xdmf(os.path.join(wd, "run.xmf"), ["rho", "H", "phi", "mu"])
+    print(f"final phi and the {a['time'].shape[0]} outputs of the series are bitwise equal")
+
+
+def case_bdf(exe, wd, mpiexec):
+    opts = SMALL + ["-ts_max_time", "20", "-out_interval", "5", "-out_overwrite"]
+    ref_final = os.path.join(wd, "bdf_ref_final.h5")
+    run([exe] + opts + ["-phi_final_view", f"hdf5:{ref_final}"])
+    final, _ = interrupted(exe, wd, opts, 40, "steps")
+    a, b = datasets(ref_final)["phi"], datasets(final)["phi"]
+    err = np.linalg.norm(a - b) / np.linalg.norm(a)
+    print(f"relative L2 difference of the final phi: {err:.2e} (-ts_rtol 1e-3)")
+    if not 0 < err < 5e-3:
+        fail("the restarted BDF run is not within the time-integration tolerance")
+
+
+def case_failed_write(exe, wd, mpiexec):
+    ck = os.path.join(wd, "fw.h5")
+    for f in (ck, ck + ".tmp"):
+        if os.path.isdir(f):
+            os.rmdir(f)
+        elif os.path.exists(f):
+            os.remove(f)
+    cmd = [exe] + SMALL + FIXED + ["-ts_max_time", "4", "-checkpoint_file", ck, "-checkpoint_interval", "0.5"]
+    p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    while checkpoint_time(ck) < 0:
+        if p.poll() is not None:
+            fail("the run ended before its first checkpoint was seen")
+        time.sleep(0.02)
+    while True:  # a directory in the way of the next FILE.tmp
+        try:
+            os.mkdir(ck + ".tmp")
+            break
+        except FileExistsError:
+            time.sleep(0.001)
+    before = checkpoint_time(ck)
+    out, _ = p.communicate()
+    os.rmdir(ck + ".tmp")
+    if p.returncode == 0:
+        fail("the run went on although its checkpoint could not be written")
+    if f"Option -checkpoint_file: cannot write {ck}.tmp" not in out:
+        print(out)
+        fail("no clear message about the failed checkpoint")
+    after = checkpoint_time(ck)
+    if not 0 < after < 4 or after < before:
+        fail(f"the previous checkpoint is not intact (time {after})")
+    print(f"stopped with exit {p.returncode}; the checkpoint at t = {after:g} us is intact")
+
+
+def case_files(exe, wd, mpiexec):
+    ck, series, cut = (os.path.join(wd, f) for f in ("ck.h5", "series.h5", "truncated.h5"))
+    for f in (ck, series):
+        if os.path.exists(f):
+            os.remove(f)
+    run([exe] + SMALL + FIXED + ["-ts_max_time", "0.05", "-checkpoint_file", ck, "-out_file", series])
+    with open(ck, "rb") as f:
+        data = f.read()
+    with open(cut, "wb") as f:
+        f.write(data[: len(data) // 2])
+    print(f"wrote {ck}, {series} and {cut} ({len(data) // 2} of {len(data)} bytes)")
+
+
+if __name__ == "__main__":
+    case, exe, wd = sys.argv[1:4]
+    mpiexec = sys.argv[4] if len(sys.argv) > 4 else "mpiexec"
+    os.makedirs(wd, exist_ok=True)
+    {"xdmf": case_xdmf, "ranks": case_ranks, "kill": case_kill, "bdf": case_bdf, "failed-write": case_failed_write,
+     "files": case_files}[case](exe, wd, mpiexec)
+    print("PASS")
