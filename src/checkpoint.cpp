@@ -61,9 +61,13 @@ static StateSlots Slots(RunState &s) {
            {"monitor_total0", &s.monitor.total0},
            {"monitor_scale", &s.monitor.scale},
            {"monitor_worst_increase", &s.monitor.worst_increase},
+           {"monitor_wall", &s.monitor.wall},
            {"output_next", &s.output.next}},
           {{"step", &s.step},
            {"monitor_increases", &s.monitor.increases},
+           {"monitor_rejections", &s.monitor.rejections},
+           {"monitor_newton_its", &s.monitor.newton_its},
+           {"monitor_krylov_its", &s.monitor.krylov_its},
            {"output_count", &s.output.count},
            {"particles", &s.particles},
            {"init_seed", &s.init_seed},
@@ -195,6 +199,7 @@ PetscErrorCode Checkpointer::Write(TS ts, Vec u) {
   state_.alpha = problem_.alpha();
   state_.mean0 = problem_.stat_reference();
   state_.monitor = monitor_.state();
+  monitor_.Flush();
   state_.output = output_.cursor();
   PetscCall(CheckWritable(comm, tmp, "-checkpoint_file"));
   PetscCall(PetscViewerHDF5Open(comm, tmp.c_str(), FILE_MODE_WRITE, &v));

@@ -3,6 +3,8 @@
 #include "spamguv/checks.hpp"
 
 #include <cstdio>
+#include <cstdlib>
+#include <fstream>
 
 namespace spamguv {
 
@@ -25,30 +27,44 @@ CompositionMonitor::~CompositionMonitor() {
   if (fp_) fclose(fp_);
 }
 
-PetscErrorCode CompositionMonitor::Attach(TS ts, Vec phi0) {
+// The data rows of an earlier series (FILE.partial of an interrupted run, else FILE) before a step.
+static std::vector<std::string> RowsBefore(const std::string &file, PetscInt step) {
+  std::vector<std::string> rows;
+  std::ifstream in(file + ".partial");
+  if (!in.good()) in = std::ifstream(file);
+  std::string line;
+  std::getline(in, line); // the header
+  while (std::getline(in, line))
+    if (!line.empty() && std::atol(line.c_str()) < step) rows.push_back(line);
+  return rows;
+}
+
+PetscErrorCode CompositionMonitor::Attach(TS ts, Vec phi0, const MonitorState *resume, PetscInt step) {
   PetscMPIInt rank;
   PetscFunctionBeginUser;
   PetscCall(problem_.TotalComposition(phi0, &total0_));
   PetscCall(VecNorm(phi0, NORM_1, &scale_));
   if (scale_ == 0.0) scale_ = 1.0;
+  if (resume) {
+    base_ = *resume;
+    total0_ = resume->total0;
+    scale_ = resume->scale;
+    increases_ = resume->increases;
+    worst_increase_ = resume->worst_increase;
+  }
   PetscCall(TSGetMaxTime(ts, &tmax_));
   PetscCallMPI(MPI_Comm_rank(PetscObjectComm((PetscObject)ts), &rank));
   if (!rank && !mp_.file.empty()) {
+    const std::vector<std::string> rows = resume ? RowsBefore(mp_.file, step) : std::vector<std::string>();
     fp_ = fopen((mp_.file + ".partial").c_str(), "w");
     PetscCheck(fp_, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot write the monitor file %s.partial (option -mon_file)", mp_.file.c_str());
     fprintf(fp_, "step,time,dt,energy,mixing,demixing,coupling,seed_eq46,total_composition,composition_drift,phi_min,phi_max,"
                  "alpha,rejections,newton_its,krylov_its,wall\n");
+    for (const std::string &r : rows) fprintf(fp_, "%s\n", r.c_str());
   }
   wall0_ = last_progress_ = MPI_Wtime();
   PetscCall(TSMonitorSet(ts, Callback, this, nullptr));
   PetscFunctionReturn(0);
-}
-
-void CompositionMonitor::Restore(const MonitorState &s) {
-  total0_ = s.total0;
-  scale_ = s.scale;
-  increases_ = s.increases;
-  worst_increase_ = s.worst_increase;
 }
 
 PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, Vec u, void *ctx) {
@@ -72,10 +88,14 @@ PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, V
   m->last_ = e;
   m->have_last_ = true;
   const double drift = std::abs(total - m->total0_) / m->scale_, now = MPI_Wtime();
+  const MonitorState &b = m->base_;
+  m->state_ = {m->total0_,           m->scale_, m->increases_, m->worst_increase_, b.rejections + rej, b.newton_its + nits,
+               b.krylov_its + kits, b.wall + now - m->wall0_};
+  const MonitorState &s = m->state_;
   if (m->fp_ && step % m->mp_.every == 0)
     fprintf(m->fp_, "%d,%.10g,%.6g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e,%.8g,%.8g,%.8g,%d,%d,%d,%.4f\n", (int)step, t, dt, e.total(),
-            e.mixing, e.demixing, e.coupling, e.seed_eq46, total, drift, pmin, pmax, m->problem_.alpha(), (int)rej, (int)nits,
-            (int)kits, now - m->wall0_);
+            e.mixing, e.demixing, e.coupling, e.seed_eq46, total, drift, pmin, pmax, m->problem_.alpha(), (int)s.rejections,
+            (int)s.newton_its, (int)s.krylov_its, s.wall);
   if (m->mp_.progress_interval > 0 && now - m->last_progress_ >= m->mp_.progress_interval) {
     const double frac = m->tmax_ > 0 ? t / m->tmax_ : 0.0, eta = frac > 0 ? (now - m->wall0_) * (1 - frac) / frac : 0.0;
     PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts), "  t = %10.4f us (%5.1f%%) step %6d dt %.3e E %.6g drift %.1e ETA %.0f s\n", t,

@@ -91,8 +91,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(problem.CreateTS(phi, &ts));
   if (restart) PetscCall(ApplyRunState(state, ts, problem));
   CompositionMonitor monitor(problem, mp);
-  PetscCall(monitor.Attach(ts, phi));
-  if (restart) monitor.Restore(state.monitor);
+  PetscCall(monitor.Attach(ts, phi, restart ? &state.monitor : nullptr, state.step));
   TSType type;
   PetscCall(TSGetType(ts, &type));
   const Provenance prov = RunProvenance(scene, ps, sp, fe, comp, g, type);
@@ -134,13 +133,11 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(monitor.Finish());
 
   PetscReal tf;
-  PetscInt steps, rej, nits, kits;
+  PetscInt steps;
   TSConvergedReason reason;
   PetscCall(TSGetTime(ts, &tf));
   PetscCall(TSGetStepNumber(ts, &steps));
-  PetscCall(TSGetStepRejections(ts, &rej));
-  PetscCall(TSGetSNESIterations(ts, &nits));
-  PetscCall(TSGetKSPIterations(ts, &kits));
+  const MonitorState counts = monitor.state(); // since the start of the run, restarts included
   PetscCall(TSGetConvergedReason(ts, &reason));
   FreeEnergy e;
   double total = 0.0, pmin, pmax;
@@ -150,7 +147,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(VecMax(phi, nullptr, &pmax));
   PetscCall(PetscPrintf(comm, "  reached t = %g us (%s) in %" PetscInt_FMT " steps, %" PetscInt_FMT " rejected, %" PetscInt_FMT
                               " Newton and %" PetscInt_FMT " Krylov iterations, %.2f s wall\n",
-                        tf, TSConvergedReasons[reason], steps, rej, nits, kits, t2 - t1));
+                        tf, TSConvergedReasons[reason], steps, counts.rejections, counts.newton_its, counts.krylov_its, t2 - t1));
   PetscCall(PetscPrintf(comm, "  free energy %.6g = mixing %.6g + demixing %.6g + coupling %.6g; seed's Eq 46 sum %.6g\n", e.total(), e.mixing,
                         e.demixing, e.coupling, e.seed_eq46));
   PetscCall(PetscPrintf(comm, "  total composition %.3e (drift %.2e of sum |phi0|), phi in [%.4f, %.4f]\n", total,

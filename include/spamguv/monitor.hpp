@@ -22,13 +22,17 @@ struct MonitorState {
   double total0 = 0.0, scale = 1.0; ///< total composition of phi0 and sum |phi0|, the drift's references [-]
   PetscInt increases = 0;           ///< free-energy increases between accepted steps [-]
   double worst_increase = 0.0;      ///< largest relative increase [-]
+  PetscInt rejections = 0, newton_its = 0, krylov_its = 0; ///< TS counts since the start of the run [-]
+  double wall = 0.0;                ///< wall time since the start of the run [s]
 };
 
 class CompositionMonitor {
 public:
   CompositionMonitor(CompositionProblem &problem, const MonitorParams &mp) : problem_(problem), mp_(mp) {}
   ~CompositionMonitor();
-  PetscErrorCode Attach(TS ts, Vec phi0);
+  /// resume: the state of a checkpointed run, whose CSV rows before its step are kept and whose
+  /// counts continue; nullptr for a new run.
+  PetscErrorCode Attach(TS ts, Vec phi0, const MonitorState *resume = nullptr, PetscInt step = 0);
   /// Closes and renames the series; call after a successful TSSolve.
   PetscErrorCode Finish();
   static PetscErrorCode Callback(TS ts, PetscInt step, PetscReal t, Vec u, void *ctx);
@@ -38,9 +42,12 @@ public:
   PetscInt energy_increases() const { return increases_; }
   double largest_increase() const { return worst_increase_; }
   FreeEnergy last_energy() const { return last_; }
-  MonitorState state() const { return {total0_, scale_, increases_, worst_increase_}; }
-  /// Continues the counters of a checkpointed run; call after Attach.
-  void Restore(const MonitorState &s);
+  /// The state at the last monitor call, as a checkpoint keeps it.
+  MonitorState state() const { return state_; }
+  /// Puts the rows written so far on disk (before a checkpoint, so a restart finds them).
+  void Flush() const {
+    if (fp_) fflush(fp_);
+  }
 
 private:
   CompositionProblem &problem_;
@@ -51,6 +58,7 @@ private:
   bool have_last_ = false;
   PetscInt increases_ = 0;
   double worst_increase_ = 0.0;
+  MonitorState base_, state_; // the counts before this run segment, and at the last call
 };
 
 } // namespace spamguv

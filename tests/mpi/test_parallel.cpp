@@ -1,5 +1,6 @@
 // Run under mpiexec -n 2: every result built on all ranks must equal the serial result built on
 // PETSC_COMM_SELF inside the same run (positions bitwise, matrices to 1e-12).
+#include "spamguv/checkpoint.hpp"
 #include "spamguv/operators.hpp"
 #include "test_util.hpp"
 
@@ -93,6 +94,10 @@ static void CheckScene(Pair &p) {
   bool same = false;
   ASSERT_EQ(SamePositions(p, &same), 0);
   EXPECT_TRUE(same) << "the vesicle depends on the rank count";
+  std::string sum_par, sum_ser;
+  ASSERT_EQ(PositionsChecksum(p.par, &sum_par), 0);
+  ASSERT_EQ(PositionsChecksum(p.ser, &sum_ser), 0);
+  EXPECT_EQ(sum_par, sum_ser) << "the checkpoint's checksum of the positions depends on the rank count";
   for (auto t : {LaplacianType::Seed, LaplacianType::Brookshaw, LaplacianType::Corrected}) {
     if (t == LaplacianType::Corrected && p.sp.laplacian != LaplacianType::Corrected) continue;
     Mat a, b;

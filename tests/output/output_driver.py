@@ -5,7 +5,8 @@ Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
   xdmf         a short run; every dataset the XDMF references is read and checked
   ranks        the same run on 1 and 2 ranks gives the same datasets (to round-off)
   kill         a fixed-step run killed with SIGKILL after a checkpoint, restarted, equals an
-               uninterrupted run bitwise (final phi and the whole output series)
+               uninterrupted run bitwise (final phi, the whole output series, the monitor file
+               but for its wall times)
   bdf          an adaptive BDF run stopped after some steps and restarted matches an uninterrupted
                run to the time-integration tolerance
   failed-write a checkpoint that cannot be written mid-run stops the run with a clear message and
@@ -192,16 +193,20 @@ def interrupted(exe, wd, opts, stop_at, mode):
 def case_kill(exe, wd, mpiexec):
     opts = SMALL + FIXED + ["-ts_max_time", "4", "-out_interval", "0.25"]
     ref_final, ref_series = os.path.join(wd, "ref_final.h5"), os.path.join(wd, "ref.h5")
-    run([exe] + opts + ["-out_file", ref_series, "-out_overwrite", "-phi_final_view", f"hdf5:{ref_final}"])
-    final, series = interrupted(exe, wd, opts, 1.5, "kill")
+    ref_csv, csv = os.path.join(wd, "ref.csv"), os.path.join(wd, "run.csv")
+    run([exe] + opts + ["-mon_file", ref_csv, "-out_file", ref_series, "-out_overwrite", "-phi_final_view", f"hdf5:{ref_final}"])
+    final, series = interrupted(exe, wd, opts + ["-mon_file", csv], 1.5, "kill")
     if not np.array_equal(datasets(ref_final)["phi"], datasets(final)["phi"]):
         fail("the restarted final phi is not bitwise equal to the uninterrupted run's")
+    rows = [[r.rsplit(",", 1)[0] for r in open(f).read().split()] for f in (ref_csv, csv)]  # all but the wall column
+    if rows[0] != rows[1]:
+        fail("the monitor file of the restarted run differs from the uninterrupted run's")
     a, b = datasets(ref_series), datasets(series)
     for k in a:
         if not np.array_equal(a[k], b[k]):
             fail(f"series dataset {k} differs from the uninterrupted run's")
     check_xdmf(os.path.join(wd, "run.xmf"), ["rho", "H", "phi", "mu"])
-    print(f"final phi and the {a['time'].shape[0]} outputs of the series are bitwise equal")
+    print(f"final phi, the {a['time'].shape[0]} outputs of the series and the {len(rows[0]) - 1} monitor rows are bitwise equal")
 
 
 def case_bdf(exe, wd, mpiexec):
