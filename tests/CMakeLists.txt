@@ -92,10 +92,10 @@ spamguv_bad_input(restart_text "Option -restart [^ ]*/README.md: not an HDF5 fil
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
 
 # output series, XDMF index and checkpoint/restart through whole runs (Debian's python3 with h5py)
-set(SPAMGUV_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py and numpy for the output tests")
-execute_process(COMMAND ${SPAMGUV_PYTHON} -c "import h5py, numpy" RESULT_VARIABLE SPAMGUV_NO_H5PY OUTPUT_QUIET ERROR_QUIET)
+set(SPAMGUV_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py, numpy, scipy and matplotlib for the output tests")
+execute_process(COMMAND ${SPAMGUV_PYTHON} -c "import h5py, numpy, scipy, matplotlib" RESULT_VARIABLE SPAMGUV_NO_H5PY OUTPUT_QUIET ERROR_QUIET)
 if(SPAMGUV_NO_H5PY)
-  message(WARNING "${SPAMGUV_PYTHON} cannot import h5py: the output tests are not registered")
+  message(WARNING "${SPAMGUV_PYTHON} cannot import h5py, numpy, scipy and matplotlib: the output tests are not registered")
 else()
   set(SPAMGUV_OUTPUT_DRIVER ${CMAKE_CURRENT_SOURCE_DIR}/output/output_driver.py)
   foreach(case xdmf ranks kill bdf failed-write files)

@@ -2,11 +2,12 @@
 """Pictures of spamguv runs, after the seed's Figs 1-3.
 
 Usage:
-  tools/render.py RUN.h5 [RUN.h5 ...] [-o DIR] [--time T] [--views ELEV,AZIM ...]
+  tools/render.py RUN.h5 [RUN.h5 ...] [-o DIR] [--time T] [--views ELEV,AZIM ...] [--pictures LIST]
       For each output series (-out_file), writes DIR/STEM-phi.png (phi at time T, default the
       last output, from several view angles: red phi = -1, white phi = +1), DIR/STEM-H.png (the
       curvature H in blue shades, dark where H is most negative) and DIR/STEM-sequence.png (phi
-      at the outputs nearest to 1, 10 and 100 us and at the last one).
+      at the outputs nearest to 1, 10 and 100 us and at the last one); --pictures phi,H,sequence
+      picks some of them.
   tools/render.py RUN.csv [RUN.csv ...] [-o DIR] [--name NAME]
       Free energy against time from monitor files (-mon_file), all curves on one plot
       (CH solid, LG dashed when the file name says ch or lg): DIR/NAME.png.
@@ -88,7 +89,7 @@ def draw(ax, d, tri, values, cmap, norm, elev, azim):
 
 def panels(count, colourbar):
     width = 2.7 * count + (0.9 if colourbar else 0.0)
-    fig, axes = plt.subplots(1, count, figsize=(width, 3.0), dpi=90)
+    fig, axes = plt.subplots(1, count, figsize=(width, 3.0), dpi=80)
     fig.subplots_adjust(left=0.01, right=1 - (0.9 / width if colourbar else 0.01), bottom=0.01, top=0.86, wspace=0.03)
     return fig, np.atleast_1d(axes)
 
@@ -110,19 +111,22 @@ def views_figure(path, d, tri, values, cmap, norm, views, title, label):
     save(fig, path)
 
 
-def render_series(path, outdir, time, views):
+def render_series(path, outdir, time, views, pictures):
     run = load(path)
     stem = os.path.splitext(os.path.basename(path))[0]
     d, tri = triangulate(run["pos"])
     k = len(run["time"]) - 1 if time is None else int(np.argmin(np.abs(run["time"] - time)))
     t = run["time"][k]
     norm = Normalize(-1, 1)
-    views_figure(os.path.join(outdir, f"{stem}-phi.png"), d, tri, run["phi"][k], PHI_MAP, norm, views,
-                 f"{stem}: phi at t = {t:.4g} us", "phi")
-    if "H" in run:
+    if "phi" in pictures:
+        views_figure(os.path.join(outdir, f"{stem}-phi.png"), d, tri, run["phi"][k], PHI_MAP, norm, views,
+                     f"{stem}: phi at t = {t:.4g} us", "phi")
+    if "H" in run and "H" in pictures:
         lo, hi = np.percentile(run["H"], [2, 98])
         views_figure(os.path.join(outdir, f"{stem}-H.png"), d, tri, run["H"], H_MAP, Normalize(lo, hi), views,
                      f"{stem}: curvature H", "H [1/um]")
+    if "sequence" not in pictures:
+        return
     # the outputs nearest to 1, 10, 100 us and the last
     targets = [s for s in (1.0, 10.0, 100.0) if s < run["time"][-1]] + [run["time"][-1]]
     picks = sorted({int(np.argmin(np.abs(run["time"] - s))) for s in targets})
@@ -164,12 +168,13 @@ def main():
     ap.add_argument("--time", type=float, default=None, help="time of the phi view [us] (default: the last output)")
     ap.add_argument("--views", nargs="+", default=["20,30", "20,150", "90,0"], help="view angles ELEV,AZIM [deg]")
     ap.add_argument("--name", default="energy", help="name of the free-energy plot")
+    ap.add_argument("--pictures", default="phi,H,sequence", help="which pictures of a series: phi, H, sequence")
     a = ap.parse_args()
     os.makedirs(a.outdir, exist_ok=True)
     views = [tuple(float(x) for x in v.split(",")) for v in a.views]
     for f in a.files:
         if f.endswith((".h5", ".hdf5")):
-            render_series(f, a.outdir, a.time, views)
+            render_series(f, a.outdir, a.time, views, a.pictures.split(","))
     csvs = [f for f in a.files if f.endswith(".csv")]
     if csvs:
         render_energy(csvs, a.outdir, a.name)

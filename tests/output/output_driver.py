@@ -2,7 +2,8 @@
 """Whole-program checks of the HDF5 output, the XDMF index and checkpoint/restart.
 
 Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
-  xdmf         a short run; every dataset the XDMF references is read and checked
+  xdmf         a short run; every dataset the XDMF references is read and checked, and
+               tools/render.py draws the series
   ranks        the same run on 1 and 2 ranks gives the same datasets (to round-off)
   kill         a fixed-step run killed with SIGKILL after a checkpoint, restarted, equals an
                uninterrupted run bitwise (final phi, the whole output series, the monitor file
@@ -133,6 +134,13 @@ def case_xdmf(exe, wd, mpiexec):
         if d[k].shape != s:
             fail(f"{k}: shape {d[k].shape}, expected {s}")
     print(f"XDMF with {len(times)} grids of {n} points; every referenced dataset read")
+    render = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools", "render.py")
+    subprocess.run([sys.executable, render, h5, "-o", wd], check=True)
+    for pic in ("phi", "H", "sequence"):
+        with open(os.path.join(wd, f"series-{pic}.png"), "rb") as f:
+            if f.read(8) != b"\x89PNG\r\n\x1a\n":
+                fail(f"tools/render.py wrote no PNG for {pic}")
+    print("tools/render.py drew the series")
 
 
 def case_ranks(exe, wd, mpiexec):
