@@ -8,7 +8,7 @@ Usage:
       curvature H in blue shades, dark where H is most negative) and DIR/STEM-sequence.png (phi
       at the outputs nearest to 1, 10 and 100 us and at the last one); --pictures phi,H,sequence
       picks some of them.
-  tools/render.py RUN.csv [RUN.csv ...] [-o DIR] [--name NAME]
+  tools/render.py RUN.csv [RUN.csv ...] [-o DIR] [--name NAME] [--ylim LO,HI]
       Free energy against time from monitor files (-mon_file), all curves on one plot
       (CH solid, LG dashed when the file name says ch or lg): DIR/NAME.png.
 
@@ -88,9 +88,9 @@ def draw(ax, d, tri, values, cmap, norm, elev, azim):
 
 
 def panels(count, colourbar):
-    width = 2.7 * count + (0.9 if colourbar else 0.0)
+    width = 2.7 * count + (1.0 if colourbar else 0.0)
     fig, axes = plt.subplots(1, count, figsize=(width, 3.0), dpi=80)
-    fig.subplots_adjust(left=0.01, right=1 - (0.9 / width if colourbar else 0.01), bottom=0.01, top=0.86, wspace=0.03)
+    fig.subplots_adjust(left=0.01, right=1 - (1.0 / width if colourbar else 0.01), bottom=0.01, top=0.86, wspace=0.03)
     return fig, np.atleast_1d(axes)
 
 
@@ -106,7 +106,7 @@ def views_figure(path, d, tri, values, cmap, norm, views, title, label):
         draw(ax, d, tri, values, cmap, norm, elev, azim)
         ax.set_title(f"elev {elev:g}, azim {azim:g}", fontsize=8)
     fig.suptitle(title, fontsize=9)
-    cax = fig.add_axes([1 - 0.75 / fig.get_figwidth(), 0.12, 0.12 / fig.get_figwidth(), 0.65])
+    cax = fig.add_axes([1 - 0.85 / fig.get_figwidth(), 0.12, 0.12 / fig.get_figwidth(), 0.65])
     fig.colorbar(plt.cm.ScalarMappable(norm=norm, cmap=cmap), cax=cax, label=label)
     save(fig, path)
 
@@ -138,8 +138,8 @@ def render_series(path, outdir, time, views, pictures):
     save(fig, os.path.join(outdir, f"{stem}-sequence.png"))
 
 
-def render_energy(paths, outdir, name):
-    fig, ax = plt.subplots(figsize=(5.5, 3.6), dpi=90)
+def render_energy(paths, outdir, name, ylim):
+    fig, ax = plt.subplots(figsize=(6.0, 3.8), dpi=90)
     colours = {}
     for path in paths:
         with open(path) as f:
@@ -151,11 +151,17 @@ def render_energy(paths, outdir, name):
         colours.setdefault(family, f"C{len(colours)}")
         style = "--" if "-lg" in stem else "-"
         keep = t > 0
-        ax.plot(t[keep], e[keep], style, color=colours[family], label=stem)
+        label = stem
+        out = (e < ylim[0]) | (e > ylim[1]) if ylim else np.zeros(len(e), bool)
+        if out.any():
+            label += f" (off the plot at t = {t[out].min():.4g}-{t[out].max():.4g} us, E up to {e[out].max():.3g})" if e[out].max() > ylim[1] else f" (below the plot at t = {t[out].min():.4g}-{t[out].max():.4g} us)"
+        ax.plot(t[keep], e[keep], style, color=colours[family], label=label)
     ax.set_xscale("log")
+    if ylim:
+        ax.set_ylim(*ylim)
     ax.set_xlabel("t [us]")
     ax.set_ylabel("free energy E* (scaled)")
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=7)
     ax.grid(alpha=0.3)
     fig.tight_layout()
     save(fig, os.path.join(outdir, f"{name}.png"))
@@ -168,6 +174,7 @@ def main():
     ap.add_argument("--time", type=float, default=None, help="time of the phi view [us] (default: the last output)")
     ap.add_argument("--views", nargs="+", default=["20,30", "20,150", "90,0"], help="view angles ELEV,AZIM [deg]")
     ap.add_argument("--name", default="energy", help="name of the free-energy plot")
+    ap.add_argument("--ylim", default=None, help="LO,HI of the free-energy axis; curves that leave it say where")
     ap.add_argument("--pictures", default="phi,H,sequence", help="which pictures of a series: phi, H, sequence")
     a = ap.parse_args()
     os.makedirs(a.outdir, exist_ok=True)
@@ -177,7 +184,7 @@ def main():
             render_series(f, a.outdir, a.time, views, a.pictures.split(","))
     csvs = [f for f in a.files if f.endswith(".csv")]
     if csvs:
-        render_energy(csvs, a.outdir, a.name)
+        render_energy(csvs, a.outdir, a.name, [float(x) for x in a.ylim.split(",")] if a.ylim else None)
 
 
 if __name__ == "__main__":
