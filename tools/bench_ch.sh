@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Prints the Cahn-Hilliard benchmark table: the scene smooth-static-ch with its default implicit
+# solver on 1 and 2 ranks, then (with an N list) the same model at growing N over a shorter time.
+# Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us]
+#   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 20
+set -euo pipefail
+exe="${1:-build/spamguv}"
+list="${2:-}"
+tn="${3:-20}"
+export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+tmp="$(mktemp -d)"
+trap 'rm -rf "$tmp"' EXIT
+echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores, $(free -g | awk '/Mem:/{print $2}') GiB; load $(cut -d' ' -f1 /proc/loadavg)"
+row() { # ranks N T label options...
+  local np="$1" n="$2" t="$3" label="$4"; shift 4
+  local out="$tmp/run.log"
+  /usr/bin/time -f "%e %M" -o "$tmp/time" mpiexec -n "$np" "$exe" -scene smooth-static-ch -ts_max_time "$t" -mon_progress 0 "$@" > "$out" 2>&1
+  local line steps rej newton krylov tswall wall mem
+  line="$(grep 'reached t' "$out")"
+  steps="$(sed -E 's/.* in ([0-9]+) steps.*/\1/' <<<"$line")"
+  rej="$(sed -E 's/.* ([0-9]+) rejected.*/\1/' <<<"$line")"
+  newton="$(sed -E 's/.* ([0-9]+) Newton.*/\1/' <<<"$line")"
+  krylov="$(sed -E 's/.* ([0-9]+) Krylov.*/\1/' <<<"$line")"
+  tswall="$(sed -E 's/.* ([0-9.]+) s wall.*/\1/' <<<"$line")"
+  read -r wall mem < "$tmp/time"
+  awk -v l="$label" -v np="$np" -v n="$n" -v t="$t" -v s="$steps" -v r="$rej" -v nw="$newton" -v k="$krylov" -v tw="$tswall" -v w="$wall" -v m="$mem" \
+    'BEGIN { printf "| %s | %d | %d | %g | %d | %d | %d | %d | %.1f | %.1f | %.1f | %.3f | %.0f |\n", l, np, n, t, s, r, nw, k, (nw ? k / nw : 0), tw, w, tw / s, m / 1024 }'
+}
+echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
+for np in 1 2; do
+  row "$np" 3990 700 "scene default (AMG)"
+  row "$np" 3990 700 "LU for the large root" -fact_pc_type lu
+done
+if [ -n "$list" ]; then
+  for n in ${list//,/ }; do
+    sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", sqrt(2 * 4 * 3.141592653589793 * 12.6^2 / n) }')"
+    for np in 1 2; do
+      row "$np" "$n" "$tn" "scene default (AMG), raw lattice" -geom_n "$n" -spam_sigma "$sigma" -geom_surface raw
+    done
+  done
+fi
