@@ -144,7 +144,10 @@ def case_xdmf(exe, wd, mpiexec):
 
 
 def case_ranks(exe, wd, mpiexec):
-    opts = SMALL + FIXED + ["-ts_max_time", "0.5", "-out_interval", "0.25", "-out_overwrite"]
+    # solves converged far below the output's comparison tolerance, so that the inexact Newton and
+    # the rank-dependent preconditioners (ILU against block Jacobi) do not show
+    tight = ["-ksp_rtol", "1e-13", "-snes_rtol", "1e-12", "-comp_newton_tol", "0"]
+    opts = SMALL + FIXED + tight + ["-ts_max_time", "0.5", "-out_interval", "0.25", "-out_overwrite"]
     one, two = os.path.join(wd, "np1.h5"), os.path.join(wd, "np2.h5")
     run([exe] + opts + ["-out_file", one])
     run([mpiexec, "-n", "2", exe] + opts + ["-out_file", two])
