@@ -177,7 +177,10 @@ PetscErrorCode Checkpointer::Attach(TS ts, double t0) {
 PetscErrorCode Checkpointer::Callback(TS ts, PetscInt, PetscReal t, Vec u, void *ctx) {
   auto *c = static_cast<Checkpointer *>(ctx);
   bool due;
+  TSConvergedReason reason;
   PetscFunctionBeginUser;
+  PetscCall(TSGetConvergedReason(ts, &reason));
+  if (reason < 0) PetscFunctionReturn(0); // a failed run keeps its last good checkpoint
   PetscCall(c->schedule_.Due(ts, t, c->last_, &due));
   if (!due) PetscFunctionReturn(0);
   PetscCall(PetscLogEventBegin(kEvents.checkpoint, 0, 0, 0, 0));

@@ -34,6 +34,8 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
                              "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
                              nullptr, newton_tol, &newton_tol, nullptr));
+  PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
+                             nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
   ch_pc = (ChPreconditioner)pcv;
   dynamics = (Dynamics)d;
@@ -416,10 +418,25 @@ static PetscErrorCode ShiftMinus(Mat x, PetscReal shift, Mat out) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal, Vec u, Vec udot, Vec f, void *ctx) {
+// -comp_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
+// injected to test how a run detects and stops on non-finite values)
+PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
+  PetscFunctionBeginUser;
+  if (t >= cp_.fault_nan_time) {
+    PetscInt lo;
+    PetscCall(VecGetOwnershipRange(r, &lo, nullptr));
+    if (lo == 0) PetscCall(VecSetValue(r, 0, NAN, INSERT_VALUES));
+    PetscCall(VecAssemblyBegin(r));
+    PetscCall(VecAssemblyEnd(r));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal t, Vec u, Vec udot, Vec f, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   PetscCall(p->RightHandSide(u, f));
+  PetscCall(p->InjectFault(t, f));
   PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - R(u)
   PetscFunctionReturn(0);
 }
@@ -497,12 +514,20 @@ PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscR
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal, Vec u, Vec g, void *ctx) {
-  return static_cast<CompositionProblem *>(ctx)->ExplicitPart(u, g);
+PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal t, Vec u, Vec g, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(p->ExplicitPart(u, g));
+  PetscCall(p->InjectFault(t, g));
+  PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::RHSFunctionFull(TS, PetscReal, Vec u, Vec g, void *ctx) {
-  return static_cast<CompositionProblem *>(ctx)->RightHandSide(u, g);
+PetscErrorCode CompositionProblem::RHSFunctionFull(TS, PetscReal t, Vec u, Vec g, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  PetscCall(p->RightHandSide(u, g));
+  PetscCall(p->InjectFault(t, g));
+  PetscFunctionReturn(0);
 }
 
 PetscErrorCode CompositionProblem::RHSJacobianFull(TS, PetscReal, Vec u, Mat, Mat pmat, void *ctx) {

@@ -128,8 +128,27 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, %s dynamics, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
                         sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
                         form[(int)problem.formulation()], t1 - t0));
+  PetscCall(TSSetErrorIfStepFails(ts, PETSC_FALSE)); // a failed step is reported below, with its reason
   PetscCall(TSSolve(ts, phi));
   const double t2 = MPI_Wtime();
+  {
+    TSConvergedReason why;
+    PetscCall(TSGetConvergedReason(ts, &why));
+    if (why < 0) {
+      PetscReal tf, dt;
+      PetscInt steps;
+      PetscCall(TSGetTime(ts, &tf));
+      PetscCall(TSGetTimeStep(ts, &dt));
+      PetscCall(TSGetStepNumber(ts, &steps));
+      PetscCall(monitor.Finish());
+      SETERRQ(comm, PETSC_ERR_NOT_CONVERGED,
+              "The run stopped at t = %g us after step %" PetscInt_FMT " (last step tried %g us): %s. Every retry with a smaller step "
+              "failed (non-finite values or Newton/Krylov failures; see -ts_adapt_monitor, -snes_converged_reason). Outputs and "
+              "checkpoints written so far are kept; remedies: a smaller -ts_dt or -ts_adapt_dt_max, an implicit -ts_type (bdf), "
+              "or a tighter -ksp_rtol",
+              tf, steps, dt, TSConvergedReasons[why]);
+    }
+  }
   PetscCall(monitor.Finish());
 
   PetscReal tf;

@@ -31,6 +31,7 @@ struct CompositionParams {
   /// Newton stops once its last update is below this fraction of the TS error tolerance in the
   /// TS's weighted RMS norm (0: only the -snes_* tolerances)
   double newton_tol = 0.1;
+  double fault_nan_time = INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -116,6 +117,7 @@ private:
   PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete);
   PetscErrorCode FactoredRoots(double s[2]) const;
   PetscErrorCode InnerSolveKeepingSum(KSP ksp, Vec x, Vec y) const;
+  PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
   bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation
   PetscErrorCode AssembleMixed();

@@ -12,6 +12,8 @@ Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
                run to the time-integration tolerance
   failed-write a checkpoint that cannot be written mid-run stops the run with a clear message and
                leaves the previous checkpoint readable
+  nan          a NaN injected into the right-hand side at t = 1 us stops the run with the reason;
+               the checkpoint before it is intact and a restart from it runs on
   files        writes the files of the bad-input cases of -restart: a checkpoint, an output series
                (not a checkpoint) and a truncated checkpoint
 """
@@ -265,6 +267,24 @@ def case_failed_write(exe, wd, mpiexec):
     print(f"stopped with exit {p.returncode}; the checkpoint at t = {after:g} us is intact")
 
 
+def case_nan(exe, wd, mpiexec):
+    ck = os.path.join(wd, "nan.h5")
+    if os.path.exists(ck):
+        os.remove(ck)
+    cmd = [exe] + SMALL + ["-ts_max_time", "3", "-checkpoint_file", ck, "-checkpoint_interval", "0.5", "-comp_fault_nan_time", "1"]
+    p = run(cmd, expect_ok=False)
+    if p.returncode == 0:
+        fail("the run went on past non-finite values")
+    if "The run stopped at t = 1. us" not in p.stdout or "DIVERGED_STEP_REJECTED" not in p.stdout:
+        print(p.stdout)
+        fail("no clear message about where and why the run stopped")
+    t = checkpoint_time(ck)
+    if not 0.5 <= t <= 1.0:
+        fail(f"the last good checkpoint is not intact (time {t})")
+    run([exe] + SMALL + ["-ts_max_time", "1.5", "-restart", ck])
+    print(f"stopped with exit {p.returncode} at t = 1 us; the checkpoint at t = {t:g} us restarts")
+
+
 def case_files(exe, wd, mpiexec):
     ck, series, cut = (os.path.join(wd, f) for f in ("ck.h5", "series.h5", "truncated.h5"))
     for f in (ck, series):
@@ -282,6 +302,6 @@ if __name__ == "__main__":
     case, exe, wd = sys.argv[1:4]
     mpiexec = sys.argv[4] if len(sys.argv) > 4 else "mpiexec"
     os.makedirs(wd, exist_ok=True)
-    {"xdmf": case_xdmf, "ranks": case_ranks, "kill": case_kill, "bdf": case_bdf, "failed-write": case_failed_write,
+    {"xdmf": case_xdmf, "ranks": case_ranks, "kill": case_kill, "bdf": case_bdf, "failed-write": case_failed_write, "nan": case_nan,
      "files": case_files}[case](exe, wd, mpiexec)
     print("PASS")
