@@ -14,11 +14,70 @@ PetscErrorCode MonitorParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsString("-mon_file", "CSV time series of energy, composition and iterations (empty: none)", nullptr, buf, buf, sizeof(buf), nullptr));
   PetscCall(PetscOptionsReal("-mon_progress", "Wall time between progress lines (0: none) [s]", nullptr, progress_interval, &progress_interval, nullptr));
   PetscCall(PetscOptionsInt("-mon_every", "Write the time series every this many steps [-]", nullptr, every, &every, nullptr));
+  PetscCall(PetscOptionsReal("-mon_blowup", "Stop the run when max |phi| exceeds this or phi is not finite (0: never) [-]", nullptr, blowup, &blowup, nullptr));
   PetscOptionsEnd();
   file = buf;
   PetscCall(CheckRange(comm, "-mon_progress", progress_interval, 0.0, INFINITY, true, false, "s"));
   PetscCall(CheckIntRange(comm, "-mon_every", every, 1, PETSC_MAX_INT));
+  PetscCall(CheckRange(comm, "-mon_blowup", blowup, 0.0, INFINITY, true, false, ""));
   PetscFunctionReturn(0);
+}
+
+PetscErrorCode CheckBlowUp(TS ts, PetscInt step, PetscReal t, Vec u, double bound, bool *blown) {
+  PetscReal norm;
+  PetscFunctionBeginUser;
+  if (bound <= 0) PetscFunctionReturn(0);
+  if (*blown) { // reported already: TSStep may have taken one more step, stop again
+    PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+    PetscFunctionReturn(0);
+  }
+  PetscCall(VecNorm(u, NORM_INFINITY, &norm));
+  if (!PetscIsInfOrNanReal(norm) && norm <= bound) PetscFunctionReturn(0);
+  TSType type;
+  PetscReal dt;
+  PetscCall(TSGetType(ts, &type));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts),
+                        "Blow-up at step %" PetscInt_FMT ", t = %.6g us: max |phi| = %g %s (-mon_blowup %g); -ts_type %s, dt = %.3e us. "
+                        "Remedy: a smaller -ts_dt (an explicit scheme is stable only below its limit, see -study stiffness) or an "
+                        "implicit -ts_type such as bdf\n",
+                        step, (double)t, (double)norm, PetscIsInfOrNanReal(norm) ? "(not finite)" : "exceeds the bound", bound, type,
+                        (double)dt));
+  PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+  *blown = true;
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode BlowUpCallback(TS ts, PetscInt step, PetscReal t, Vec u, void *ctx) {
+  auto *b = static_cast<BlowUpState *>(ctx);
+  return CheckBlowUp(ts, step, t, u, b->bound, &b->blown);
+}
+
+PetscErrorCode AttachBlowUpCheck(TS ts, BlowUpState *state) {
+  PetscFunctionBeginUser;
+  PetscCall(TSMonitorSet(ts, BlowUpCallback, state, nullptr));
+  PetscFunctionReturn(0);
+}
+
+std::string DivergenceAdvice(TS ts) {
+  TSConvergedReason reason;
+  if (TSGetConvergedReason(ts, &reason) || reason >= 0) return "";
+  std::string s = std::string("TS stopped: ") + TSConvergedReasons[reason] + ". ";
+  SNES snes;
+  SNESConvergedReason sr = SNES_CONVERGED_ITERATING;
+  if (!TSGetSNES(ts, &snes)) SNESGetConvergedReason(snes, &sr);
+  if (sr < 0) s += std::string("Last SNES reason: ") + SNESConvergedReasons[sr] + ". ";
+  switch (reason) {
+  case TS_DIVERGED_NONLINEAR_SOLVE:
+    s += "Remedy: a smaller -ts_dt, -ts_max_snes_failures -1 with adaptive steps, or a larger -snes_max_it";
+    break;
+  case TS_DIVERGED_STEP_REJECTED:
+    s += "Remedy: a smaller -ts_dt or -ts_adapt_dt_max, a larger -ts_max_reject, or an implicit -ts_type (bdf, beuler) "
+         "with adaptive steps";
+    break;
+  default: s += "Remedy: a smaller -ts_dt or an implicit -ts_type"; break;
+  }
+  return s;
 }
 
 CompositionMonitor::~CompositionMonitor() {
@@ -50,6 +109,8 @@ PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, V
   double total, pmin, pmax, dt;
   PetscInt rej, nits, kits;
   PetscFunctionBeginUser;
+  PetscCall(CheckBlowUp(ts, step, t, u, m->mp_.blowup, &m->blown_));
+  if (m->blown_) PetscFunctionReturn(0);
   PetscCall(m->problem_.Energy(u, &e));
   PetscCall(m->problem_.TotalComposition(u, &total));
   PetscCall(VecMin(u, nullptr, &pmin));

@@ -78,8 +78,25 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, %s dynamics, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
                         sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
                         form[(int)problem.formulation()], t1 - t0));
+  PetscCall(TSSetErrorIfStepFails(ts, PETSC_FALSE)); // a failed run is reported below, with a remedy
   PetscCall(TSSolve(ts, phi));
   const double t2 = MPI_Wtime();
+  {
+    TSConvergedReason why;
+    PetscReal tfail;
+    PetscInt sfail;
+    PetscCall(TSGetConvergedReason(ts, &why));
+    if (why < 0) {
+      PetscCall(TSGetTime(ts, &tfail));
+      PetscCall(TSGetStepNumber(ts, &sfail));
+      const std::string advice = monitor.blew_up() ? "Remedy: a smaller -ts_dt or an implicit -ts_type (bdf, beuler)" : DivergenceAdvice(ts);
+      PetscCall(TSDestroy(&ts));
+      PetscCall(VecDestroy(&phi));
+      PetscCall(MatDestroy(&lap));
+      SETERRQ(comm, PETSC_ERR_NOT_CONVERGED, "The run stopped at t = %g us after %" PetscInt_FMT " steps%s. %s", (double)tfail, sfail,
+              monitor.blew_up() ? " (blow-up)" : "", advice.c_str());
+    }
+  }
   PetscCall(monitor.Finish());
 
   PetscReal tf;

@@ -14,8 +14,22 @@ struct MonitorParams {
   std::string file = "spamguv_monitor.csv"; ///< CSV time series ("" for none)
   double progress_interval = 5.0;           ///< wall seconds between progress lines (0: none) [s]
   PetscInt every = 1;                       ///< write every this many steps [-]
+  double blowup = 1e3;                      ///< stop when max |phi| exceeds this, or phi is not finite (0: never) [-]
   PetscErrorCode SetFromOptions(MPI_Comm comm);
 };
+
+/// Blow-up check of an explicit (or failing) run: when max |phi| > bound or phi holds Inf/NaN it
+/// prints the step, the time, the value and a remedy, and stops TSSolve with TS_DIVERGED_STEP_REJECTED.
+/// *blown (false at the start of a run) is set on the first blow-up, which alone is reported.
+PetscErrorCode CheckBlowUp(TS ts, PetscInt step, PetscReal t, Vec u, double bound, bool *blown);
+struct BlowUpState {
+  double bound = 1e3; ///< as -mon_blowup
+  bool blown = false;
+};
+/// A TS monitor that runs CheckBlowUp alone (for runs without the full monitor); state must outlive the TS.
+PetscErrorCode AttachBlowUpCheck(TS ts, BlowUpState *state);
+/// One line naming a TS's converged reason and a remedy when it diverged ("" otherwise).
+std::string DivergenceAdvice(TS ts);
 
 class CompositionMonitor {
 public:
@@ -31,6 +45,7 @@ public:
   PetscInt energy_increases() const { return increases_; }
   double largest_increase() const { return worst_increase_; }
   FreeEnergy last_energy() const { return last_; }
+  bool blew_up() const { return blown_; }
 
 private:
   CompositionProblem &problem_;
@@ -38,7 +53,7 @@ private:
   FILE *fp_ = nullptr;
   double total0_ = 0.0, scale_ = 1.0, wall0_ = 0.0, last_progress_ = 0.0, tmax_ = 0.0;
   FreeEnergy last_{};
-  bool have_last_ = false;
+  bool have_last_ = false, blown_ = false;
   PetscInt increases_ = 0;
   double worst_increase_ = 0.0;
 };
