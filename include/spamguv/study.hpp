@@ -33,4 +33,19 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm);
 /// -study laplacian: table of operator errors over -study_n and -study_rho_star lists.
 PetscErrorCode RunLaplacianStudy(MPI_Comm comm);
 
+/// Reads a comma-separated string list option into list (left unchanged when the option is absent).
+PetscErrorCode ReadStringList(MPI_Comm comm, const char opt[], const char text[], std::vector<std::string> *list);
+/// The study's end time: -ts_max_time, else fallback [us].
+PetscErrorCode StudyEndTime(MPI_Comm comm, double fallback, double *t_end);
+
+/// -study workprecision: schemes of -wp_schemes against the reference -wp_ref on the scene's problem.
+PetscErrorCode RunWorkPrecisionStudy(MPI_Comm comm);
+/// -study temporal: fixed-step observed orders of -tc_schemes over the steps -tc_dt.
+PetscErrorCode RunTemporalStudy(MPI_Comm comm);
+/// -study stiffness: SLEPc extreme eigenvalues of the Laplacian and the composition Jacobian, and
+/// the explicit stability limits they predict against bisection.
+PetscErrorCode RunStiffnessStudy(MPI_Comm comm);
+/// -study spatial: N-refinement of a mode's linear CH decay rate and of the scene's final state.
+PetscErrorCode RunSpatialStudy(MPI_Comm comm);
+
 } // namespace spamguv

@@ -1,0 +1,88 @@
+// Time-integration schemes as study entries: a scheme is written NAME[/SUBTYPE][:TOL | @DT]
+// (adaptive with rtol = atol = TOL, or fixed steps of DT us). RunScheme advances one scheme from a
+// given initial state with a fresh CompositionProblem and a fresh TS and records what it cost; a
+// scheme that fails or blows up is recorded with its reason, not raised.
+//
+// Names: beuler, cn, bdf (order 2), bdf1..bdf6, arkimex (the IMEX split), arkimexfi (arkimex fully
+// implicit), rosw, rk, euler, and seed (= euler@1e-4, the seed paper's scheme). SUBTYPE selects
+// -ts_arkimex_type, -ts_rosw_type or -ts_rk_type (e.g. rk/3bs:1e-3, arkimex/2c@0.01).
+#pragma once
+
+#include "spamguv/composition.hpp"
+#include "spamguv/curvature.hpp"
+#include "spamguv/geometry.hpp"
+#include "spamguv/initial.hpp"
+
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace spamguv {
+
+using OptionList = std::vector<std::pair<std::string, std::string>>;
+
+struct SchemeSpec {
+  std::string text;    ///< as given
+  std::string family;  ///< NAME[/SUBTYPE], with " fixed" for fixed steps
+  OptionList options;  ///< the -ts_* options the scheme sets for its run
+  Formulation formulation = Formulation::Auto;
+  bool fixed = false;  ///< fixed steps (value = dt [us]) or adaptive (value = rtol = atol)
+  double value = 0.0;
+  int design_order = 0; ///< the scheme's classical order (0: unknown)
+};
+
+/// Parses one scheme; an unknown name or malformed entry fails naming opt and the known names.
+PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text, SchemeSpec *spec);
+/// The same scheme with fixed steps of dt.
+PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::string &name, double dt, SchemeSpec *spec);
+
+struct SchemeResult {
+  bool ok = false;
+  std::string reason; ///< TS converged reason, or the error that stopped the run
+  double t_final = 0.0, wall = 0.0;
+  PetscInt steps = 0, rejections = 0, newton = 0, krylov = 0;
+  FreeEnergy energy{};
+};
+
+/// What every run of a study shares: the membrane, its Laplacian and curvature, the parameters.
+struct SchemeContext {
+  const SpamSurface *surface = nullptr;
+  Mat lap = nullptr;
+  Vec h = nullptr;
+  FreeEnergyParams fe;
+  CompositionParams comp;
+  double area = 0.0;
+  double t_end = 1.0;    ///< end time [us]
+  double blowup = 1e3;   ///< max |phi| bound of the blow-up check
+  PetscInt max_steps = 100000000;
+};
+
+/// Advances spec from phi0 (unchanged) to ctx.t_end into phi. The scheme's options are set for the
+/// run only; options that were set before are restored.
+PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi, SchemeResult *result);
+
+/// A composition problem built from the scene's options (-geom_*, -spam_*, -fe_*, -comp_*, -init_*):
+/// Read() the options, adjust the parameters if needed, then Build().
+struct SceneProblem {
+  GeometryParams g;
+  SpamParams sp;
+  CurvatureParams cp;
+  FreeEnergyParams fe;
+  CompositionParams comp;
+  InitialParams ip;
+  ParticleSet ps;
+  SpamSurface surf;
+  Mat lap = nullptr;
+  Vec phi0 = nullptr;
+  SceneProblem() = default;
+  SceneProblem(const SceneProblem &) = delete;
+  ~SceneProblem();
+  PetscErrorCode Read(MPI_Comm comm);
+  PetscErrorCode Build(MPI_Comm comm);
+  SchemeContext Context(double t_end) const;
+};
+
+/// Relative L2 distance ||a - b|| / ||b||.
+PetscErrorCode RelativeDistance(Vec a, Vec b, double *d);
+
+} // namespace spamguv

@@ -1,0 +1,245 @@
+#include "spamguv/scheme.hpp"
+
+#include "spamguv/monitor.hpp"
+
+#include <cmath>
+#include <cstdlib>
+#include <map>
+
+namespace spamguv {
+
+// Classical orders of the PETSc 3.18 tableaux the studies use.
+static int DesignOrder(const std::string &name, const std::string &sub) {
+  if (name == "beuler" || name == "euler") return 1;
+  if (name == "cn") return 2;
+  if (name.rfind("bdf", 0) == 0) return name.size() == 4 ? name[3] - '0' : 2;
+  static const std::map<std::string, int> ark = {{"1bee", 1}, {"a2", 2},  {"l2", 2},     {"ars122", 2}, {"2c", 2}, {"2d", 2},
+                                                 {"2e", 2},   {"prssp2", 2}, {"3", 3},   {"bpr3", 3},   {"ars443", 3}, {"4", 4}, {"5", 5}};
+  static const std::map<std::string, int> rosw = {{"theta1", 1}, {"theta2", 2}, {"2m", 2},         {"2p", 2},     {"ra3pw", 3},
+                                                  {"ra34pw2", 3}, {"rodas3", 3}, {"sandu3", 3},    {"assp3p3s1c", 3},
+                                                  {"lassp3p4s2c", 3}, {"lllsp3p4s2c", 3}, {"ark3", 3}};
+  static const std::map<std::string, int> rk = {{"1fe", 1}, {"2a", 2}, {"3", 3}, {"3bs", 3}, {"4", 4}, {"5f", 5}, {"5dp", 5}, {"5bs", 5}};
+  const std::map<std::string, int> *table = name == "rk" ? &rk : name == "rosw" ? &rosw : name.rfind("arkimex", 0) == 0 ? &ark : nullptr;
+  if (!table) return 0;
+  const std::string s = sub.empty() ? (name == "rk" ? "3bs" : name == "rosw" ? "ra34pw2" : "3") : sub; // PETSc's defaults
+  const auto it = table->find(s);
+  return it == table->end() ? 0 : it->second;
+}
+
+static const char kKnown[] = "beuler, cn, bdf, bdf1..bdf6, arkimex[/TYPE], arkimexfi[/TYPE], rosw[/TYPE], rk[/TYPE], euler, seed";
+
+static PetscErrorCode SchemeOptions(MPI_Comm comm, const char opt[], const std::string &text, const std::string &name,
+                                    const std::string &sub, SchemeSpec *spec) {
+  PetscFunctionBeginUser;
+  OptionList &o = spec->options;
+  if (name == "beuler" || name == "cn" || name == "euler") o.push_back({"-ts_type", name});
+  else if (name.rfind("bdf", 0) == 0 && (name.size() == 3 || (name.size() == 4 && name[3] >= '1' && name[3] <= '6'))) {
+    o.push_back({"-ts_type", "bdf"});
+    if (name.size() == 4) o.push_back({"-ts_bdf_order", name.substr(3)});
+  } else if (name == "arkimex" || name == "arkimexfi") {
+    o.push_back({"-ts_type", "arkimex"});
+    if (!sub.empty()) o.push_back({"-ts_arkimex_type", sub});
+    spec->formulation = name == "arkimex" ? Formulation::Imex : Formulation::Implicit;
+  } else if (name == "rosw") {
+    o.push_back({"-ts_type", "rosw"});
+    if (!sub.empty()) o.push_back({"-ts_rosw_type", sub});
+  } else if (name == "rk") {
+    o.push_back({"-ts_type", "rk"});
+    if (!sub.empty()) o.push_back({"-ts_rk_type", sub});
+  } else SETERRQ(comm, PETSC_ERR_USER_INPUT, "Option %s: unknown scheme '%s' in '%s'; known: %s", opt, name.c_str(), text.c_str(), kKnown);
+  if (!sub.empty() && name != "arkimex" && name != "arkimexfi" && name != "rosw" && name != "rk")
+    SETERRQ(comm, PETSC_ERR_USER_INPUT, "Option %s: scheme '%s' takes no /TYPE", opt, text.c_str());
+  spec->design_order = DesignOrder(name, sub);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text, SchemeSpec *spec) {
+  PetscFunctionBeginUser;
+  *spec = SchemeSpec();
+  spec->text = text;
+  if (text == "seed") { // the seed paper's explicit Euler at 1e-4 us
+    spec->options = {{"-ts_type", "euler"}};
+    spec->fixed = true;
+    spec->value = 1e-4;
+    spec->family = "seed (euler@1e-4)";
+    spec->design_order = 1;
+  } else {
+    const auto sep = text.find_first_of(":@");
+    PetscCheck(sep != std::string::npos && sep > 0 && sep + 1 < text.size(), comm, PETSC_ERR_USER_INPUT,
+               "Option %s: scheme '%s' needs NAME[/TYPE]:TOL (adaptive) or NAME[/TYPE]@DT (fixed steps), or seed", opt, text.c_str());
+    const std::string head = text.substr(0, sep), num = text.substr(sep + 1);
+    char *end = nullptr;
+    spec->value = std::strtod(num.c_str(), &end);
+    PetscCheck(end && *end == '\0' && spec->value > 0 && std::isfinite(spec->value), comm, PETSC_ERR_USER_INPUT,
+               "Option %s: '%s' in scheme '%s' is not a positive number", opt, num.c_str(), text.c_str());
+    spec->fixed = text[sep] == '@';
+    const auto slash = head.find('/');
+    const std::string name = head.substr(0, slash), sub = slash == std::string::npos ? "" : head.substr(slash + 1);
+    PetscCall(SchemeOptions(comm, opt, text, name, sub, spec));
+    spec->family = head + (spec->fixed ? " fixed" : "");
+  }
+  char buf[64];
+  std::snprintf(buf, sizeof(buf), "%.17g", spec->value);
+  if (spec->fixed) {
+    spec->options.push_back({"-ts_adapt_type", "none"});
+    spec->options.push_back({"-ts_dt", buf});
+  } else {
+    spec->options.push_back({"-ts_adapt_type", "basic"});
+    spec->options.push_back({"-ts_rtol", buf});
+    spec->options.push_back({"-ts_atol", buf});
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::string &name, double dt, SchemeSpec *spec) {
+  char buf[64];
+  PetscFunctionBeginUser;
+  std::snprintf(buf, sizeof(buf), "@%.17g", dt);
+  PetscCall(ParseScheme(comm, opt, name + buf, spec));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RelativeDistance(Vec a, Vec b, double *d) {
+  Vec w;
+  PetscReal nd, nb;
+  PetscFunctionBeginUser;
+  PetscCall(VecDuplicate(a, &w));
+  PetscCall(VecWAXPY(w, -1.0, b, a));
+  PetscCall(VecNorm(w, NORM_2, &nd));
+  PetscCall(VecNorm(b, NORM_2, &nb));
+  *d = nb > 0 ? nd / nb : nd;
+  PetscCall(VecDestroy(&w));
+  PetscFunctionReturn(0);
+}
+
+// The options a run sets, and what they were before it.
+struct SavedOption {
+  std::string key, value;
+  bool had = false;
+};
+
+static PetscErrorCode SetRunOptions(const OptionList &opts, std::vector<SavedOption> *saved) {
+  PetscFunctionBeginUser;
+  for (const auto &o : opts) {
+    SavedOption s;
+    char buf[PETSC_MAX_PATH_LEN];
+    PetscBool had;
+    s.key = o.first;
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, o.first.c_str(), buf, sizeof(buf), &had));
+    s.had = had;
+    if (had) s.value = buf;
+    saved->push_back(s);
+    PetscCall(PetscOptionsSetValue(nullptr, o.first.c_str(), o.second.empty() ? nullptr : o.second.c_str()));
+  }
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode RestoreRunOptions(const std::vector<SavedOption> &saved) {
+  PetscFunctionBeginUser;
+  for (auto it = saved.rbegin(); it != saved.rend(); ++it) {
+    if (it->had) PetscCall(PetscOptionsSetValue(nullptr, it->key.c_str(), it->value.empty() ? nullptr : it->value.c_str()));
+    else PetscCall(PetscOptionsClearValue(nullptr, it->key.c_str()));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi, SchemeResult *r) {
+  std::vector<SavedOption> saved;
+  CompositionParams cp = ctx.comp;
+  TS ts = nullptr;
+  PetscFunctionBeginUser;
+  *r = SchemeResult();
+  if (spec.formulation != Formulation::Auto) cp.formulation = spec.formulation;
+  if (spec.fixed) cp.newton_tol = 0.0; // fixed steps: Newton to the -snes_* tolerances, not to a TS tolerance
+  PetscCall(SetRunOptions(spec.options, &saved));
+  PetscCall(VecCopy(phi0, phi));
+  CompositionProblem problem;
+  PetscCall(problem.Setup(*ctx.surface, ctx.lap, ctx.h, ctx.fe, cp, ctx.area));
+  BlowUpState blow;
+  blow.bound = ctx.blowup;
+  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  PetscErrorCode ierr = problem.CreateTS(phi, &ts);
+  if (!ierr) ierr = TSSetMaxTime(ts, ctx.t_end);
+  if (!ierr) ierr = TSSetMaxSteps(ts, ctx.max_steps);
+  if (!ierr) ierr = TSSetErrorIfStepFails(ts, PETSC_FALSE);
+  if (!ierr) ierr = AttachBlowUpCheck(ts, &blow);
+  const double t0 = MPI_Wtime();
+  if (!ierr) ierr = TSSolve(ts, phi);
+  r->wall = MPI_Wtime() - t0;
+  PetscPopErrorHandler();
+  if (ts) {
+    TSConvergedReason reason = TS_CONVERGED_ITERATING;
+    PetscCall(TSGetTime(ts, &r->t_final));
+    PetscCall(TSGetStepNumber(ts, &r->steps));
+    PetscCall(TSGetStepRejections(ts, &r->rejections));
+    PetscCall(TSGetSNESIterations(ts, &r->newton));
+    PetscCall(TSGetKSPIterations(ts, &r->krylov));
+    PetscCall(TSGetConvergedReason(ts, &reason));
+    r->reason = TSConvergedReasons[reason];
+    r->ok = !ierr && reason > 0 && std::abs(r->t_final - ctx.t_end) <= 1e-9 * std::max(1.0, ctx.t_end) && !blow.blown;
+    if (blow.blown) r->reason = "blow-up (max |phi| above the bound or not finite)";
+    else if (reason < 0) r->reason = DivergenceAdvice(ts);
+  }
+  if (ierr) {
+    const char *text = nullptr;
+    PetscErrorMessage(ierr, &text, nullptr);
+    r->ok = false;
+    r->reason = std::string("PETSc error: ") + (text ? text : "unknown");
+  }
+  if (r->ok) {
+    PetscReal norm;
+    PetscCall(VecNorm(phi, NORM_INFINITY, &norm));
+    if (PetscIsInfOrNanReal(norm)) {
+      r->ok = false;
+      r->reason = "non-finite phi";
+    } else PetscCall(problem.Energy(phi, &r->energy));
+  }
+  PetscCall(TSDestroy(&ts));
+  PetscCall(RestoreRunOptions(saved));
+  PetscFunctionReturn(0);
+}
+
+SceneProblem::~SceneProblem() {
+  MatDestroy(&lap);
+  VecDestroy(&phi0);
+}
+
+PetscErrorCode SceneProblem::Read(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscCall(g.SetFromOptions(comm));
+  PetscCall(sp.SetFromOptions(comm));
+  PetscCall(fe.SetFromOptions(comm));
+  PetscCall(comp.SetFromOptions(comm));
+  PetscCall(ip.SetFromOptions(comm));
+  PetscCall(fe.Check(comm));
+  PetscCall(comp.Check(comm));
+  PetscCall(ip.Check(comm));
+  if (fe.coupling != Coupling::None) PetscCall(cp.SetFromOptions(comm));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SceneProblem::Build(MPI_Comm comm) {
+  PetscFunctionBeginUser;
+  PetscCall(MatDestroy(&lap));
+  PetscCall(VecDestroy(&phi0));
+  PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
+  PetscCall(surf.Setup(ps, sp, g, fe.coupling != Coupling::None ? &cp : nullptr));
+  PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
+  PetscCall(ps.CreateField("phi", &phi0));
+  PetscCall(SetInitialComposition(ps, ip, phi0));
+  PetscFunctionReturn(0);
+}
+
+SchemeContext SceneProblem::Context(double t_end) const {
+  SchemeContext c;
+  c.surface = &surf;
+  c.lap = lap;
+  c.h = surf.curvature();
+  c.fe = fe;
+  c.comp = comp;
+  c.area = g.Area();
+  c.t_end = t_end;
+  return c;
+}
+
+} // namespace spamguv
