@@ -38,10 +38,10 @@ PetscErrorCode CheckBlowUp(TS ts, PetscInt step, PetscReal t, Vec u, double boun
   PetscCall(TSGetType(ts, &type));
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts),
-                        "Blow-up at step %" PetscInt_FMT ", t = %.6g us: max |phi| = %g %s (-mon_blowup %g); -ts_type %s, dt = %.3e us. "
+                        "Blow-up at step %" PetscInt_FMT ", t = %.6g us: max |phi| = %g %s %g; -ts_type %s, dt = %.3e us. "
                         "Remedy: a smaller -ts_dt (an explicit scheme is stable only below its limit, see -study stiffness) or an "
                         "implicit -ts_type such as bdf\n",
-                        step, (double)t, (double)norm, PetscIsInfOrNanReal(norm) ? "(not finite)" : "exceeds the bound", bound, type,
+                        step, (double)t, (double)norm, PetscIsInfOrNanReal(norm) ? "is not finite, bound" : "exceeds the bound", bound, type,
                         (double)dt));
   PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
   *blown = true;

@@ -3,6 +3,7 @@
 #include "spamguv/monitor.hpp"
 
 #include <cmath>
+#include <ctime>
 #include <cstdlib>
 #include <map>
 
@@ -164,8 +165,10 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
   if (!ierr) ierr = TSSetErrorIfStepFails(ts, PETSC_FALSE);
   if (!ierr) ierr = AttachBlowUpCheck(ts, &blow);
   const double t0 = MPI_Wtime();
+  const std::clock_t c0 = std::clock();
   if (!ierr) ierr = TSSolve(ts, phi);
   r->wall = MPI_Wtime() - t0;
+  r->cpu = double(std::clock() - c0) / CLOCKS_PER_SEC;
   PetscPopErrorHandler();
   if (ts) {
     TSConvergedReason reason = TS_CONVERGED_ITERATING;
@@ -196,6 +199,40 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
   }
   PetscCall(TSDestroy(&ts));
   PetscCall(RestoreRunOptions(saved));
+  PetscFunctionReturn(0);
+}
+
+static PetscErrorCode StableAt(const SchemeContext &base, const std::string &name, Vec phi0, Vec phi, double dt, PetscInt steps, bool *stable) {
+  SchemeContext ctx = base;
+  SchemeSpec spec;
+  SchemeResult r;
+  PetscFunctionBeginUser;
+  ctx.t_end = dt * steps;
+  PetscCall(FixedStepScheme(PetscObjectComm((PetscObject)phi0), "stability limit", name, dt, &spec));
+  PetscCall(RunScheme(ctx, spec, phi0, phi, &r));
+  *stable = r.ok;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ObservedStabilityLimit(SchemeContext ctx, const std::string &name, Vec phi0, double lo, double hi, PetscInt steps,
+                                      int iterations, double *dt, double *width) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
+  Vec phi;
+  bool stable;
+  PetscFunctionBeginUser;
+  PetscCall(VecDuplicate(phi0, &phi));
+  PetscCall(StableAt(ctx, name, phi0, phi, lo, steps, &stable));
+  PetscCheck(stable, comm, PETSC_ERR_NOT_CONVERGED, "%s is unstable already at the lower bracket dt = %g us", name.c_str(), lo);
+  PetscCall(StableAt(ctx, name, phi0, phi, hi, steps, &stable));
+  PetscCheck(!stable, comm, PETSC_ERR_NOT_CONVERGED, "%s is still stable at the upper bracket dt = %g us", name.c_str(), hi);
+  for (int k = 0; k < iterations; ++k) {
+    const double mid = std::sqrt(lo * hi);
+    PetscCall(StableAt(ctx, name, phi0, phi, mid, steps, &stable));
+    (stable ? lo : hi) = mid;
+  }
+  *dt = std::sqrt(lo * hi);
+  *width = hi / lo - 1.0;
+  PetscCall(VecDestroy(&phi));
   PetscFunctionReturn(0);
 }
 

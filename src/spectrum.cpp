@@ -39,7 +39,7 @@ PetscErrorCode NearestEigenpair(Mat a, double target, bool symmetric, double *la
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda) {
+static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, double *lambda, double *imag) {
   EPS eps;
   PetscInt nconv;
   PetscScalar kr, ki;
@@ -47,18 +47,23 @@ PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda)
   PetscCall(EPSCreate(PetscObjectComm((PetscObject)a), &eps));
   PetscCall(EPSSetOperators(eps, a, nullptr));
   PetscCall(EPSSetProblemType(eps, symmetric ? EPS_HEP : EPS_NHEP));
-  PetscCall(EPSSetWhichEigenpairs(eps, EPS_LARGEST_MAGNITUDE));
+  PetscCall(EPSSetWhichEigenpairs(eps, which));
   PetscCall(EPSSetDimensions(eps, 1, PETSC_DEFAULT, PETSC_DEFAULT));
   PetscCall(EPSSetTolerances(eps, 1e-8, 2000));
   PetscCall(EPSSetOptionsPrefix(eps, "spectrum_"));
   PetscCall(EPSSetFromOptions(eps));
   PetscCall(EPSSolve(eps));
   PetscCall(EPSGetConverged(eps, &nconv));
-  PetscCheck(nconv > 0, PetscObjectComm((PetscObject)a), PETSC_ERR_NOT_CONVERGED, "Largest eigenvalue did not converge");
+  PetscCheck(nconv > 0, PetscObjectComm((PetscObject)a), PETSC_ERR_NOT_CONVERGED, "Extreme eigenvalue did not converge");
   PetscCall(EPSGetEigenpair(eps, 0, &kr, &ki, nullptr, nullptr));
   *lambda = PetscRealPart(kr);
+  if (imag) *imag = PetscRealPart(ki);
   PetscCall(EPSDestroy(&eps));
   PetscFunctionReturn(0);
+}
+
+PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda, double *imag) {
+  return ExtremeEigenvalue(a, symmetric, EPS_LARGEST_MAGNITUDE, lambda, imag);
 }
 
 } // namespace spamguv

@@ -75,13 +75,4 @@ PetscErrorCode RunTemporalStudy(MPI_Comm comm) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
-  PetscFunctionBeginUser;
-  SETERRQ(comm, PETSC_ERR_SUP, "stiffness");
-}
-PetscErrorCode RunSpatialStudy(MPI_Comm comm) {
-  PetscFunctionBeginUser;
-  SETERRQ(comm, PETSC_ERR_SUP, "spatial");
-}
-
 } // namespace spamguv

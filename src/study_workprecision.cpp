@@ -69,15 +69,15 @@ PetscErrorCode RunWorkPrecisionStudy(MPI_Comm comm) {
   PetscCall(RunScheme(ctx, ref, sc.phi0, phi_ref, &rr));
   PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
   PetscCheck(rr.ok, comm, PETSC_ERR_NOT_CONVERGED, "The reference %s (option -wp_ref) failed: %s", ref_text, rr.reason.c_str());
-  PetscCall(PetscPrintf(comm, "reference %s: %" PetscInt_FMT " steps, %" PetscInt_FMT " rejected, %.2f s, free energy %.10g\n", ref_text,
-                        rr.steps, rr.rejections, rr.wall, rr.energy.total()));
+  PetscCall(PetscPrintf(comm, "reference %s: %" PetscInt_FMT " steps, %" PetscInt_FMT " rejected, %.2f s wall, %.2f s cpu, free energy %.10g\n", ref_text,
+                        rr.steps, rr.rejections, rr.wall, rr.cpu, rr.energy.total()));
   FILE *csv = nullptr;
   PetscCall(PetscFOpen(comm, out, "w", &csv));
-  PetscCall(PetscFPrintf(comm, csv, "scheme,family,mode,parameter,design_order,status,t_final,phi_error,energy_error,wall,steps,rejections,newton,krylov,reason\n"));
-  PetscCall(PetscFPrintf(comm, csv, "%s,reference,%s,%g,%d,ok,%g,0,0,%.4f,%d,%d,%d,%d,%s\n", ref_text, ref.fixed ? "fixed" : "adaptive",
-                         ref.value, ref.design_order, rr.t_final, rr.wall, (int)rr.steps, (int)rr.rejections, (int)rr.newton,
+  PetscCall(PetscFPrintf(comm, csv, "scheme,family,mode,parameter,design_order,status,t_final,phi_error,energy_error,wall,cpu,steps,rejections,newton,krylov,reason\n"));
+  PetscCall(PetscFPrintf(comm, csv, "%s,reference,%s,%g,%d,ok,%g,0,0,%.4f,%.4f,%d,%d,%d,%d,%s\n", ref_text, ref.fixed ? "fixed" : "adaptive",
+                         ref.value, ref.design_order, rr.t_final, rr.wall, rr.cpu, (int)rr.steps, (int)rr.rejections, (int)rr.newton,
                          (int)rr.krylov, rr.reason.c_str()));
-  PetscCall(PetscPrintf(comm, "%-22s %-6s %11s %11s %9s %8s %6s %8s %9s  %s\n", "scheme", "status", "phi error", "energy err", "wall [s]",
+  PetscCall(PetscPrintf(comm, "%-22s %-6s %11s %11s %9s %9s %8s %6s %8s %9s  %s\n", "scheme", "status", "phi error", "energy err", "wall [s]", "cpu [s]",
                         "steps", "rej", "newton", "krylov", "reason"));
   for (const auto &s : specs) {
     SchemeResult r;
@@ -89,13 +89,13 @@ PetscErrorCode RunWorkPrecisionStudy(MPI_Comm comm) {
       PetscCall(RelativeDistance(phi, phi_ref, &ephi));
       een = std::abs(r.energy.total() - rr.energy.total()) / std::abs(rr.energy.total());
     }
-    PetscCall(PetscPrintf(comm, "%-22s %-6s %11.3e %11.3e %9.3f %8d %6d %8d %9d  %s\n", s.text.c_str(), r.ok ? "ok" : "FAILED", ephi, een,
-                          r.wall, (int)r.steps, (int)r.rejections, (int)r.newton, (int)r.krylov, r.ok ? "" : r.reason.c_str()));
+    PetscCall(PetscPrintf(comm, "%-22s %-6s %11.3e %11.3e %9.3f %9.3f %8d %6d %8d %9d  %s\n", s.text.c_str(), r.ok ? "ok" : "FAILED", ephi, een,
+                          r.wall, r.cpu, (int)r.steps, (int)r.rejections, (int)r.newton, (int)r.krylov, r.ok ? "" : r.reason.c_str()));
     std::string reason = r.reason;
     for (auto &c : reason)
       if (c == ',') c = ';';
-    PetscCall(PetscFPrintf(comm, csv, "%s,%s,%s,%g,%d,%s,%g,%.6e,%.6e,%.4f,%d,%d,%d,%d,%s\n", s.text.c_str(), s.family.c_str(),
-                           s.fixed ? "fixed" : "adaptive", s.value, s.design_order, r.ok ? "ok" : "failed", r.t_final, ephi, een, r.wall,
+    PetscCall(PetscFPrintf(comm, csv, "%s,%s,%s,%g,%d,%s,%g,%.6e,%.6e,%.4f,%.4f,%d,%d,%d,%d,%s\n", s.text.c_str(), s.family.c_str(),
+                           s.fixed ? "fixed" : "adaptive", s.value, s.design_order, r.ok ? "ok" : "failed", r.t_final, ephi, een, r.wall, r.cpu,
                            (int)r.steps, (int)r.rejections, (int)r.newton, (int)r.krylov, reason.c_str()));
   }
   PetscCall(PetscFClose(comm, csv));

@@ -39,7 +39,7 @@ PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::strin
 struct SchemeResult {
   bool ok = false;
   std::string reason; ///< TS converged reason, or the error that stopped the run
-  double t_final = 0.0, wall = 0.0;
+  double t_final = 0.0, wall = 0.0, cpu = 0.0; ///< wall and process CPU time of TSSolve [s]
   PetscInt steps = 0, rejections = 0, newton = 0, krylov = 0;
   FreeEnergy energy{};
 };
@@ -60,6 +60,12 @@ struct SchemeContext {
 /// Advances spec from phi0 (unchanged) to ctx.t_end into phi. The scheme's options are set for the
 /// run only; options that were set before are restored.
 PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi, SchemeResult *result);
+
+/// The largest stable fixed step of the explicit scheme name (e.g. euler, rk/4), by bisection in
+/// [lo, hi]: a step dt is unstable when `steps` steps from phi0 blow up past ctx.blowup. Fails unless
+/// lo is stable and hi unstable. *dt is the midpoint of the final bracket; *width its relative width.
+PetscErrorCode ObservedStabilityLimit(SchemeContext ctx, const std::string &name, Vec phi0, double lo, double hi, PetscInt steps,
+                                      int iterations, double *dt, double *width);
 
 /// A composition problem built from the scene's options (-geom_*, -spam_*, -fe_*, -comp_*, -init_*):
 /// Read() the options, adjust the parameters if needed, then Build().

@@ -10,7 +10,7 @@ namespace spamguv {
 /// symmetric selects the Hermitian solver.
 PetscErrorCode NearestEigenpair(Mat a, double target, bool symmetric, double *lambda, Vec v);
 
-/// Eigenvalue of largest magnitude (real part) of a.
-PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda);
+/// Eigenvalue of largest magnitude (real part) of a; imag (may be nullptr) gets its imaginary part.
+PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda, double *imag = nullptr);
 
 } // namespace spamguv

@@ -1,0 +1,106 @@
+// -study stiffness: extreme eigenvalues (SLEPc) of the assembled Laplacian and of the CH and LG
+// Jacobians at a uniform state, the explicit stability limits they predict, and the limits
+// observed by bisection from a small perturbation of that state.
+#include "spamguv/checks.hpp"
+#include "spamguv/scheme.hpp"
+#include "spamguv/spectrum.hpp"
+#include "spamguv/study.hpp"
+
+#include <cstdio>
+
+namespace spamguv {
+
+/// Stability boundaries of explicit schemes on the negative real axis, |lambda dt| < c.
+static const double kEulerBoundary = 2.0, kRk4Boundary = 2.785293563405282;
+
+PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
+  PetscInt nlist[16] = {0}, nn = 16, steps = 400, iterations = 8;
+  PetscBool set;
+  double phi_u = 1.0, amplitude = 1e-4, bound = 0.0;
+  char out[PETSC_MAX_PATH_LEN] = "stiffness.csv";
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "Stiffness study", "spamguv");
+  PetscCall(PetscOptionsIntArray("-stiff_n", "Particle counts (sigma from -geom_rho_star); default: the scene's N [-]", nullptr, nlist, &nn, &set));
+  if (!set) nn = 1;
+  PetscCall(PetscOptionsReal("-stiff_phi", "Uniform state of the linearisation (default 1, a minimum of the Landau well, where every mode decays) [-]", nullptr, phi_u, &phi_u, nullptr));
+  PetscCall(PetscOptionsReal("-stiff_amplitude", "Amplitude of the random perturbation of the explicit runs [-]", nullptr, amplitude, &amplitude, nullptr));
+  PetscCall(PetscOptionsReal("-stiff_bound", "max |phi| above which an explicit run counts as unstable (default |phi| + 100 amplitude) [-]", nullptr, bound, &bound, nullptr));
+  PetscCall(PetscOptionsInt("-stiff_steps", "Steps of each explicit run of the bisection [-]", nullptr, steps, &steps, nullptr));
+  PetscCall(PetscOptionsInt("-stiff_bisections", "Bisection steps of the observed limit [-]", nullptr, iterations, &iterations, nullptr));
+  PetscCall(PetscOptionsString("-stiff_file", "CSV file of the study", nullptr, out, out, sizeof(out), nullptr));
+  PetscOptionsEnd();
+  PetscCall(CheckPositive(comm, "-stiff_amplitude", amplitude, ""));
+  if (bound == 0.0) bound = std::abs(phi_u) + 100 * amplitude;
+  PetscCall(CheckRange(comm, "-stiff_bound", bound, std::abs(phi_u) + amplitude, INFINITY, false, false, ""));
+  PetscCall(CheckIntRange(comm, "-stiff_steps", steps, 10, 100000000));
+  PetscCall(CheckIntRange(comm, "-stiff_bisections", iterations, 0, 60));
+  for (PetscInt q = 0; q < nn; ++q)
+    if (set) PetscCall(CheckIntRange(comm, "-stiff_n", nlist[q], 10, 100000000));
+
+  FILE *csv = nullptr;
+  PetscCall(PetscFOpen(comm, out, "w", &csv));
+  PetscCall(PetscFPrintf(comm, csv, "n,sigma,operator,lap_max,lap_max_imag,lap_l1,lap_ratio,dynamics,jac_max,jac_max_imag,"
+                                    "euler_predicted,euler_observed,rk4_predicted,rk4_observed,bracket\n"));
+  for (PetscInt q = 0; q < nn; ++q) {
+    SceneProblem sc;
+    PetscCall(sc.Read(comm));
+    if (set) {
+      sc.g.n_particles = nlist[q];
+      sc.sp.sigma = std::sqrt(sc.g.rho_star * sc.g.Area() / nlist[q]);
+    }
+    sc.ip.type = InitialType::Noise;
+    sc.ip.mean = phi_u;
+    sc.ip.amplitude = amplitude;
+    PetscCall(sc.Build(comm));
+    const double r = sc.g.radius;
+    double lmax, lmax_i, l1;
+    Vec v;
+    PetscCall(VecDuplicate(sc.phi0, &v));
+    PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
+    PetscCall(LargestMagnitudeEigenvalue(sc.lap, false, &lmax, &lmax_i));
+    PetscCall(NearestEigenpair(sc.lap, -2.0 / (r * r), false, &l1, v));
+    PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
+    PetscCall(PetscPrintf(comm, "\nN = %" PetscInt_FMT ", sigma = %.4g um, Laplacian %s: lambda_max = %.5g%+.2gi 1/um^2, l = 1 eigenvalue %.5g "
+                                "(exact %.5g), stiffness ratio |lambda_max / lambda_1| = %.4g\n",
+                          sc.ps.size(), sc.sp.sigma, LaplacianNames()[(int)sc.sp.laplacian].c_str(), lmax, lmax_i, l1, -2.0 / (r * r),
+                          std::abs(lmax / l1)));
+    PetscCall(PetscPrintf(comm, "  %-3s %12s %10s | %11s %11s %7s | %11s %11s %7s\n", "", "J lambda_max", "imag",
+                          "Euler pred", "observed", "ratio", "RK4 pred", "observed", "ratio"));
+    Vec uniform;
+    PetscCall(VecDuplicate(sc.phi0, &uniform));
+    PetscCall(VecSet(uniform, phi_u));
+    for (Dynamics dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg}) {
+      SchemeContext ctx = sc.Context(1.0);
+      ctx.comp.dynamics = dyn;
+      ctx.comp.stat = CompositionStat::None; // the linearisation about a uniform state, no feedback
+      ctx.blowup = bound;
+      CompositionProblem problem;
+      PetscCall(problem.Setup(sc.surf, sc.lap, sc.surf.curvature(), ctx.fe, ctx.comp, ctx.area));
+      Mat j;
+      double jmax, jmax_i;
+      PetscCall(problem.Linearisation(uniform, &j));
+      PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
+      PetscCall(LargestMagnitudeEigenvalue(j, false, &jmax, &jmax_i));
+      PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
+      const double pe = kEulerBoundary / std::abs(jmax), pr = kRk4Boundary / std::abs(jmax);
+      double oe, orr, we, wr;
+      PetscCall(ObservedStabilityLimit(ctx, "euler", sc.phi0, 0.5 * pe, 2.0 * pe, steps, (int)iterations, &oe, &we));
+      PetscCall(ObservedStabilityLimit(ctx, "rk/4", sc.phi0, 0.5 * pr, 2.0 * pr, steps, (int)iterations, &orr, &wr));
+      const char *dn = dyn == Dynamics::CahnHilliard ? "CH" : "LG";
+      PetscCall(PetscPrintf(comm, "  %-3s %12.5g %10.2g | %11.4e %11.4e %7.3f | %11.4e %11.4e %7.3f\n", dn, jmax, jmax_i, pe, oe,
+                            oe / pe, pr, orr, orr / pr));
+      PetscCall(PetscFPrintf(comm, csv, "%d,%.6g,%s,%.8g,%.3g,%.8g,%.6g,%s,%.8g,%.3g,%.6e,%.6e,%.6e,%.6e,%.3g\n", (int)sc.ps.size(),
+                             sc.sp.sigma, LaplacianNames()[(int)sc.sp.laplacian].c_str(), lmax, lmax_i, l1, std::abs(lmax / l1), dn, jmax,
+                             jmax_i, pe, oe, pr, orr, std::max(we, wr)));
+    }
+    PetscCall(VecDestroy(&uniform));
+    PetscCall(VecDestroy(&v));
+  }
+  PetscCall(PetscFClose(comm, csv));
+  PetscCall(PetscPrintf(comm, "\nJacobians at the uniform phi = %g; predicted limits |lambda_max dt| < 2 (Euler) and 2.785 (RK4); observed: bisection "
+                              "over %" PetscInt_FMT " steps from noise of amplitude %g, unstable when max |phi| > %g. Table written to %s\n",
+                        phi_u, steps, amplitude, bound, out));
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv
