@@ -7,12 +7,17 @@
 
 namespace spamguv {
 
+void TightSolves(SchemeSpec *spec) {
+  for (const char *o : {"-snes_rtol", "-snes_atol", "-ksp_rtol"})
+    spec->options.push_back({o, std::string(o) == "-snes_rtol" ? "1e-12" : std::string(o) == "-snes_atol" ? "1e-13" : "1e-6"});
+}
+
 PetscErrorCode RunTemporalStudy(MPI_Comm comm) {
   std::vector<std::string> names = {"beuler", "cn", "bdf2", "bdf3", "bdf4", "arkimexfi/2c", "arkimexfi/3", "arkimexfi/4", "rosw/ra34pw2"};
   PetscReal dts[16] = {0.4, 0.2, 0.1, 0.05};
   PetscInt ndt = 16;
   PetscBool set;
-  char ref_text[256] = "bdf4:1e-11", out[PETSC_MAX_PATH_LEN] = "temporal.csv";
+  char ref_text[256] = "rk/5dp:1e-13", out[PETSC_MAX_PATH_LEN] = "temporal.csv";
   double t_end = 4.0;
   PetscFunctionBeginUser;
   PetscCall(ReadStringList(comm, "-tc_schemes", "Schemes NAME[/TYPE] run at the fixed steps -tc_dt", &names));
@@ -29,7 +34,10 @@ PetscErrorCode RunTemporalStudy(MPI_Comm comm) {
   PetscCall(ParseScheme(comm, "-tc_ref", ref_text, &ref));
   std::vector<std::vector<SchemeSpec>> specs(names.size(), std::vector<SchemeSpec>(ndt));
   for (size_t q = 0; q < names.size(); ++q)
-    for (PetscInt k = 0; k < ndt; ++k) PetscCall(FixedStepScheme(comm, "-tc_schemes", names[q], dts[k], &specs[q][k]));
+    for (PetscInt k = 0; k < ndt; ++k) {
+      PetscCall(FixedStepScheme(comm, "-tc_schemes", names[q], dts[k], &specs[q][k]));
+      TightSolves(&specs[q][k]);
+    }
 
   SceneProblem sc;
   PetscCall(sc.Read(comm));

@@ -20,6 +20,7 @@ spamguv_gtest(unit_tests unit
   unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
   unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp)
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
+spamguv_gtest(time_space_convergence_tests convergence convergence/test_time_space_convergence.cpp)
 
 # the same binary under two ranks: parallel results against a serial build inside the run
 add_executable(mpi_tests mpi/test_parallel.cpp $<TARGET_OBJECTS:spamguv_test_main>)
@@ -83,3 +84,4 @@ spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dy
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)
 
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
+spamguv_gtest(stiff_cases_tests regression regression/test_stiff_cases.cpp)

@@ -33,6 +33,9 @@ struct SchemeSpec {
 
 /// Parses one scheme; an unknown name or malformed entry fails naming opt and the known names.
 PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text, SchemeSpec *spec);
+/// Adds tight nonlinear and linear solver tolerances to spec (temporal convergence: the solver
+/// error stays below the truncation error).
+void TightSolves(SchemeSpec *spec);
 /// The same scheme with fixed steps of dt.
 PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::string &name, double dt, SchemeSpec *spec);
 

@@ -38,6 +38,11 @@ PetscErrorCode ReadStringList(MPI_Comm comm, const char opt[], const char text[]
 /// The study's end time: -ts_max_time, else fallback [us].
 PetscErrorCode StudyEndTime(MPI_Comm comm, double fallback, double *t_end);
 
+/// (f, J f)_V / (f, f)_V for the mode f = Y_l^0 of MakeMode: the rate of f under the linearisation J.
+PetscErrorCode ModeRate(const SpamSurface &s, const GeometryParams &g, Mat jac, int l, double *rate);
+/// Interface length (1/2) sum_i V_i |grad phi|_i (phi changes by 2 across an interface) [um].
+PetscErrorCode InterfaceLength(const SpamSurface &s, Vec phi, double *length);
+
 /// -study workprecision: schemes of -wp_schemes against the reference -wp_ref on the scene's problem.
 PetscErrorCode RunWorkPrecisionStudy(MPI_Comm comm);
 /// -study temporal: fixed-step observed orders of -tc_schemes over the steps -tc_dt.
