@@ -85,3 +85,21 @@ spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesic
 
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
 spamguv_gtest(stiff_cases_tests regression regression/test_stiff_cases.cpp)
+
+# the time-integration and stiffness studies on a small vesicle (N = 600): each prints its table,
+# a failing scheme is recorded and the study goes on
+set(SPAMGUV_SMALL -geom_n 600 -spam_sigma 2.58 -fe_coupling none)
+add_test(NAME study_workprecision COMMAND $<TARGET_FILE:spamguv> -study workprecision ${SPAMGUV_SMALL} -ts_max_time 5
+  -wp_ref bdf:1e-6 -wp_schemes bdf:1e-3,rk/3bs:1e-3,euler@1 -wp_file ${CMAKE_CURRENT_BINARY_DIR}/wp.csv -options_left)
+set_tests_properties(study_workprecision PROPERTIES PASS_REGULAR_EXPRESSION "euler@1 +FAILED .*blow-up")
+add_test(NAME study_temporal COMMAND $<TARGET_FILE:spamguv> -study temporal ${SPAMGUV_SMALL} -init_type expression
+  -init_expression "0.3*z/12.6" -ts_max_time 1 -tc_dt 0.2,0.1 -tc_schemes beuler,cn -tc_file ${CMAKE_CURRENT_BINARY_DIR}/tc.csv -options_left)
+set_tests_properties(study_temporal PROPERTIES PASS_REGULAR_EXPRESSION "cn +2 .* 2\\.0[0-9]")
+add_test(NAME study_stiffness COMMAND $<TARGET_FILE:spamguv> -study stiffness ${SPAMGUV_SMALL} -stiff_bisections 4
+  -stiff_file ${CMAKE_CURRENT_BINARY_DIR}/stiff.csv -options_left)
+set_tests_properties(study_stiffness PROPERTIES PASS_REGULAR_EXPRESSION "CH +-[0-9.]+ .*Table written")
+add_test(NAME study_spatial COMMAND $<TARGET_FILE:spamguv> -study spatial -sp_n 500,1000 -sp_laplacians brookshaw -sp_scene_time 1
+  -sp_file ${CMAKE_CURRENT_BINARY_DIR}/spatial.csv -options_left)
+set_tests_properties(study_spatial PROPERTIES PASS_REGULAR_EXPRESSION "brookshaw +1000 .*Table written")
+set_tests_properties(study_workprecision study_temporal study_stiffness study_spatial PROPERTIES LABELS "regression"
+  ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
