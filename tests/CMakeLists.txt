@@ -81,6 +81,12 @@ spamguv_bad_input(bad_expression "Option -init_expression 'z \\+\\* 2' does not 
 spamguv_bad_input(missing_init_file "Option -init_file: cannot read /nonexistent/phi.h5" -scene smooth-static-ch -init_type file -init_file /nonexistent/phi.h5)
 spamguv_bad_input(explicit_with_implicit_type "-comp_formulation explicit needs an explicit -ts_type" -scene smooth-static-ch -comp_formulation explicit -ts_type bdf)
 spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dynamics" -scene smooth-static-ch -comp_dynamics ginzburg)
+spamguv_bad_input(unknown_scheme "Option -wp_schemes: unknown scheme 'nosuch' in 'nosuch:1e-3'; known: beuler" -study workprecision -wp_schemes nosuch:1e-3)
+spamguv_bad_input(scheme_without_value "Option -wp_schemes: scheme 'bdf' needs NAME\\[/TYPE\\]:TOL" -study workprecision -wp_schemes bdf)
+spamguv_bad_input(scheme_bad_value "Option -tc_ref: '-1' in scheme 'bdf:-1' is not a positive number" -study temporal -tc_ref bdf:-1)
+spamguv_bad_input(study_not_composition "-study stiffness needs a composition scene" -study stiffness -scene vesicle)
+spamguv_bad_input(stiff_steps "Option -stiff_steps = 2 is out of range" -study stiffness -stiff_steps 2)
+spamguv_bad_input(blowup_negative "Option -mon_blowup = -1 is out of range" -scene smooth-static-ch -mon_blowup -1)
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)
 
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
