@@ -20,6 +20,7 @@ spamguv_gtest(unit_tests unit
   unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
   unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp unit/test_output.cpp)
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
+spamguv_gtest(time_space_convergence_tests convergence convergence/test_time_space_convergence.cpp)
 
 # the same binary under two ranks: parallel results against a serial build inside the run
 add_executable(mpi_tests mpi/test_parallel.cpp $<TARGET_OBJECTS:spamguv_test_main>)
@@ -80,6 +81,12 @@ spamguv_bad_input(bad_expression "Option -init_expression 'z \\+\\* 2' does not 
 spamguv_bad_input(missing_init_file "Option -init_file: cannot read /nonexistent/phi.h5" -scene smooth-static-ch -init_type file -init_file /nonexistent/phi.h5)
 spamguv_bad_input(explicit_with_implicit_type "-comp_formulation explicit needs an explicit -ts_type" -scene smooth-static-ch -comp_formulation explicit -ts_type bdf)
 spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dynamics" -scene smooth-static-ch -comp_dynamics ginzburg)
+spamguv_bad_input(unknown_scheme "Option -wp_schemes: unknown scheme 'nosuch' in 'nosuch:1e-3'; known: beuler" -study workprecision -wp_schemes nosuch:1e-3)
+spamguv_bad_input(scheme_without_value "Option -wp_schemes: scheme 'bdf' needs NAME\\[/TYPE\\]:TOL" -study workprecision -wp_schemes bdf)
+spamguv_bad_input(scheme_bad_value "Option -tc_ref: '-1' in scheme 'bdf:-1' is not a positive number" -study temporal -tc_ref bdf:-1)
+spamguv_bad_input(study_not_composition "-study stiffness needs a composition scene" -study stiffness -scene vesicle)
+spamguv_bad_input(stiff_steps "Option -stiff_steps = 2 is out of range" -study stiffness -stiff_steps 2)
+spamguv_bad_input(blowup_negative "Option -mon_blowup = -1 is out of range" -scene smooth-static-ch -mon_blowup -1)
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)
 set(SPAMGUV_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 spamguv_bad_input(options_file_empty "opts_empty/vesicle.opts: no options in the file \\(empty options file\\)" -scene_dir ${SPAMGUV_TEST_DATA}/opts_empty)
@@ -142,3 +149,22 @@ else()
   set_tests_properties(bad_restart_truncated bad_restart_foreign bad_restart_other_vesicle bad_out_file_exists
     PROPERTIES FIXTURES_REQUIRED restart_files)
 endif()
+spamguv_gtest(stiff_cases_tests regression regression/test_stiff_cases.cpp)
+
+# the time-integration and stiffness studies on a small vesicle (N = 600): each prints its table,
+# a failing scheme is recorded and the study goes on
+set(SPAMGUV_SMALL -geom_n 600 -spam_sigma 2.58 -fe_coupling none)
+add_test(NAME study_workprecision COMMAND $<TARGET_FILE:spamguv> -study workprecision ${SPAMGUV_SMALL} -ts_max_time 5
+  -wp_ref bdf:1e-6 -wp_schemes bdf:1e-3,rk/3bs:1e-3,euler@1 -wp_file ${CMAKE_CURRENT_BINARY_DIR}/wp.csv -options_left)
+set_tests_properties(study_workprecision PROPERTIES PASS_REGULAR_EXPRESSION "euler@1 +FAILED .*blow-up")
+add_test(NAME study_temporal COMMAND $<TARGET_FILE:spamguv> -study temporal ${SPAMGUV_SMALL} -init_type expression
+  -init_expression "0.3*z/12.6" -ts_max_time 1 -tc_dt 0.2,0.1 -tc_schemes beuler,cn -tc_file ${CMAKE_CURRENT_BINARY_DIR}/tc.csv -options_left)
+set_tests_properties(study_temporal PROPERTIES PASS_REGULAR_EXPRESSION "cn +2 .* 2\\.0[0-9]")
+add_test(NAME study_stiffness COMMAND $<TARGET_FILE:spamguv> -study stiffness ${SPAMGUV_SMALL} -stiff_bisections 4
+  -stiff_file ${CMAKE_CURRENT_BINARY_DIR}/stiff.csv -options_left)
+set_tests_properties(study_stiffness PROPERTIES PASS_REGULAR_EXPRESSION "CH +-[0-9.]+ .*Table written")
+add_test(NAME study_spatial COMMAND $<TARGET_FILE:spamguv> -study spatial -sp_n 500,1000 -sp_laplacians brookshaw -sp_scene_time 1
+  -sp_file ${CMAKE_CURRENT_BINARY_DIR}/spatial.csv -options_left)
+set_tests_properties(study_spatial PROPERTIES PASS_REGULAR_EXPRESSION "brookshaw +1000 .*Table written")
+set_tests_properties(study_workprecision study_temporal study_stiffness study_spatial PROPERTIES LABELS "regression"
+  ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
