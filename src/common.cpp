@@ -17,6 +17,10 @@ PetscErrorCode RegisterLogEvents() {
   PetscCall(PetscLogEventRegister("SpamAssemble", id, &kEvents.assemble));
   PetscCall(PetscLogEventRegister("SpamCurvature", id, &kEvents.curvature));
   PetscCall(PetscLogEventRegister("SpamStudy", id, &kEvents.study));
+  PetscCall(PetscLogEventRegister("MemSubsteps", id, &kEvents.membrane_step));
+  PetscCall(PetscLogEventRegister("MemForces", id, &kEvents.membrane_forces));
+  PetscCall(PetscLogEventRegister("SpamRefill", id, &kEvents.refill));
+  PetscCall(PetscLogEventRegister("CoupledStep", id, &kEvents.coupled));
   done = true;
   PetscFunctionReturn(0);
 }

@@ -18,7 +18,8 @@ endfunction()
 
 spamguv_gtest(unit_tests unit
   unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
-  unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp)
+  unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp
+  unit/test_membrane.cpp)
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
 
 # the same binary under two ranks: parallel results against a serial build inside the run

@@ -25,6 +25,7 @@ PetscErrorCode RegisterLogEvents();
 
 struct LogEvents {
   PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study;
+  PetscLogEvent membrane_step, membrane_forces, refill, coupled;
 };
 extern LogEvents kEvents;
 
