@@ -23,7 +23,7 @@ spamguv_gtest(unit_tests unit
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
 
 # the same binary under two ranks: parallel results against a serial build inside the run
-add_executable(mpi_tests mpi/test_parallel.cpp $<TARGET_OBJECTS:spamguv_test_main>)
+add_executable(mpi_tests mpi/test_parallel.cpp mpi/test_parallel_membrane.cpp $<TARGET_OBJECTS:spamguv_test_main>)
 target_link_libraries(mpi_tests PRIVATE spamguv_core GTest::gtest)
 target_include_directories(mpi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME mpi_tests COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:mpi_tests> -options_left)

@@ -210,3 +210,45 @@ TEST(Membrane, BreathingFrequency) {
   EXPECT_LT(std::abs(e8), 0.02);
   EXPECT_LT(std::abs(e2), 0.15);
 }
+
+namespace {
+
+PetscErrorCode ProbeMomentum(double *rel, double *dr, double *fx) {
+  MembraneFixture f;
+  f.g = Sphere(1000, 2.0);
+  f.sigma = SigmaFor(f.g);
+  f.pp.on = true;
+  f.pp.depth = 1.0;
+  f.pp.time = 5.0;
+  PetscFunctionBeginUser;
+  PetscCall(f.Build(PETSC_COMM_WORLD));
+  double r0, r1;
+  PetscCall(f.mem.MeanRadius(&r0));
+  bool moved;
+  *fx = 0.0;
+  for (int k = 0; k < 8; ++k) {
+    PetscCall(f.mem.Advance(k, k + 1.0, &moved));
+    *fx = std::min(*fx, f.probe.last_force_plus().x());
+  }
+  Vec3 p;
+  PetscCall(f.mem.Momentum(&p));
+  double loc = 0.0, scale;
+  for (const Vec3 &v : f.mem.velocities()) loc += f.ps.mass() * v.norm();
+  PetscCallMPI(MPIU_Allreduce(&loc, &scale, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD));
+  PetscCall(f.mem.MeanRadius(&r1));
+  *rel = p.norm() / scale;
+  *dr = r1 - r0;
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+// The two probes push with equal and opposite totals: the momentum stays zero to round-off.
+TEST(Membrane, ProbeKeepsMomentumZero) {
+  double rel, dr, fx;
+  ASSERT_EQ(ProbeMomentum(&rel, &dr, &fx), 0);
+  PetscPrintf(PETSC_COMM_WORLD, "  |P| / sum m|v| = %.2e, mean radius change %.4f um, largest +x probe force %.3f\n", rel, dr, fx);
+  EXPECT_LT(rel, 1e-12);
+  EXPECT_LT(dr, 0.0);
+  EXPECT_LT(fx, 0.0); // the +x probe pushes towards -x
+}
