@@ -143,7 +143,8 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   // P = shift (I - s L)^2 = shift I - 2 sqrt(M* kappa shift) L + M* kappa L^2. P depends on the
   // shift alone: the factorisation is kept while the shift stays within a factor of 1.5 of the one
   // it was made for (GMRES absorbs the difference)
-  if (p->factor_ && std::abs(std::log(p->shift_ / p->fact_shift_)) < std::log(1.5)) PetscFunctionReturn(0);
+  if (p->factor_ && !p->refactor_ && std::abs(std::log(p->shift_ / p->fact_shift_)) < std::log(1.5)) PetscFunctionReturn(0);
+  p->refactor_ = false;
   p->fact_shift_ = p->shift_;
   p->s_ = std::sqrt(p->cp_.mobility * p->fe_.kappa / p->shift_);
   if (!p->factor_) PetscCall(MatDuplicate(p->lap_, MAT_COPY_VALUES, &p->factor_));
@@ -484,6 +485,73 @@ static bool IsExplicitType(TSType t) {
   return false;
 }
 
+PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
+  TSType type;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetType(ts, &type));
+  Mat jr;
+  PetscCall(Linearisation(phi, &jr));
+  if (!res_) PetscCall(VecDuplicate(phi, &res_));
+  if (!res2_) PetscCall(VecDuplicate(phi, &res2_));
+  switch (used_) {
+  case Formulation::Implicit: {
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    Mat amat = jac_;
+    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
+      PetscCall(ProjectionCorrection(jac_, &amat));
+    PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
+    PetscCall(TSSetIJacobian(ts, amat, jac_, IJacobianImplicit, this));
+    if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
+    break;
+  }
+  case Formulation::Imex: {
+    imex_b_ = true;
+    Mat k;
+    PetscCall(StiffMatrix(&k));
+    if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
+    PetscCall(TSSetIJacobian(ts, jac_, jac_, IJacobianImex, this));
+    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionImex, this));
+    break;
+  }
+  case Formulation::Explicit:
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionFull, this));
+    PetscCall(TSSetRHSJacobian(ts, jac_, jac_, RHSJacobianFull, this));
+    break;
+  default: SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP, "Unknown formulation");
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi) {
+  PetscFunctionBeginUser;
+  if (h_) { // dC/dphi follows the new curvature
+    const PetscScalar *hh;
+    PetscScalar *c;
+    PetscInt nl;
+    PetscCall(VecGetLocalSize(h_, &nl));
+    PetscCall(VecGetArrayRead(h_, &hh));
+    PetscCall(VecGetArray(coupling_, &c));
+    for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
+    PetscCall(VecRestoreArray(coupling_, &c));
+    PetscCall(VecRestoreArrayRead(h_, &hh));
+  }
+  PetscCheck(h == h_, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE, "The curvature field is refilled in place");
+  if (lap != lap_) { // a new pattern: every matrix made from L is made again
+    for (Mat *m : {&lap2_, &b_, &jr_, &stiff_, &factor_, &fact_, &jac_, &lrc_}) PetscCall(MatDestroy(m));
+    PetscCall(VecDestroy(&mixed_x_));
+    PetscCall(VecDestroy(&mixed_b_));
+    lap_ = lap;
+    PetscCall(AttachFunctions(ts, phi));
+  } else if (stiff_) { // same pattern, new values
+    if (cp_.dynamics == Dynamics::CahnHilliard) PetscCall(MatMatMult(lap_, lap_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &stiff_));
+    else PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
+    PetscCall(MatScale(stiff_, cp_.dynamics == Dynamics::CahnHilliard ? -cp_.mobility * fe_.kappa : cp_.gamma * fe_.kappa));
+  }
+  refactor_ = true; // the factored preconditioner is made again at its next set-up  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
   SNES snes;
@@ -538,38 +606,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
              "-ts_type %s is explicit: use -comp_formulation explicit or auto", type);
   PetscCheck(used_ != Formulation::Imex || !std::strcmp(type, TSARKIMEX) || !std::strcmp(type, TSROSW), comm,
              PETSC_ERR_USER_INPUT, "-comp_formulation imex needs -ts_type arkimex or rosw, not %s", type);
-  Mat jr;
-  PetscCall(Linearisation(phi0, &jr));
-  if (!res_) PetscCall(VecDuplicate(phi0, &res_));
-  if (!res2_) PetscCall(VecDuplicate(phi0, &res2_));
-  switch (used_) {
-  case Formulation::Implicit: {
-    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
-    Mat amat = jac_;
-    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
-      PetscCall(ProjectionCorrection(jac_, &amat));
-    PetscCall(TSSetIFunction(*ts, res_, IFunctionImplicit, this));
-    PetscCall(TSSetIJacobian(*ts, amat, jac_, IJacobianImplicit, this));
-    if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(*ts, PETSC_TRUE));
-    break;
-  }
-  case Formulation::Imex: {
-    imex_b_ = true;
-    Mat k;
-    PetscCall(StiffMatrix(&k));
-    if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
-    PetscCall(TSSetIFunction(*ts, res_, IFunctionImex, this));
-    PetscCall(TSSetIJacobian(*ts, jac_, jac_, IJacobianImex, this));
-    PetscCall(TSSetRHSFunction(*ts, res2_, RHSFunctionImex, this));
-    break;
-  }
-  case Formulation::Explicit:
-    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
-    PetscCall(TSSetRHSFunction(*ts, res2_, RHSFunctionFull, this));
-    PetscCall(TSSetRHSJacobian(*ts, jac_, jac_, RHSJacobianFull, this));
-    break;
-  default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown formulation");
-  }
+  PetscCall(AttachFunctions(*ts, phi0));
   PetscCall(TSSetPostStep(*ts, PostStep));
   PetscCall(TSSetFunctionDomainError(*ts, FiniteStage));
   PetscFunctionReturn(0);

@@ -18,7 +18,7 @@ PetscErrorCode MembraneParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-mem_cfl", "Substep as a fraction of sigma / c_max, c^2 = lambda rho0 / rho^2 [-]", nullptr, cfl, &cfl, nullptr));
   PetscCall(PetscOptionsInt("-mem_substeps", "Forced substeps per coupling interval (0: from -mem_cfl) [-]", nullptr, substeps, &substeps, nullptr));
   PetscCall(PetscOptionsReal("-mem_rest_tol", "Kinetic energy per particle below which the membrane is at rest [m_u um^2/us^2]", nullptr, rest_tol, &rest_tol, nullptr));
-  PetscCall(PetscOptionsReal("-mem_wake_tol", "Change of lambda since rest, relative to lambda0, that sets the membrane moving again [-]", nullptr, wake_tol, &wake_tol, nullptr));
+  PetscCall(PetscOptionsReal("-mem_wake_tol", "Change of the stress since rest (through lambda(phi)), relative to lambda0, that sets the membrane moving again [-]", nullptr, wake_tol, &wake_tol, nullptr));
   PetscCall(PetscOptionsReal("-mem_skin", "Verlet skin of the membrane's neighbour list [sigma]", nullptr, skin, &skin, nullptr));
   PetscOptionsEnd();
   PetscFunctionReturn(0);
@@ -167,8 +167,9 @@ PetscErrorCode Membrane::Advance(double t0, double t1, bool *moved) {
   if (t1 <= t0) PetscFunctionReturn(0);
   const bool driven = probe_ && probe_->Moving(t0, t1);
   if (rest_ && !driven) {
-    double change = 0.0, g;
-    for (PetscInt i = 0; i < ps_->owned(); ++i) change = std::max(change, std::abs(lambda_[i] - lambda_rest_[i]));
+    double change = 0.0, g; // largest change of the stress P = -lambda (rho0/rho - 1) since rest
+    for (PetscInt i = 0; i < ps_->owned(); ++i)
+      change = std::max(change, std::abs((lambda_[i] - lambda_rest_[i]) * (rho0_[i] / rho_[i] - 1.0)));
     PetscCallMPI(MPIU_Allreduce(&change, &g, 1, MPI_DOUBLE, MPI_MAX, ps_->comm()));
     if (g <= mp_.wake_tol * mp_.lambda0) {
       ++count_.intervals_rested;

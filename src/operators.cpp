@@ -46,6 +46,8 @@ PetscErrorCode SpamParams::Check(MPI_Comm comm) const {
 }
 
 SpamSurface::~SpamSurface() {
+  MatDestroy(&g_);
+  MatDestroy(&d_);
   VecDestroy(&rho_);
   VecDestroy(&normal_);
   VecDestroy(&h_);
@@ -60,21 +62,68 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
   ps_ = &ps;
   params_ = params;
   const double s = params.sigma, skin = params.skin * s;
-  const double fit_radius = (curv ? curv->width : 3.0) * s;
+  fit_radius_ = (curv ? curv->width : 3.0) * s;
   support_ = params.corrected_support > 0
                  ? params.corrected_support * s
                  : std::sqrt(params.corrected_neighbours * geom.Area() / (M_PI * ps.size()));
   const double op_radius = params.laplacian == LaplacianType::Corrected ? std::max(s, support_) : s;
   // the wider list first: it sets the ghost layer that the narrower one reuses
-  PetscCall(nl_wide_.Build(ps, std::max(fit_radius, op_radius), skin));
+  PetscCall(nl_wide_.Build(ps, std::max(fit_radius_, op_radius), skin));
   PetscCall(nl_.Build(ps, op_radius, skin));
   PetscCheck(!nl_wide_.Stale(ps), ps.comm(), PETSC_ERR_PLIB, "Neighbour lists out of step");
-
-  const LucyKernel w(s);
-  const auto &pos = ps.pos();
   PetscCall(VecDestroy(&rho_));
   PetscCall(ps.CreateField("rho", &rho_));
+  PetscCall(VecDestroy(&normal_));
+  PetscCall(ps.CreateVectorField("normal", &normal_));
+  PetscCall(VecDestroy(&h_));
+  if (curv) PetscCall(ps.CreateField("H", &h_));
+  PetscCall(ComputeFields(geom, curv));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SpamSurface::Refresh(const GeometryParams &geom, const CurvatureParams *curv, bool *pattern_changed) {
+  ParticleSet &ps = *ps_;
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(kEvents.refill, 0, 0, 0, 0));
+  bool rebuilt;
+  PetscCall(nl_wide_.NeedsRebuild(ps, &rebuilt));
+  if (rebuilt || nl_wide_.Stale(ps) || nl_.Stale(ps)) {
+    // one new ghost layer for both lists, built from the current positions
+    PetscCall(ps.BuildGhostLayer(std::max(ps.halo(), nl_wide_.reach())));
+    PetscCall(nl_wide_.Build(ps, nl_wide_.cutoff(), params_.skin * params_.sigma));
+    PetscCall(nl_.Build(ps, nl_.cutoff(), params_.skin * params_.sigma));
+  } else {
+    PetscCall(ps.RefreshGhosts());
+  }
+  PetscCall(ComputeFields(geom, curv));
+  std::vector<PetscInt> off, gid;
+  SigmaPattern(off, gid);
+  int differs = off != pattern_offset_ || gid != pattern_gid_, any;
+  PetscCallMPI(MPIU_Allreduce(&differs, &any, 1, MPI_INT, MPI_LOR, ps.comm()));
+  *pattern_changed = any;
+  PetscCall(PetscLogEventEnd(kEvents.refill, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+// Global indices of the pairs closer than sigma, row by row: the pattern of the assembled operators.
+void SpamSurface::SigmaPattern(std::vector<PetscInt> &offset, std::vector<PetscInt> &gid) const {
+  const ParticleSet &ps = *ps_;
+  offset.assign(1, 0);
+  gid.clear();
+  for (PetscInt i = 0; i < ps.owned(); ++i) {
+    for (const PetscInt *j = nl_.begin(i); j != nl_.end(i); ++j)
+      if (ps.Separation(ps.pos()[i], ps.pos()[*j]).norm() < params_.sigma) gid.push_back(ps.gid(*j));
+    offset.push_back((PetscInt)gid.size());
+  }
+}
+
+PetscErrorCode SpamSurface::ComputeFields(const GeometryParams &geom, const CurvatureParams *curv) {
+  const ParticleSet &ps = *ps_;
+  const double s = params_.sigma;
+  const LucyKernel w(s);
+  const auto &pos = ps.pos();
   PetscScalar *a;
+  PetscFunctionBeginUser;
   PetscCall(VecGetArray(rho_, &a));
   area_.resize(ps.owned());
   for (PetscInt i = 0; i < ps.owned(); ++i) { // Eq 21
@@ -88,23 +137,17 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
   PetscCall(ps.GatherScalar(rho_, rho_l_));
 
   std::vector<LocalSurface> fit;
-  PetscCall(FitLocalSurfaces(ps, nl_wide_, fit_radius, fit));
-  PetscCall(VecDestroy(&normal_));
-  PetscCall(ps.CreateVectorField("normal", &normal_));
+  PetscCall(FitLocalSurfaces(ps, nl_wide_, fit_radius_, fit));
   PetscCall(VecGetArray(normal_, &a));
   for (PetscInt i = 0; i < ps.owned(); ++i) {
-    const Vec3 n = params.normals == NormalSource::Exact ? SurfaceNormal(geom, pos[i]) : fit[i].normal;
+    const Vec3 n = params_.normals == NormalSource::Exact ? SurfaceNormal(geom, pos[i]) : fit[i].normal;
     for (int d = 0; d < 3; ++d) a[3 * i + d] = n[d];
   }
   PetscCall(VecRestoreArray(normal_, &a));
   PetscCall(ps.GatherVector(normal_, normal_l_));
-
-  PetscCall(VecDestroy(&h_));
-  if (curv) {
-    PetscCall(ps.CreateField("H", &h_));
+  if (curv)
     PetscCall(ComputeCurvature(ps, nl_wide_, curv->width * s, *curv, fit, geom.EquivalentRadius(), h_,
                                &curv_report_));
-  }
   PetscFunctionReturn(0);
 }
 
@@ -206,15 +249,13 @@ PetscErrorCode SpamSurface::AssembleDensity(Mat *out) const {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode SpamSurface::AssembleGradient(Mat *out) const {
+PetscErrorCode SpamSurface::FillGradient(Mat out) const {
   const ParticleSet &ps = *ps_;
   const LucyKernel w(params_.sigma);
   const double m = ps.mass();
   std::vector<PetscInt> cols;
   std::vector<double> vals; // row-major 3 x ncols
   PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
-  PetscCall(Preallocated(3, 1, params_.sigma, out));
   for (PetscInt i = 0; i < ps.owned(); ++i) {
     const Vec3 &ni = normal_l_[i];
     const Mat3 proj = Mat3::Identity() - ni * ni.transpose();
@@ -234,24 +275,30 @@ PetscErrorCode SpamSurface::AssembleGradient(Mat *out) const {
     for (PetscInt k = 0; k < nc; ++k)
       for (int d = 0; d < 3; ++d) vals[d * nc + k] = coef[k][d];
     const PetscInt rows[3] = {3 * ps.gid(i), 3 * ps.gid(i) + 1, 3 * ps.gid(i) + 2};
-    PetscCall(MatSetValues(*out, 3, rows, nc, cols.data(), vals.data(), INSERT_VALUES));
+    PetscCall(MatSetValues(out, 3, rows, nc, cols.data(), vals.data(), INSERT_VALUES));
   }
-  PetscCall(MatAssemblyBegin(*out, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(*out, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyBegin(out, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(out, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SpamSurface::AssembleGradient(Mat *out) const {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
+  PetscCall(Preallocated(3, 1, params_.sigma, out));
+  PetscCall(FillGradient(*out));
   PetscCall(PetscObjectSetName((PetscObject)*out, "gradient"));
   PetscCall(PetscLogEventEnd(kEvents.assemble, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode SpamSurface::AssembleDivergence(Mat *out) const {
+PetscErrorCode SpamSurface::FillDivergence(Mat out) const {
   const ParticleSet &ps = *ps_;
   const LucyKernel w(params_.sigma);
   const double m = ps.mass();
   std::vector<PetscInt> cols;
   std::vector<double> vals;
   PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
-  PetscCall(Preallocated(1, 3, params_.sigma, out));
   for (PetscInt i = 0; i < ps.owned(); ++i) {
     Vec3 self = Vec3::Zero();
     cols.assign(3, 0);
@@ -274,10 +321,18 @@ PetscErrorCode SpamSurface::AssembleDivergence(Mat *out) const {
     }
     for (int k = 0; k < 3; ++k) vals[k] = self[k];
     const PetscInt row = ps.gid(i);
-    PetscCall(MatSetValues(*out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
+    PetscCall(MatSetValues(out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
   }
-  PetscCall(MatAssemblyBegin(*out, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(*out, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyBegin(out, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(out, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SpamSurface::AssembleDivergence(Mat *out) const {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
+  PetscCall(Preallocated(1, 3, params_.sigma, out));
+  PetscCall(FillDivergence(*out));
   PetscCall(PetscObjectSetName((PetscObject)*out, "divergence"));
   PetscCall(PetscLogEventEnd(kEvents.assemble, 0, 0, 0, 0));
   PetscFunctionReturn(0);
@@ -381,6 +436,50 @@ PetscErrorCode SpamSurface::AssembleCorrectedGradient(Mat *out) const {
   PetscFunctionReturn(0);
 }
 
+// 2 sum_j m/rho_ij (phi_j - phi_i) |dW/dr| / r
+PetscErrorCode SpamSurface::FillBrookshaw(Mat out) const {
+  const ParticleSet &ps = *ps_;
+  const LucyKernel w(params_.sigma);
+  std::vector<PetscInt> cols;
+  std::vector<double> vals;
+  PetscFunctionBeginUser;
+  for (PetscInt i = 0; i < ps.owned(); ++i) {
+    cols.assign(1, ps.gid(i));
+    vals.assign(1, 0.0);
+    for (const PetscInt *j = nl_.begin(i); j != nl_.end(i); ++j) {
+      const double r = ps.Separation(ps.pos()[i], ps.pos()[*j]).norm();
+      if (r >= params_.sigma) continue;
+      const double c = -2.0 * ps.mass() / (0.5 * (rho_l_[i] + rho_l_[*j])) * w.dWdr_over_r(r);
+      cols.push_back(ps.gid(*j));
+      vals.push_back(c);
+      vals[0] -= c;
+    }
+    const PetscInt row = ps.gid(i);
+    PetscCall(MatSetValues(out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
+  }
+  PetscCall(MatAssemblyBegin(out, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(out, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SpamSurface::RefillLaplacian(LaplacianType type, Mat lap) const {
+  PetscFunctionBeginUser;
+  PetscCheck(refill_, ps_->comm(), PETSC_ERR_ARG_WRONGSTATE, "Refills need EnableRefill() before Setup");
+  PetscCall(PetscLogEventBegin(kEvents.refill, 0, 0, 0, 0));
+  switch (type) {
+  case LaplacianType::Seed:
+    PetscCheck(g_ && d_, ps_->comm(), PETSC_ERR_ARG_WRONGSTATE, "Refill of a seed Laplacian that was not assembled here");
+    PetscCall(FillGradient(g_));
+    PetscCall(FillDivergence(d_));
+    PetscCall(MatMatMult(d_, g_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &lap));
+    break;
+  case LaplacianType::Brookshaw: PetscCall(FillBrookshaw(lap)); break;
+  default: SETERRQ(ps_->comm(), PETSC_ERR_SUP, "The %s Laplacian has no refill path: assemble it anew", LaplacianNames()[(int)type].c_str());
+  }
+  PetscCall(PetscLogEventEnd(kEvents.refill, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) const {
   const ParticleSet &ps = *ps_;
   PetscFunctionBeginUser;
@@ -392,32 +491,21 @@ PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) cons
     PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
     PetscCall(MatMatMult(d, g, MAT_INITIAL_MATRIX, PETSC_DEFAULT, out));
     PetscCall(PetscLogEventEnd(kEvents.assemble, 0, 0, 0, 0));
-    PetscCall(MatDestroy(&g));
-    PetscCall(MatDestroy(&d));
+    if (refill_) { // kept for refills of the product on the same pattern
+      PetscCall(MatDestroy(&g_));
+      PetscCall(MatDestroy(&d_));
+      g_ = g;
+      d_ = d;
+    } else {
+      PetscCall(MatDestroy(&g));
+      PetscCall(MatDestroy(&d));
+    }
     break;
   }
   case LaplacianType::Brookshaw: { // 2 sum_j m/rho_ij (phi_j - phi_i) |dW/dr| / r
-    const LucyKernel w(params_.sigma);
-    std::vector<PetscInt> cols;
-    std::vector<double> vals;
     PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
     PetscCall(Preallocated(1, 1, params_.sigma, out));
-    for (PetscInt i = 0; i < ps.owned(); ++i) {
-      cols.assign(1, ps.gid(i));
-      vals.assign(1, 0.0);
-      for (const PetscInt *j = nl_.begin(i); j != nl_.end(i); ++j) {
-        const double r = ps.Separation(ps.pos()[i], ps.pos()[*j]).norm();
-        if (r >= params_.sigma) continue;
-        const double c = -2.0 * ps.mass() / (0.5 * (rho_l_[i] + rho_l_[*j])) * w.dWdr_over_r(r);
-        cols.push_back(ps.gid(*j));
-        vals.push_back(c);
-        vals[0] -= c;
-      }
-      const PetscInt row = ps.gid(i);
-      PetscCall(MatSetValues(*out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
-    }
-    PetscCall(MatAssemblyBegin(*out, MAT_FINAL_ASSEMBLY));
-    PetscCall(MatAssemblyEnd(*out, MAT_FINAL_ASSEMBLY));
+    PetscCall(FillBrookshaw(*out));
     PetscCall(PetscLogEventEnd(kEvents.assemble, 0, 0, 0, 0));
     break;
   }
@@ -441,6 +529,7 @@ PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) cons
   }
   default: SETERRQ(ps.comm(), PETSC_ERR_SUP, "Unknown Laplacian type");
   }
+  if (refill_) SigmaPattern(pattern_offset_, pattern_gid_);
   PetscCall(PetscObjectSetName((PetscObject)*out, LaplacianNames()[(int)type].c_str()));
   PetscFunctionReturn(0);
 }

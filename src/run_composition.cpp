@@ -1,5 +1,7 @@
-// A composition run on a static membrane: build the vesicle and operators the scene needs (the
-// curvature only with a coupling), set phi0, advance with TS, report.
+// A composition run: build the vesicle and operators the scene needs (the curvature only with a
+// coupling), set phi0, advance with TS (and, when the scene moves the membrane, with membrane
+// substeps and probes between TS steps), report.
+#include "spamguv/coupled.hpp"
 #include "spamguv/initial.hpp"
 #include "spamguv/monitor.hpp"
 #include "spamguv/report.hpp"
@@ -31,6 +33,29 @@ static PetscErrorCode Correlation(Vec a, Vec b, double *r) {
   PetscFunctionReturn(0);
 }
 
+// Mean phi, and the fraction with phi < 0, of the particles within radius [um] of the x axis
+// through the centroid (the dented poles of the probed scenes).
+static PetscErrorCode PolarComposition(const ParticleSet &ps, Vec phi, double radius, double *mean, double *negative) {
+  const PetscScalar *a;
+  Vec3 c;
+  double loc[3] = {0, 0, 0}, g[3];
+  PetscFunctionBeginUser;
+  PetscCall(ps.Centroid(&c));
+  PetscCall(VecGetArrayRead(phi, &a));
+  for (PetscInt i = 0; i < ps.owned(); ++i) {
+    const Vec3 d = ps.pos()[i] - c;
+    if (std::hypot(d.y(), d.z()) >= radius) continue;
+    loc[0] += 1;
+    loc[1] += a[i];
+    loc[2] += a[i] < 0;
+  }
+  PetscCall(VecRestoreArrayRead(phi, &a));
+  PetscCallMPI(MPIU_Allreduce(loc, g, 3, MPI_DOUBLE, MPI_SUM, ps.comm()));
+  *mean = g[0] > 0 ? g[1] / g[0] : 0.0;
+  *negative = g[0] > 0 ? g[2] / g[0] : 0.0;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   GeometryParams g;
   SpamParams sp;
@@ -53,6 +78,17 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(comp.SetFromOptions(comm));
   PetscCall(ip.SetFromOptions(comm));
   PetscCall(mp.SetFromOptions(comm));
+  MembraneParams memp;
+  ProbeParams pp;
+  CouplingParams cpl;
+  if (scene.membrane) {
+    PetscCall(memp.SetFromOptions(comm));
+    PetscCall(pp.SetFromOptions(comm));
+    PetscCall(cpl.SetFromOptions(comm));
+    PetscCall(memp.Check(comm));
+    if (pp.on) PetscCall(pp.Check(comm, g.EquivalentRadius()));
+    PetscCall(cpl.Check(comm));
+  }
   PetscCall(fe.Check(comm));
   PetscCall(comp.Check(comm));
   PetscCall(ip.Check(comm));
@@ -61,7 +97,16 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCallMPI(MPI_Comm_size(comm, &size));
   const double t0 = MPI_Wtime();
   PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
+  if (scene.membrane) surf.EnableRefill();
   PetscCall(surf.Setup(ps, sp, g, curved ? &cp : nullptr));
+  Probe probe;
+  Membrane mem;
+  double r0 = 0.0;
+  if (scene.membrane) {
+    if (pp.on) PetscCall(probe.Setup(ps, pp));
+    PetscCall(mem.Setup(ps, memp, sp.sigma, pp.on ? &probe : nullptr));
+    PetscCall(mem.MeanRadius(&r0));
+  }
   PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
   PetscCall(problem.Setup(surf, lap, surf.curvature(), fe, comp, g.Area()));
   PetscCall(ps.CreateField("phi", &phi));
@@ -78,7 +123,12 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, %s dynamics, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
                         sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
                         form[(int)problem.formulation()], t1 - t0));
-  PetscCall(TSSolve(ts, phi));
+  CoupledStepper stepper(ps, surf, mem, problem, g, sp, curved ? &cp : nullptr, cpl);
+  if (scene.membrane) {
+    PetscReal tmax;
+    PetscCall(TSGetMaxTime(ts, &tmax));
+    PetscCall(stepper.Solve(ts, phi, &lap, tmax, pp.on ? &probe : nullptr));
+  } else PetscCall(TSSolve(ts, phi));
   const double t2 = MPI_Wtime();
   PetscCall(monitor.Finish());
 
@@ -112,6 +162,31 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     double r = 0.0;
     PetscCall(Correlation(phi, surf.curvature(), &r));
     PetscCall(PetscPrintf(comm, "  correlation of phi with H: %.3f (mean H %.4f 1/um)\n", r, surf.curvature_report().mean_h));
+  }
+  if (g.shape != Shape::Patch) {
+    double pm, pn;
+    PetscCall(PolarComposition(ps, phi, 5.0, &pm, &pn));
+    PetscCall(PetscPrintf(comm, "  within 5 um of the x axis (the dented poles): mean phi %.4f, fraction with phi < 0 %.3f\n", pm, pn));
+  }
+  if (scene.membrane) {
+    const MembraneCounters &mc = mem.counters();
+    const CoupledCounters &cc = stepper.counters();
+    double r1, e, k;
+    PetscCall(mem.MeanRadius(&r1));
+    PetscCall(mem.Energies(&e, &k));
+    PetscCall(PetscPrintf(comm, "  membrane: mean radius %.4f um at start", r0));
+    if (pp.on && stepper.radius_after_indent() > 0)
+      PetscCall(PetscPrintf(comm, ", %.4f um after the indentation (%g us)", stepper.radius_after_indent(), pp.start + pp.time));
+    PetscCall(PetscPrintf(comm, ", %.4f um at the end; elastic energy %.4e, kinetic %.3e m_u um^2/us^2\n", r1, e, k));
+    PetscCall(PetscPrintf(comm, "  membrane: %" PetscInt_FMT " substeps, %" PetscInt_FMT " force evaluations, %" PetscInt_FMT
+                                " neighbour builds; coupling intervals %" PetscInt_FMT ": %" PetscInt_FMT " moved, %" PetscInt_FMT " at rest\n",
+                          mc.substeps, mc.forces, mc.builds, cc.intervals, mc.intervals_moved, mc.intervals_rested));
+    if (curved) {
+      const CurvatureReport &c = surf.curvature_report();
+      PetscCall(PetscPrintf(comm, "  curvature at the end: H in [%.4f, %.4f] 1/um, mean %.4f, rms deviation %.4f\n", c.min_h, c.max_h, c.mean_h, c.rms_dev_h));
+    }
+    PetscCall(PetscPrintf(comm, "  operators: %" PetscInt_FMT " refills on the same pattern, %" PetscInt_FMT " made anew, %" PetscInt_FMT
+                                " updates skipped (membrane at rest)\n", cc.refills, cc.remade, cc.unchanged));
   }
   PetscCall(VecViewFromOptions(phi, nullptr, "-phi_final_view"));
   PetscCall(TSDestroy(&ts));

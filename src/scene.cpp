@@ -14,6 +14,10 @@ const std::vector<SceneSpec> &SceneRegistry() {
       {"smooth-static-lg", "Smooth static vesicle, Landau-Ginzburg with composition-stat, a* = 0.2, Lambda* = 8, 700 us (Figs 1b, 2a)", true, true},
       {"rough-static-ch", "Rough static vesicle, Cahn-Hilliard, a* = 0.4, Lambda* = 5, 700 us (Fig 1a)", true, true},
       {"rough-static-lg", "Rough static vesicle, Landau-Ginzburg with composition-stat, a* = 0.4, Lambda* = 5, 700 us (Fig 1a)", true, true},
+      {"smooth-dent-ch", "Smooth vesicle dented by two probes along x, Cahn-Hilliard, a* = 0.2, Lambda* = 8, 700 us (Figs 2b, 3)", true, true, true},
+      {"smooth-dent-lg", "Smooth vesicle dented by two probes along x, Landau-Ginzburg, a* = 0.2, Lambda* = 8, 700 us (Fig 2b)", true, true, true},
+      {"smooth-dent-ch-l4", "Smooth vesicle dented by two probes along x, Cahn-Hilliard, a* = 0.2, Lambda* = 4, 700 us (Fig 2c)", true, true, true},
+      {"smooth-dent-lg-l4", "Smooth vesicle dented by two probes along x, Landau-Ginzburg, a* = 0.2, Lambda* = 4, 700 us (Fig 2c)", true, true, true},
       {"flat-spinodal", "Spinodal decomposition on a flat periodic patch, Cahn-Hilliard with the quartic well, no curvature", false, true},
   };
   return scenes;

@@ -41,12 +41,21 @@ foreach(scene vesicle rough-vesicle patch)
 endforeach()
 
 # composition scenes: a short stretch of each on 1 and 2 ranks
-foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal)
+foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
   add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 2
     -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv -options_left)
   add_test(NAME scene_${scene}_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>
     -scene ${scene} -ts_max_time 2 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np2.csv -options_left)
   set_tests_properties(scene_${scene}_np1 scene_${scene}_np2 PROPERTIES LABELS "regression"
+    ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
+    PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
+endforeach()
+
+# the Lambda* = 4 dented scenes differ from the Lambda* = 8 ones by one value: one rank
+foreach(scene smooth-dent-ch-l4 smooth-dent-lg-l4)
+  add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 2
+    -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv -options_left)
+  set_tests_properties(scene_${scene}_np1 PROPERTIES LABELS "regression"
     ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
     PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
 endforeach()
@@ -81,6 +90,14 @@ spamguv_bad_input(bad_expression "Option -init_expression 'z \\+\\* 2' does not 
 spamguv_bad_input(missing_init_file "Option -init_file: cannot read /nonexistent/phi.h5" -scene smooth-static-ch -init_type file -init_file /nonexistent/phi.h5)
 spamguv_bad_input(explicit_with_implicit_type "-comp_formulation explicit needs an explicit -ts_type" -scene smooth-static-ch -comp_formulation explicit -ts_type bdf)
 spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dynamics" -scene smooth-static-ch -comp_dynamics ginzburg)
+spamguv_bad_input(mem_eps_zero "Option -mem_eps = 0 is out of range" -scene smooth-dent-ch -mem_eps 0)
+spamguv_bad_input(mem_eps_negative "Option -mem_eps = -10 is out of range" -scene smooth-dent-ch -mem_eps -10)
+spamguv_bad_input(mem_damping_negative "Option -mem_damping = -0.1 is out of range" -scene smooth-dent-ch -mem_damping -0.1)
+spamguv_bad_input(mem_cfl_unstable "Option -mem_cfl = 0.8 is out of range: allowed \\(0, 0.5\\]" -scene smooth-dent-ch -mem_cfl 0.8)
+spamguv_bad_input(probe_too_deep "Option -probe_depth = 13 is out of range" -scene smooth-dent-ch -probe_depth 13)
+spamguv_bad_input(probe_tip_wider "Option -probe_tip_radius = 4 is out of range" -scene smooth-dent-ch -probe_tip_radius 4)
+spamguv_bad_input(forced_substep_unstable "Option -mem_substeps = 1 gives a substep of 1\\.? us, above the stable limit" -scene smooth-dent-ch -mem_substeps 1)
+spamguv_bad_input(unknown_splitting "Unknown value 'yoshida' for option -couple_splitting" -scene smooth-dent-ch -couple_splitting yoshida)
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)
 
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)

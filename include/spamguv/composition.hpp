@@ -47,6 +47,10 @@ public:
   /// Creates the TS with defaults (BDF, adaptive), reads -ts_* options and attaches the functions
   /// the chosen type needs. phi0 gives the layout and the initial mean for the composition-stat.
   PetscErrorCode CreateTS(Vec phi0, TS *ts);
+  /// The particles moved: L (refilled in place, or a new matrix with a new pattern) and the
+  /// curvature field (refilled in place) changed. Remakes what depends on them and, for a new
+  /// pattern, gives ts the new Jacobian; the preconditioner is set up again at its next use.
+  PetscErrorCode OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi);
 
   PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
   /// Full right-hand side R(phi) with the current alpha.
@@ -84,6 +88,7 @@ private:
   PetscErrorCode ExplicitPart(Vec phi, Vec r) const;              // R minus its stiff linear part
   PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
   PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
+  PetscErrorCode AttachFunctions(TS ts, Vec phi); // Jacobian and functions for the formulation used
 
   const SpamSurface *surface_ = nullptr;
   FreeEnergyParams fe_;
@@ -96,6 +101,7 @@ private:
   Mat factor_ = nullptr; // factored: I - s L
   KSP inner_ = nullptr;  // the mixed or factored inner solver
   double s_ = 0.0, fact_shift_ = 1.0; // the factored P was made for fact_shift_
+  bool refactor_ = false;             // L changed since the factored P was made
   PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a);
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
   bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation

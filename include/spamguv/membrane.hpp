@@ -19,7 +19,7 @@ struct MembraneParams {
   double cfl = 0.25;        ///< substep as a fraction of sigma / c_max [-]
   PetscInt substeps = 0;    ///< forced substeps per coupling interval (0: from the CFL) [-]
   double rest_tol = 1e-8;   ///< kinetic energy per particle below which the membrane is at rest [m_u um^2/us^2]
-  double wake_tol = 1e-3;   ///< change of lambda (relative to lambda0) since rest that sets it moving again [-]
+  double wake_tol = 1e-4;   ///< change of the stress since rest, relative to lambda0, that sets it moving again [-]
   double skin = 0.3;        ///< Verlet skin of the membrane's neighbour list [sigma]
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);

@@ -42,8 +42,19 @@ public:
   PetscErrorCode Setup(ParticleSet &ps, const SpamParams &params, const GeometryParams &geom,
                        const CurvatureParams *curv);
 
+  /// For a moving membrane, before Setup: keep what a refill of the Laplacian needs (the pattern
+  /// of pairs closer than sigma, and the seed Laplacian's gradient and divergence factors).
+  void EnableRefill() { refill_ = true; }
+  /// After particles moved: refreshes ghosts, rebuilds the lists when needed, and recomputes
+  /// densities, normals and curvature in place; *pattern_changed tells whether the pairs closer
+  /// than sigma differ from those of the last assembled Laplacian. Collective.
+  PetscErrorCode Refresh(const GeometryParams &geom, const CurvatureParams *curv, bool *pattern_changed);
+
   /// Assembles a Laplacian of the given type (caller destroys it).
   PetscErrorCode AssembleLaplacian(LaplacianType type, Mat *lap) const;
+  /// New values of a seed or Brookshaw Laplacian assembled here, on its pattern (after a Refresh
+  /// that kept the pattern). Collective.
+  PetscErrorCode RefillLaplacian(LaplacianType type, Mat lap) const;
   /// Density matrix with entries m W_ij (Eq 21): rho = W 1.
   PetscErrorCode AssembleDensity(Mat *w) const;
   /// Gradient (Eq 34) projected on the tangent plane at each row particle: 3N x N, row 3i+d.
@@ -71,6 +82,11 @@ public:
   PetscErrorCode NeighbourStats(double *mean, PetscInt *min, PetscInt *max) const;
 
 private:
+  PetscErrorCode ComputeFields(const GeometryParams &geom, const CurvatureParams *curv);
+  PetscErrorCode FillGradient(Mat g) const;
+  PetscErrorCode FillDivergence(Mat d) const;
+  PetscErrorCode FillBrookshaw(Mat l) const;
+  void SigmaPattern(std::vector<PetscInt> &offset, std::vector<PetscInt> &gid) const;
   PetscErrorCode Preallocated(PetscInt row_dof, PetscInt col_dof, double radius, Mat *a) const;
   PetscErrorCode CorrectedWeights(PetscInt i, std::vector<PetscInt> &cols,
                                   std::vector<double> &lap, std::vector<Vec3> &grad) const;
@@ -79,7 +95,10 @@ private:
   SpamParams params_;
   NeighbourList nl_, nl_wide_;
   Vec rho_ = nullptr, normal_ = nullptr, h_ = nullptr;
-  double support_ = 0.0; // support radius of the corrected operator [um]
+  double support_ = 0.0, fit_radius_ = 0.0; // corrected operator's support, local fits [um]
+  bool refill_ = false;
+  mutable std::vector<PetscInt> pattern_offset_, pattern_gid_; // pairs closer than sigma at the last assembly
+  mutable Mat g_ = nullptr, d_ = nullptr; // factors of the seed Laplacian, kept for refills
   std::vector<double> rho_l_, area_;
   std::vector<Vec3> normal_l_;
   CurvatureReport curv_report_;

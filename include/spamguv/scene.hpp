@@ -13,7 +13,8 @@ struct SceneSpec {
   std::string name;
   std::string description;
   bool curvature = true;    ///< build the curvature field H (composition scenes: only with a coupling)
-  bool composition = false; ///< evolve the composition (CH or LG) on a static membrane
+  bool composition = false; ///< evolve the composition (CH or LG)
+  bool membrane = false;    ///< move the membrane (elastic SPAM, probes) while the composition evolves
 };
 
 /// Known scenes.

@@ -195,3 +195,45 @@ TEST(Operators, CorrectedNeedsNeighbours) {
   Mat lap = nullptr;
   EXPECT_NE(test::Quietly([&] { return f.s.AssembleLaplacian(LaplacianType::Corrected, &lap); }), 0);
 }
+
+// After a small motion the refilled Laplacian (same pattern) equals a fresh assembly; after a
+// larger one the pattern change is reported.
+static PetscErrorCode RefillAgainstFresh(LaplacianType type, double amp, bool *changed, double *diff) {
+  SurfaceFixture f;
+  f.g = test::Sphere(1500, 2.0, Surface::Smooth, 200);
+  f.sp.laplacian = type;
+  CurvatureParams cp;
+  Mat lap, fresh;
+  PetscFunctionBeginUser;
+  f.s.EnableRefill();
+  PetscCall(BuildVesicle(PETSC_COMM_SELF, f.g, f.sp.sigma, f.ps, nullptr));
+  PetscCall(f.s.Setup(f.ps, f.sp, f.g, &cp));
+  PetscCall(f.s.AssembleLaplacian(type, &lap));
+  for (PetscInt i = 0; i < f.ps.owned(); ++i) f.ps.pos()[i] *= 1.0 + amp * std::sin(0.7 * f.ps.pos()[i].z());
+  PetscCall(f.s.Refresh(f.g, &cp, changed));
+  *diff = -1;
+  if (!*changed) {
+    double ref;
+    PetscCall(f.s.RefillLaplacian(type, lap));
+    PetscCall(f.s.AssembleLaplacian(type, &fresh));
+    PetscCall(MatNorm(fresh, NORM_FROBENIUS, &ref));
+    PetscCall(MatAXPY(fresh, -1.0, lap, DIFFERENT_NONZERO_PATTERN));
+    PetscCall(MatNorm(fresh, NORM_FROBENIUS, diff));
+    *diff /= ref;
+    PetscCall(MatDestroy(&fresh));
+  }
+  PetscCall(MatDestroy(&lap));
+  PetscFunctionReturn(0);
+}
+
+TEST(Operators, RefilledLaplacianEqualsFreshAssembly) {
+  for (auto type : {LaplacianType::Seed, LaplacianType::Brookshaw}) {
+    bool changed;
+    double diff;
+    ASSERT_EQ(RefillAgainstFresh(type, 1e-6, &changed, &diff), 0);
+    EXPECT_FALSE(changed);
+    EXPECT_LT(diff, 1e-13) << LaplacianNames()[(int)type];
+    ASSERT_EQ(RefillAgainstFresh(type, 1e-2, &changed, &diff), 0);
+    EXPECT_TRUE(changed) << "a 1% motion moves some pair across sigma";
+  }
+}
