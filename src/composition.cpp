@@ -222,17 +222,22 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));
-  if (h_) { // dC/dphi does not depend on phi: computed once
-    const PetscScalar *hh;
-    PetscScalar *c;
-    PetscInt nl;
-    PetscCall(VecGetLocalSize(h_, &nl));
-    PetscCall(VecGetArrayRead(h_, &hh));
-    PetscCall(VecGetArray(coupling_, &c));
-    for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
-    PetscCall(VecRestoreArray(coupling_, &c));
-    PetscCall(VecRestoreArrayRead(h_, &hh));
-  }
+  PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::FillCoupling() {
+  const PetscScalar *hh;
+  PetscScalar *c;
+  PetscInt nl;
+  PetscFunctionBeginUser;
+  if (!h_) PetscFunctionReturn(0);
+  PetscCall(VecGetLocalSize(h_, &nl));
+  PetscCall(VecGetArrayRead(h_, &hh));
+  PetscCall(VecGetArray(coupling_, &c));
+  for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
+  PetscCall(VecRestoreArray(coupling_, &c));
+  PetscCall(VecRestoreArrayRead(h_, &hh));
   PetscFunctionReturn(0);
 }
 
@@ -526,18 +531,8 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
 
 PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi) {
   PetscFunctionBeginUser;
-  if (h_) { // dC/dphi follows the new curvature
-    const PetscScalar *hh;
-    PetscScalar *c;
-    PetscInt nl;
-    PetscCall(VecGetLocalSize(h_, &nl));
-    PetscCall(VecGetArrayRead(h_, &hh));
-    PetscCall(VecGetArray(coupling_, &c));
-    for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
-    PetscCall(VecRestoreArray(coupling_, &c));
-    PetscCall(VecRestoreArrayRead(h_, &hh));
-  }
   PetscCheck(h == h_, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE, "The curvature field is refilled in place");
+  PetscCall(FillCoupling()); // dC/dphi follows the new curvature
   if (lap != lap_) { // a new pattern: every matrix made from L is made again
     for (Mat *m : {&lap2_, &b_, &jr_, &stiff_, &factor_, &fact_, &jac_, &lrc_}) PetscCall(MatDestroy(m));
     PetscCall(VecDestroy(&mixed_x_));

@@ -59,6 +59,7 @@ PetscErrorCode CoupledStepper::Record(double t, const Probe *probe) {
   }
   fprintf(fp_, "%.6g,%.8g,%.6e,%.6e,%.6g,%.6e,%" PetscInt_FMT ",%d\n", t, r, e, k, probe ? probe->Indentation(t) : 0.0,
           probe ? probe->last_force_plus().x() : 0.0, mem_.counters().substeps, (int)mem_.at_rest());
+  fflush(fp_);
   PetscFunctionReturn(0);
 }
 

@@ -282,15 +282,19 @@ PetscErrorCode SpamSurface::FillGradient(Mat out) const {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode SpamSurface::AssembleGradient(Mat *out) const {
+// Preallocates on the sigma pattern and fills with fill (a Fill* member), logged as assembly.
+PetscErrorCode SpamSurface::Assembled(PetscInt row_dof, PetscInt col_dof, PetscErrorCode (SpamSurface::*fill)(Mat) const,
+                                      const char name[], Mat *out) const {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
-  PetscCall(Preallocated(3, 1, params_.sigma, out));
-  PetscCall(FillGradient(*out));
-  PetscCall(PetscObjectSetName((PetscObject)*out, "gradient"));
+  PetscCall(Preallocated(row_dof, col_dof, params_.sigma, out));
+  PetscCall((this->*fill)(*out));
+  PetscCall(PetscObjectSetName((PetscObject)*out, name));
   PetscCall(PetscLogEventEnd(kEvents.assemble, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
+
+PetscErrorCode SpamSurface::AssembleGradient(Mat *out) const { return Assembled(3, 1, &SpamSurface::FillGradient, "gradient", out); }
 
 PetscErrorCode SpamSurface::FillDivergence(Mat out) const {
   const ParticleSet &ps = *ps_;
@@ -329,13 +333,7 @@ PetscErrorCode SpamSurface::FillDivergence(Mat out) const {
 }
 
 PetscErrorCode SpamSurface::AssembleDivergence(Mat *out) const {
-  PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
-  PetscCall(Preallocated(1, 3, params_.sigma, out));
-  PetscCall(FillDivergence(*out));
-  PetscCall(PetscObjectSetName((PetscObject)*out, "divergence"));
-  PetscCall(PetscLogEventEnd(kEvents.assemble, 0, 0, 0, 0));
-  PetscFunctionReturn(0);
+  return Assembled(1, 3, &SpamSurface::FillDivergence, "divergence", out);
 }
 
 // Weighted least squares on the tangent plane: fit a polynomial of the configured degree to the

@@ -89,6 +89,7 @@ private:
   PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
   PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
   PetscErrorCode AttachFunctions(TS ts, Vec phi); // Jacobian and functions for the formulation used
+  PetscErrorCode FillCoupling();                  // dC/dphi(H) from the curvature field
 
   const SpamSurface *surface_ = nullptr;
   FreeEnergyParams fe_;

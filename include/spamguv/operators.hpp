@@ -86,6 +86,8 @@ private:
   PetscErrorCode FillGradient(Mat g) const;
   PetscErrorCode FillDivergence(Mat d) const;
   PetscErrorCode FillBrookshaw(Mat l) const;
+  PetscErrorCode Assembled(PetscInt row_dof, PetscInt col_dof, PetscErrorCode (SpamSurface::*fill)(Mat) const,
+                           const char name[], Mat *out) const;
   void SigmaPattern(std::vector<PetscInt> &offset, std::vector<PetscInt> &gid) const;
   PetscErrorCode Preallocated(PetscInt row_dof, PetscInt col_dof, double radius, Mat *a) const;
   PetscErrorCode CorrectedWeights(PetscInt i, std::vector<PetscInt> &cols,
