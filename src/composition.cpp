@@ -544,7 +544,8 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
     else PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
     PetscCall(MatScale(stiff_, cp_.dynamics == Dynamics::CahnHilliard ? -cp_.mobility * fe_.kappa : cp_.gamma * fe_.kappa));
   }
-  refactor_ = true; // the factored preconditioner is made again at its next set-up  PetscFunctionReturn(0);
+  refactor_ = true; // the factored preconditioner is made again at its next set-up
+  PetscFunctionReturn(0);
 }
 
 PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
