@@ -164,20 +164,20 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(PetscPrintf(comm, "  correlation of phi with H: %.3f (mean H %.4f 1/um)\n", r, surf.curvature_report().mean_h));
   }
   if (g.shape != Shape::Patch) {
-    double pm, pn;
+    double pm = 0.0, pn = 0.0;
     PetscCall(PolarComposition(ps, phi, 5.0, &pm, &pn));
     PetscCall(PetscPrintf(comm, "  within 5 um of the x axis (the dented poles): mean phi %.4f, fraction with phi < 0 %.3f\n", pm, pn));
   }
   if (scene.membrane) {
     const MembraneCounters &mc = mem.counters();
     const CoupledCounters &cc = stepper.counters();
-    double r1, e, k;
+    double r1, elastic, kinetic;
     PetscCall(mem.MeanRadius(&r1));
-    PetscCall(mem.Energies(&e, &k));
+    PetscCall(mem.Energies(&elastic, &kinetic));
     PetscCall(PetscPrintf(comm, "  membrane: mean radius %.4f um at start", r0));
     if (pp.on && stepper.radius_after_indent() > 0)
       PetscCall(PetscPrintf(comm, ", %.4f um after the indentation (%g us)", stepper.radius_after_indent(), pp.start + pp.time));
-    PetscCall(PetscPrintf(comm, ", %.4f um at the end; elastic energy %.4e, kinetic %.3e m_u um^2/us^2\n", r1, e, k));
+    PetscCall(PetscPrintf(comm, ", %.4f um at the end; elastic energy %.4e, kinetic %.3e m_u um^2/us^2\n", r1, elastic, kinetic));
     PetscCall(PetscPrintf(comm, "  membrane: %" PetscInt_FMT " substeps, %" PetscInt_FMT " force evaluations, %" PetscInt_FMT
                                 " neighbour builds; coupling intervals %" PetscInt_FMT ": %" PetscInt_FMT " moved, %" PetscInt_FMT " at rest\n",
                           mc.substeps, mc.forces, mc.builds, cc.intervals, mc.intervals_moved, mc.intervals_rested));

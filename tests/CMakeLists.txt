@@ -60,6 +60,12 @@ foreach(scene smooth-dent-ch-l4 smooth-dent-lg-l4)
     PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
 endforeach()
 
+# the whole 700 us of the dented CH scene (minutes): not in CI
+add_test(NAME scene_smooth-dent-ch_full COMMAND $<TARGET_FILE:spamguv> -scene smooth-dent-ch -mon_progress 0
+  -mon_file ${CMAKE_CURRENT_BINARY_DIR}/smooth-dent-ch_full.csv -options_left)
+set_tests_properties(scene_smooth-dent-ch_full PROPERTIES LABELS "expensive" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 700\\. us \\(CONVERGED_TIME\\)")
+
 # bad input: each case must exit non-zero with its specific message
 set(SPAMGUV_EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_fail.sh)
 function(spamguv_bad_input name regex)
