@@ -252,3 +252,45 @@ TEST(Membrane, ProbeKeepsMomentumZero) {
   EXPECT_LT(dr, 0.0);
   EXPECT_LT(fx, 0.0); // the +x probe pushes towards -x
 }
+
+namespace {
+
+// Probe in, hold, damp: the membrane comes to rest and stops taking substeps; a change of
+// lambda(phi) where the membrane is strained sets it moving again.
+PetscErrorCode RestAndWake(PetscInt *rested, bool *still, bool *woke) {
+  MembraneFixture f;
+  f.g = Sphere(800, 2.0);
+  f.sigma = SigmaFor(f.g);
+  f.pp.on = true;
+  f.pp.depth = 0.5;
+  f.pp.time = 2.0;
+  f.mp.damping = 2.0;
+  f.mp.wake_tol = 1e-6; // the probed membrane is strained by ~1e-3 near the tips
+  Vec phi;
+  bool moved = true;
+  PetscFunctionBeginUser;
+  PetscCall(f.Build(PETSC_COMM_WORLD));
+  double t = 0.0;
+  for (int k = 0; k < 200 && (moved || t < 3.0); ++k, t += 1.0) PetscCall(f.mem.Advance(t, t + 1.0, &moved));
+  const PetscInt before = f.mem.counters().substeps;
+  PetscCall(f.mem.Advance(t, t + 1.0, &moved));
+  *still = !moved && f.mem.counters().substeps == before;
+  *rested = f.mem.counters().intervals_rested;
+  PetscCall(f.ps.CreateField("phi", &phi));
+  PetscCall(VecSet(phi, -0.9));
+  PetscCall(f.mem.SetComposition(phi));
+  PetscCall(f.mem.Advance(t + 1.0, t + 2.0, woke));
+  PetscCall(VecDestroy(&phi));
+  PetscFunctionReturn(0);
+}
+
+} // namespace
+
+TEST(Membrane, RestsUntilTheStressChanges) {
+  PetscInt rested;
+  bool still, woke;
+  ASSERT_EQ(RestAndWake(&rested, &still, &woke), 0);
+  EXPECT_GT(rested, 0);
+  EXPECT_TRUE(still);
+  EXPECT_TRUE(woke);
+}
