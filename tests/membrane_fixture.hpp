@@ -29,6 +29,15 @@ struct MembraneFixture {
     x0.assign(ps.pos().begin(), ps.pos().begin() + ps.owned());
     PetscFunctionReturn(0);
   }
+  /// A sphere of n particles at rho* = 2 with the probes pushed in by depth [um] over time [us].
+  void ProbedSphere(PetscInt n, double depth, double time, double damping) {
+    g = Sphere(n, 2.0);
+    sigma = SigmaFor(g);
+    pp.on = true;
+    pp.depth = depth;
+    pp.time = time;
+    mp.damping = damping;
+  }
   /// Rest density N m / A [m_u/um^2].
   double SurfaceDensity() const { return ps.size() * ps.mass() / g.Area(); }
 };

@@ -34,12 +34,7 @@ static PetscErrorCode PositionDifference(const ParticleSet &par, const ParticleS
 
 static PetscErrorCode PushBoth(MembraneFixture &f, MPI_Comm comm, double *radius) {
   PetscFunctionBeginUser;
-  f.g = Sphere(1200, 2.0);
-  f.sigma = SigmaFor(f.g);
-  f.pp.on = true;
-  f.pp.depth = 1.0;
-  f.pp.time = 4.0;
-  f.mp.damping = 0.5;
+  f.ProbedSphere(1200, 1.0, 4.0, 0.5);
   PetscCall(f.Build(comm));
   bool moved;
   for (int k = 0; k < 6; ++k) PetscCall(f.mem.Advance(k, k + 1.0, &moved));

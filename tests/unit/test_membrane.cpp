@@ -215,11 +215,7 @@ namespace {
 
 PetscErrorCode ProbeMomentum(double *rel, double *dr, double *fx) {
   MembraneFixture f;
-  f.g = Sphere(1000, 2.0);
-  f.sigma = SigmaFor(f.g);
-  f.pp.on = true;
-  f.pp.depth = 1.0;
-  f.pp.time = 5.0;
+  f.ProbedSphere(1000, 1.0, 5.0, 0.0);
   PetscFunctionBeginUser;
   PetscCall(f.Build(PETSC_COMM_WORLD));
   double r0, r1;
@@ -259,12 +255,7 @@ namespace {
 // lambda(phi) where the membrane is strained sets it moving again.
 PetscErrorCode RestAndWake(PetscInt *rested, bool *still, bool *woke) {
   MembraneFixture f;
-  f.g = Sphere(800, 2.0);
-  f.sigma = SigmaFor(f.g);
-  f.pp.on = true;
-  f.pp.depth = 0.5;
-  f.pp.time = 2.0;
-  f.mp.damping = 2.0;
+  f.ProbedSphere(800, 0.5, 2.0, 2.0);
   f.mp.wake_tol = 1e-6; // the probed membrane is strained by ~1e-3 near the tips
   Vec phi;
   bool moved = true;
