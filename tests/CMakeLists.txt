@@ -60,6 +60,17 @@ foreach(scene smooth-dent-ch-l4 smooth-dent-lg-l4)
     PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
 endforeach()
 
+# the other splitting and the seed's advection term, on the cheap LG scene
+foreach(variant "strang;-couple_splitting;strang" "advection;-couple_advection;seed")
+  list(GET variant 0 tag)
+  list(SUBLIST variant 1 2 opts)
+  add_test(NAME scene_smooth-dent-lg_${tag} COMMAND $<TARGET_FILE:spamguv> -scene smooth-dent-lg -ts_max_time 2 ${opts}
+    -mon_file ${CMAKE_CURRENT_BINARY_DIR}/smooth-dent-lg_${tag}.csv -options_left)
+  set_tests_properties(scene_smooth-dent-lg_${tag} PROPERTIES LABELS "regression"
+    ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
+    PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
+endforeach()
+
 # the whole 700 us of the dented CH scene (minutes): not in CI
 add_test(NAME scene_smooth-dent-ch_full COMMAND $<TARGET_FILE:spamguv> -scene smooth-dent-ch -mon_progress 0
   -mon_file ${CMAKE_CURRENT_BINARY_DIR}/smooth-dent-ch_full.csv -options_left)
