@@ -19,6 +19,10 @@ PetscErrorCode RegisterLogEvents() {
   PetscCall(PetscLogEventRegister("SpamStudy", id, &kEvents.study));
   PetscCall(PetscLogEventRegister("SpamOutput", id, &kEvents.output));
   PetscCall(PetscLogEventRegister("SpamCheckpoint", id, &kEvents.checkpoint));
+  PetscCall(PetscLogEventRegister("MemSubsteps", id, &kEvents.membrane_step));
+  PetscCall(PetscLogEventRegister("MemForces", id, &kEvents.membrane_forces));
+  PetscCall(PetscLogEventRegister("SpamRefill", id, &kEvents.refill));
+  PetscCall(PetscLogEventRegister("CoupledStep", id, &kEvents.coupled));
   done = true;
   PetscFunctionReturn(0);
 }

@@ -179,10 +179,12 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   // within a factor of 1.5 of the one it was made for (GMRES absorbs the difference)
   double s[2];
   PetscCall(p->FactoredRoots(s));
+  const bool force = p->refactor_; // L changed since the factors were made
+  p->refactor_ = false;
   p->fact_shift_ = p->shift_;
   const bool single = s[0] == s[1];
   for (int k = 0; k < (single ? 1 : 2); ++k) {
-    if (p->factor_[k] && std::abs(std::log(s[k] / p->s_[k])) < std::log(1.5)) continue;
+    if (p->factor_[k] && !force && std::abs(std::log(s[k] / p->s_[k])) < std::log(1.5)) continue;
     p->s_[k] = s[k];
     if (!p->factor_[k]) PetscCall(MatDuplicate(p->lap_, MAT_COPY_VALUES, &p->factor_[k]));
     else PetscCall(MatCopy(p->lap_, p->factor_[k], SAME_NONZERO_PATTERN));
@@ -281,17 +283,22 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));
-  if (h_) { // dC/dphi does not depend on phi: computed once
-    const PetscScalar *hh;
-    PetscScalar *c;
-    PetscInt nl;
-    PetscCall(VecGetLocalSize(h_, &nl));
-    PetscCall(VecGetArrayRead(h_, &hh));
-    PetscCall(VecGetArray(coupling_, &c));
-    for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
-    PetscCall(VecRestoreArray(coupling_, &c));
-    PetscCall(VecRestoreArrayRead(h_, &hh));
-  }
+  PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::FillCoupling() {
+  const PetscScalar *hh;
+  PetscScalar *c;
+  PetscInt nl;
+  PetscFunctionBeginUser;
+  if (!h_) PetscFunctionReturn(0);
+  PetscCall(VecGetLocalSize(h_, &nl));
+  PetscCall(VecGetArrayRead(h_, &hh));
+  PetscCall(VecGetArray(coupling_, &c));
+  for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
+  PetscCall(VecRestoreArray(coupling_, &c));
+  PetscCall(VecRestoreArrayRead(h_, &hh));
   PetscFunctionReturn(0);
 }
 
@@ -606,6 +613,105 @@ static bool IsExplicitType(TSType t) {
   return false;
 }
 
+PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
+  TSType type;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetType(ts, &type));
+  Mat jr;
+  MPI_Comm comm = PetscObjectComm((PetscObject)ts);
+  KSP ksp;
+  {
+    SNES snes;
+    PetscCall(TSGetSNES(ts, &snes));
+    PetscCall(SNESGetKSP(snes, &ksp));
+  }
+  if (!res_) PetscCall(VecDuplicate(phi, &res_));
+  if (!res2_) PetscCall(VecDuplicate(phi, &res2_));
+  if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
+  switch (used_) {
+  case Formulation::Implicit: {
+    if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
+      // the shell preconditioners never look at the assembled Jacobian (with L B's wider stencil)
+      PetscInt nl;
+      PetscCall(VecGetLocalSize(phi, &nl));
+      if (!shell_) {
+        PetscCall(MatCreateShell(comm, nl, nl, n_, n_, this, &shell_));
+        PetscCall(MatShellSetOperation(shell_, MATOP_MULT, (void (*)(void))ChJacobianMult));
+      }
+      PetscCall(LocalTerms(phi, d2v_, true));
+      PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
+      PetscCall(TSSetIJacobian(ts, shell_, shell_, IJacobianImplicit, this));
+      if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
+      break;
+    }
+    PetscCall(Linearisation(phi, &jr));
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    Mat amat = jac_;
+    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
+      PetscCall(ProjectionCorrection(jac_, &amat));
+    PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
+    PetscCall(TSSetIJacobian(ts, amat, jac_, IJacobianImplicit, this));
+    if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
+    break;
+  }
+  case Formulation::Imex: {
+    imex_b_ = true;
+    {
+      TSAdapt adapt;
+      TSAdaptType atype;
+      PetscCall(TSGetAdapt(ts, &adapt));
+      PetscCall(TSAdaptGetType(adapt, &atype));
+      if (!std::strcmp(type, TSARKIMEX) && std::strcmp(atype, TSADAPTNONE))
+        PetscCall(PetscPrintf(comm, "Warning: -comp_formulation imex with -ts_adapt_type %s: PETSc's ARKIMEX roll-back of a rejected "
+                                    "step does not keep the total composition (fixed steps do); use -ts_adapt_type none or the "
+                                    "implicit formulation for conservation\n",
+                              atype));
+    }
+    { // the stage equation is linear: one Newton step with a tight linear solve, unless -ksp_rtol is given
+      const char *prefix;
+      PetscBool set;
+      PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
+      PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
+      if (!set) PetscCall(KSPSetTolerances(ksp, 1e-10, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
+    }
+    Mat k;
+    PetscCall(StiffMatrix(&k));
+    if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
+    PetscCall(TSSetIJacobian(ts, jac_, jac_, IJacobianImex, this));
+    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionImex, this));
+    break;
+  }
+  case Formulation::Explicit:
+    PetscCall(Linearisation(phi, &jr));
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionFull, this));
+    PetscCall(TSSetRHSJacobian(ts, jac_, jac_, RHSJacobianFull, this));
+    break;
+  default: SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP, "Unknown formulation");
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi) {
+  PetscFunctionBeginUser;
+  PetscCheck(h == h_, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE, "The curvature field is refilled in place");
+  PetscCall(FillCoupling()); // dC/dphi follows the new curvature
+  if (lap != lap_) { // a new pattern: every matrix made from L is made again
+    for (Mat *m : {&lap2_, &b_, &jr_, &stiff_, &factor_[0], &factor_[1], &fact_, &jac_, &lrc_}) PetscCall(MatDestroy(m));
+    PetscCall(VecDestroy(&mixed_x_));
+    PetscCall(VecDestroy(&mixed_b_));
+    lap_ = lap;
+    PetscCall(AttachFunctions(ts, phi));
+  } else if (stiff_) { // same pattern, new values
+    if (cp_.dynamics == Dynamics::CahnHilliard) PetscCall(MatMatMult(lap_, lap_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &stiff_));
+    else PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
+    PetscCall(MatScale(stiff_, cp_.dynamics == Dynamics::CahnHilliard ? -cp_.mobility * fe_.kappa : cp_.gamma * fe_.kappa));
+  }
+  refactor_ = true; // the factored preconditioner is made again at its next set-up
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
   SNES snes;
@@ -670,72 +776,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
              "-ts_type %s is explicit: use -comp_formulation explicit or auto", type);
   PetscCheck(used_ != Formulation::Imex || !std::strcmp(type, TSARKIMEX) || !std::strcmp(type, TSROSW), comm,
              PETSC_ERR_USER_INPUT, "-comp_formulation imex needs -ts_type arkimex or rosw, not %s", type);
-  Mat jr;
-  if (!res_) PetscCall(VecDuplicate(phi0, &res_));
-  if (!res2_) PetscCall(VecDuplicate(phi0, &res2_));
-  if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
-  switch (used_) {
-  case Formulation::Implicit: {
-    if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
-      // the shell preconditioners never look at the assembled Jacobian (with L B's wider stencil)
-      PetscInt nl;
-      PetscCall(VecGetLocalSize(phi0, &nl));
-      if (!shell_) {
-        PetscCall(MatCreateShell(comm, nl, nl, n_, n_, this, &shell_));
-        PetscCall(MatShellSetOperation(shell_, MATOP_MULT, (void (*)(void))ChJacobianMult));
-      }
-      PetscCall(LocalTerms(phi0, d2v_, true));
-      PetscCall(TSSetIFunction(*ts, res_, IFunctionImplicit, this));
-      PetscCall(TSSetIJacobian(*ts, shell_, shell_, IJacobianImplicit, this));
-      if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(*ts, PETSC_TRUE));
-      break;
-    }
-    PetscCall(Linearisation(phi0, &jr));
-    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
-    Mat amat = jac_;
-    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
-      PetscCall(ProjectionCorrection(jac_, &amat));
-    PetscCall(TSSetIFunction(*ts, res_, IFunctionImplicit, this));
-    PetscCall(TSSetIJacobian(*ts, amat, jac_, IJacobianImplicit, this));
-    if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(*ts, PETSC_TRUE));
-    break;
-  }
-  case Formulation::Imex: {
-    imex_b_ = true;
-    {
-      TSAdapt adapt;
-      TSAdaptType atype;
-      PetscCall(TSGetAdapt(*ts, &adapt));
-      PetscCall(TSAdaptGetType(adapt, &atype));
-      if (!std::strcmp(type, TSARKIMEX) && std::strcmp(atype, TSADAPTNONE))
-        PetscCall(PetscPrintf(comm, "Warning: -comp_formulation imex with -ts_adapt_type %s: PETSc's ARKIMEX roll-back of a rejected "
-                                    "step does not keep the total composition (fixed steps do); use -ts_adapt_type none or the "
-                                    "implicit formulation for conservation\n",
-                              atype));
-    }
-    { // the stage equation is linear: one Newton step with a tight linear solve, unless -ksp_rtol is given
-      const char *prefix;
-      PetscBool set;
-      PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
-      PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
-      if (!set) PetscCall(KSPSetTolerances(ksp, 1e-10, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
-    }
-    Mat k;
-    PetscCall(StiffMatrix(&k));
-    if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
-    PetscCall(TSSetIFunction(*ts, res_, IFunctionImex, this));
-    PetscCall(TSSetIJacobian(*ts, jac_, jac_, IJacobianImex, this));
-    PetscCall(TSSetRHSFunction(*ts, res2_, RHSFunctionImex, this));
-    break;
-  }
-  case Formulation::Explicit:
-    PetscCall(Linearisation(phi0, &jr));
-    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
-    PetscCall(TSSetRHSFunction(*ts, res2_, RHSFunctionFull, this));
-    PetscCall(TSSetRHSJacobian(*ts, jac_, jac_, RHSJacobianFull, this));
-    break;
-  default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown formulation");
-  }
+  PetscCall(AttachFunctions(*ts, phi0));
   if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
     ts_ = *ts;
     PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));

@@ -1,7 +1,9 @@
-// A composition run on a static membrane: build the vesicle and operators the scene needs (the
-// curvature only with a coupling), set phi0 (or read it from a checkpoint), advance with TS while
-// writing the output series and checkpoints, report.
+// A composition run: build the vesicle and operators the scene needs (the curvature only with a
+// coupling), set phi0 (or read it from a checkpoint), advance with TS (and, when the scene moves
+// the membrane, with membrane substeps and probes between TS steps) while writing the output
+// series and checkpoints, report.
 #include "spamguv/checkpoint.hpp"
+#include "spamguv/coupled.hpp"
 #include "spamguv/initial.hpp"
 #include "spamguv/report.hpp"
 
@@ -46,6 +48,29 @@ static Provenance RunProvenance(const SceneSpec &scene, const ParticleSet &ps, c
   return p;
 }
 
+// Mean phi, and the fraction with phi < 0, of the particles within radius [um] of the x axis
+// through the centroid (the dented poles of the probed scenes).
+static PetscErrorCode PolarComposition(const ParticleSet &ps, Vec phi, double radius, double *mean, double *negative) {
+  const PetscScalar *a;
+  Vec3 c;
+  double loc[3] = {0, 0, 0}, g[3];
+  PetscFunctionBeginUser;
+  PetscCall(ps.Centroid(&c));
+  PetscCall(VecGetArrayRead(phi, &a));
+  for (PetscInt i = 0; i < ps.owned(); ++i) {
+    const Vec3 d = ps.pos()[i] - c;
+    if (std::hypot(d.y(), d.z()) >= radius) continue;
+    loc[0] += 1;
+    loc[1] += a[i];
+    loc[2] += a[i] < 0;
+  }
+  PetscCall(VecRestoreArrayRead(phi, &a));
+  PetscCallMPI(MPIU_Allreduce(loc, g, 3, MPI_DOUBLE, MPI_SUM, ps.comm()));
+  *mean = g[0] > 0 ? g[1] / g[0] : 0.0;
+  *negative = g[0] > 0 ? g[2] / g[0] : 0.0;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   GeometryParams g;
   SpamParams sp;
@@ -72,6 +97,20 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(mp.SetFromOptions(comm));
   PetscCall(op.SetFromOptions(comm));
   PetscCall(ckp.SetFromOptions(comm));
+  MembraneParams memp;
+  ProbeParams pp;
+  CouplingParams cpl;
+  if (scene.membrane) {
+    PetscCall(memp.SetFromOptions(comm));
+    PetscCall(pp.SetFromOptions(comm));
+    PetscCall(cpl.SetFromOptions(comm));
+    PetscCall(memp.Check(comm));
+    if (pp.on) PetscCall(pp.Check(comm, g.EquivalentRadius()));
+    PetscCall(cpl.Check(comm));
+  }
+  PetscCheck(!scene.membrane || ckp.restart.empty(), comm, PETSC_ERR_USER_INPUT,
+             "Option -restart: a checkpoint does not hold the membrane's positions and velocities; scene %s moves the membrane",
+             scene.name.c_str());
   PetscCall(fe.Check(comm));
   PetscCall(comp.Check(comm));
   PetscCall(ip.Check(comm));
@@ -80,7 +119,16 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCallMPI(MPI_Comm_size(comm, &size));
   const double t0 = MPI_Wtime();
   PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
+  if (scene.membrane) surf.EnableRefill();
   PetscCall(surf.Setup(ps, sp, g, curved ? &cp : nullptr));
+  Probe probe;
+  Membrane mem;
+  double r0 = 0.0;
+  if (scene.membrane) {
+    if (pp.on) PetscCall(probe.Setup(ps, pp));
+    PetscCall(mem.Setup(ps, memp, sp.sigma, pp.on ? &probe : nullptr));
+    PetscCall(mem.MeanRadius(&r0));
+  }
   PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
   PetscCall(problem.Setup(surf, lap, surf.curvature(), fe, comp, g.Area()));
   PetscCall(ps.CreateField("phi", &phi));
@@ -100,14 +148,21 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(ps.CreateVectorField("position", &x));
   PetscCall(ps.PositionsToVec(x));
   PetscCall(ps.CreateField("mu", &mu));
-  output.AddField(x, false); // a static membrane
+  output.AddField(x, scene.membrane); // a series of positions when the membrane moves
   output.AddField(surf.density(), false);
   if (curved) output.AddField(surf.curvature(), false);
   output.AddField(phi, true);
   output.AddField(mu, true);
   const bool resume = restart && !op.file.empty() && op.file == state.output_file;
   PetscCall(output.Attach(
-      ts, [&](Vec u) { return problem.ChemicalPotential(u, mu); }, resume ? &state.output : nullptr, state.time));
+      ts,
+      [&](Vec u) {
+        PetscFunctionBeginUser;
+        if (scene.membrane) PetscCall(ps.PositionsToVec(x));
+        PetscCall(problem.ChemicalPotential(u, mu));
+        PetscFunctionReturn(0);
+      },
+      resume ? &state.output : nullptr, state.time));
   RunState identity;
   identity.particles = ps.size();
   PetscCall(PositionsChecksum(ps, &identity.positions_checksum));
@@ -129,7 +184,12 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
                         sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
                         form[(int)problem.formulation()], t1 - t0));
   PetscCall(TSSetErrorIfStepFails(ts, PETSC_FALSE)); // a failed run is reported below, with a remedy
-  PetscCall(TSSolve(ts, phi));
+  CoupledStepper stepper(ps, surf, mem, problem, g, sp, curved ? &cp : nullptr, cpl);
+  if (scene.membrane) {
+    PetscReal tmax;
+    PetscCall(TSGetMaxTime(ts, &tmax));
+    PetscCall(stepper.Solve(ts, phi, &lap, tmax, pp.on ? &probe : nullptr));
+  } else PetscCall(TSSolve(ts, phi));
   const double t2 = MPI_Wtime();
   {
     TSConvergedReason why;
@@ -181,6 +241,31 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     double r = 0.0;
     PetscCall(Correlation(phi, surf.curvature(), &r));
     PetscCall(PetscPrintf(comm, "  correlation of phi with H: %.3f (mean H %.4f 1/um)\n", r, surf.curvature_report().mean_h));
+  }
+  if (g.shape != Shape::Patch) {
+    double pm = 0.0, pn = 0.0;
+    PetscCall(PolarComposition(ps, phi, 5.0, &pm, &pn));
+    PetscCall(PetscPrintf(comm, "  within 5 um of the x axis (the dented poles): mean phi %.4f, fraction with phi < 0 %.3f\n", pm, pn));
+  }
+  if (scene.membrane) {
+    const MembraneCounters &mc = mem.counters();
+    const CoupledCounters &cc = stepper.counters();
+    double r1, elastic, kinetic;
+    PetscCall(mem.MeanRadius(&r1));
+    PetscCall(mem.Energies(&elastic, &kinetic));
+    PetscCall(PetscPrintf(comm, "  membrane: mean radius %.4f um at start", r0));
+    if (pp.on && stepper.radius_after_indent() > 0)
+      PetscCall(PetscPrintf(comm, ", %.4f um after the indentation (%g us)", stepper.radius_after_indent(), pp.start + pp.time));
+    PetscCall(PetscPrintf(comm, ", %.4f um at the end; elastic energy %.4e, kinetic %.3e m_u um^2/us^2\n", r1, elastic, kinetic));
+    PetscCall(PetscPrintf(comm, "  membrane: %" PetscInt_FMT " substeps, %" PetscInt_FMT " force evaluations, %" PetscInt_FMT
+                                " neighbour builds; coupling intervals %" PetscInt_FMT ": %" PetscInt_FMT " moved, %" PetscInt_FMT " at rest\n",
+                          mc.substeps, mc.forces, mc.builds, cc.intervals, mc.intervals_moved, mc.intervals_rested));
+    if (curved) {
+      const CurvatureReport &c = surf.curvature_report();
+      PetscCall(PetscPrintf(comm, "  curvature at the end: H in [%.4f, %.4f] 1/um, mean %.4f, rms deviation %.4f\n", c.min_h, c.max_h, c.mean_h, c.rms_dev_h));
+    }
+    PetscCall(PetscPrintf(comm, "  operators: %" PetscInt_FMT " refills on the same pattern, %" PetscInt_FMT " made anew, %" PetscInt_FMT
+                                " updates skipped (membrane at rest)\n", cc.refills, cc.remade, cc.unchanged));
   }
   PetscCall(VecViewFromOptions(phi, nullptr, "-phi_final_view"));
   PetscCall(TSDestroy(&ts));

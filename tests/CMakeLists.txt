@@ -18,12 +18,13 @@ endfunction()
 
 spamguv_gtest(unit_tests unit
   unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
-  unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp unit/test_output.cpp)
+  unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp unit/test_output.cpp
+  unit/test_membrane.cpp)
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
 spamguv_gtest(time_space_convergence_tests convergence convergence/test_time_space_convergence.cpp)
 
 # the same binary under two ranks: parallel results against a serial build inside the run
-add_executable(mpi_tests mpi/test_parallel.cpp $<TARGET_OBJECTS:spamguv_test_main>)
+add_executable(mpi_tests mpi/test_parallel.cpp mpi/test_parallel_membrane.cpp $<TARGET_OBJECTS:spamguv_test_main>)
 target_link_libraries(mpi_tests PRIVATE spamguv_core GTest::gtest)
 target_include_directories(mpi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME mpi_tests COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:mpi_tests> -options_left)
@@ -41,7 +42,7 @@ foreach(scene vesicle rough-vesicle patch)
 endforeach()
 
 # composition scenes: a short stretch of each on 1 and 2 ranks
-foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal)
+foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
   add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 2
     -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv -options_left)
   add_test(NAME scene_${scene}_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>
@@ -50,6 +51,32 @@ foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg 
     ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
     PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
 endforeach()
+
+# the Lambda* = 4 dented scenes differ from the Lambda* = 8 ones by one value: one rank
+foreach(scene smooth-dent-ch-l4 smooth-dent-lg-l4)
+  add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 2
+    -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv -options_left)
+  set_tests_properties(scene_${scene}_np1 PROPERTIES LABELS "regression"
+    ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
+    PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
+endforeach()
+
+# the other splitting and the seed's advection term, on the cheap LG scene
+foreach(variant "strang;-couple_splitting;strang" "advection;-couple_advection;seed")
+  list(GET variant 0 tag)
+  list(SUBLIST variant 1 2 opts)
+  add_test(NAME scene_smooth-dent-lg_${tag} COMMAND $<TARGET_FILE:spamguv> -scene smooth-dent-lg -ts_max_time 2 ${opts}
+    -mon_file ${CMAKE_CURRENT_BINARY_DIR}/smooth-dent-lg_${tag}.csv -options_left)
+  set_tests_properties(scene_smooth-dent-lg_${tag} PROPERTIES LABELS "regression"
+    ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
+    PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
+endforeach()
+
+# the whole 700 us of the dented CH scene (minutes): not in CI
+add_test(NAME scene_smooth-dent-ch_full COMMAND $<TARGET_FILE:spamguv> -scene smooth-dent-ch -mon_progress 0
+  -mon_file ${CMAKE_CURRENT_BINARY_DIR}/smooth-dent-ch_full.csv -options_left)
+set_tests_properties(scene_smooth-dent-ch_full PROPERTIES LABELS "expensive" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 700\\. us \\(CONVERGED_TIME\\)")
 
 # bad input: each case must exit non-zero with its specific message
 set(SPAMGUV_EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_fail.sh)
@@ -87,6 +114,14 @@ spamguv_bad_input(scheme_bad_value "Option -tc_ref: '-1' in scheme 'bdf:-1' is n
 spamguv_bad_input(study_not_composition "-study stiffness needs a composition scene" -study stiffness -scene vesicle)
 spamguv_bad_input(stiff_steps "Option -stiff_steps = 2 is out of range" -study stiffness -stiff_steps 2)
 spamguv_bad_input(blowup_negative "Option -mon_blowup = -1 is out of range" -scene smooth-static-ch -mon_blowup -1)
+spamguv_bad_input(mem_eps_zero "Option -mem_eps = 0 is out of range" -scene smooth-dent-ch -mem_eps 0)
+spamguv_bad_input(mem_eps_negative "Option -mem_eps = -10 is out of range" -scene smooth-dent-ch -mem_eps -10)
+spamguv_bad_input(mem_damping_negative "Option -mem_damping = -0.1 is out of range" -scene smooth-dent-ch -mem_damping -0.1)
+spamguv_bad_input(mem_cfl_unstable "Option -mem_cfl = 0.8 is out of range: allowed \\(0, 0.5\\]" -scene smooth-dent-ch -mem_cfl 0.8)
+spamguv_bad_input(probe_too_deep "Option -probe_depth = 13 is out of range" -scene smooth-dent-ch -probe_depth 13)
+spamguv_bad_input(probe_tip_wider "Option -probe_tip_radius = 4 is out of range" -scene smooth-dent-ch -probe_tip_radius 4)
+spamguv_bad_input(forced_substep_unstable "Option -mem_substeps = 1 gives a substep of 1\\.? us, above the stable limit" -scene smooth-dent-ch -mem_substeps 1)
+spamguv_bad_input(unknown_splitting "Unknown value 'yoshida' for option -couple_splitting" -scene smooth-dent-ch -couple_splitting yoshida)
 spamguv_bad_input(scene_dir_missing "Cannot open options file /nonexistent/vesicle.opts" -scene_dir /nonexistent)
 set(SPAMGUV_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/data)
 spamguv_bad_input(options_file_empty "opts_empty/vesicle.opts: no options in the file \\(empty options file\\)" -scene_dir ${SPAMGUV_TEST_DATA}/opts_empty)
