@@ -30,7 +30,7 @@ static PetscErrorCode MaxRayleighError(GeometryParams g, double neighbours, int 
   PetscFunctionReturn(0);
 }
 
-// The acceptance level: within 1% for l <= 10 at N = 16000 with >= 20 neighbours,
+// The acceptance level: within 1% for l <= 10 at N = 16000 with >= 20 neighbours,
 // on annealed and on jittered (unannealed) particles.
 TEST(CorrectedLaplacian, WithinOnePercentAtN16000) {
   for (Surface surf : {Surface::Smooth, Surface::Raw}) {

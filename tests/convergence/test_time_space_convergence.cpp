@@ -54,6 +54,41 @@ TEST(TemporalConvergence, FixedStepSchemesReachTheirDesignOrder) {
   VecDestroy(&phi);
 }
 
+// Work-precision on the small smooth problem through the runner of -study workprecision: for
+// every adaptive implicit scheme the error against a tight reference falls as the tolerance
+// tightens from 1e-3 to 1e-4 to 1e-5.
+TEST(WorkPrecision, ErrorFallsAsTheToleranceTightens) {
+  SceneProblem sc;
+  SmoothSphere(sc);
+  ASSERT_EQ(sc.Build(PETSC_COMM_SELF), 0);
+  SchemeContext ctx = sc.Context(2.0);
+  Vec ref, phi;
+  VecDuplicate(sc.phi0, &ref);
+  VecDuplicate(sc.phi0, &phi);
+  SchemeSpec rs;
+  SchemeResult rr;
+  ASSERT_EQ(ParseScheme(PETSC_COMM_SELF, "test", "bdf:1e-9", &rs), 0);
+  ASSERT_EQ(RunScheme(ctx, rs, sc.phi0, ref, &rr), 0);
+  ASSERT_TRUE(rr.ok) << rr.reason;
+  for (const char *name : {"beuler", "cn", "bdf", "bdf4", "arkimexfi", "rosw"}) {
+    double e[3];
+    for (int k = 0; k < 3; ++k) {
+      const std::string text = std::string(name) + ":1e-" + std::to_string(3 + k);
+      SchemeSpec s;
+      SchemeResult r;
+      ASSERT_EQ(ParseScheme(PETSC_COMM_SELF, "test", text, &s), 0);
+      ASSERT_EQ(RunScheme(ctx, s, sc.phi0, phi, &r), 0);
+      ASSERT_TRUE(r.ok) << text << ": " << r.reason;
+      ASSERT_EQ(RelativeDistance(phi, ref, &e[k]), 0);
+    }
+    std::printf("  %-10s tol 1e-3, 1e-4, 1e-5: errors %.2e %.2e %.2e\n", name, e[0], e[1], e[2]);
+    EXPECT_LT(e[1], e[0]) << name;
+    EXPECT_LT(e[2], e[1]) << name;
+  }
+  VecDestroy(&ref);
+  VecDestroy(&phi);
+}
+
 // Linearised CH rate of Y_3^0 about phi = 1 with the corrected operator, N = 1000 -> 4000 (h
 // halved, support 24 -> 30 neighbours): error against the exact rate falls with order above 2.
 TEST(SpatialConvergence, CorrectedModeRateConverges) {
