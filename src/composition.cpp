@@ -196,8 +196,9 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   PetscFunctionReturn(0);
 }
 
-// Exact factor solves by default (LU, redundant LU in parallel); the well-conditioned small-root factor
-// I - s1 L, s1 <= sqrt(M* kappa / shift), gets incomplete LU (block Jacobi in parallel).
+// The large-root factor gets one tuned BoomerAMG V-cycle unless -fact_pc_type is given; the
+// mixed system an exact solve (LU, redundant LU in parallel); the well-conditioned small-root
+// factor I - s1 L, s1 <= sqrt(M* kappa / shift), incomplete LU (block Jacobi in parallel).
 PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete) {
   PetscFunctionBeginUser;
   if (!*ksp) {
@@ -208,10 +209,27 @@ PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], 
     PetscCall(KSPSetOptionsPrefix(*ksp, prefix));
     PetscCall(KSPSetType(*ksp, KSPPREONLY));
     PetscCall(KSPGetPC(*ksp, &ipc));
+    PetscBool user_pc;
+    PetscCall(PetscOptionsHasName(nullptr, prefix, "-pc_type", &user_pc));
     if (incomplete) PetscCall(PCSetType(ipc, size > 1 ? PCBJACOBI : PCILU));
-    else if (size > 1) {
+    else if (!std::strcmp(prefix, "fact_") && !user_pc) {
+      // one BoomerAMG V-cycle, tuned for the 2-D surface Laplacian: PMIS coarsening, extended+i
+      // interpolation (at most 4 entries per row), one level of aggressive coarsening, strong
+      // threshold 0.5, l1-scaled SOR (5x faster per cycle than BoomerAMG's defaults here)
+      const char *tuned[][2] = {{"-pc_hypre_boomeramg_coarsen_type", "PMIS"},      {"-pc_hypre_boomeramg_interp_type", "ext+i"},
+                                {"-pc_hypre_boomeramg_P_max", "4"},                {"-pc_hypre_boomeramg_agg_nl", "1"},
+                                {"-pc_hypre_boomeramg_strong_threshold", "0.5"},   {"-pc_hypre_boomeramg_relax_type_all", "l1scaled-SOR/Jacobi"}};
+      for (const auto &kv : tuned) {
+        const std::string name = std::string("-") + prefix + (kv[0] + 1);
+        PetscBool set;
+        PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
+        if (!set) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), kv[1]));
+      }
+      PetscCall(PCSetType(ipc, PCHYPRE));
+      PetscCall(PCHYPRESetType(ipc, "boomeramg"));
+    } else if (size > 1) {
       // at the N one rank handles in seconds, the parallel triangular solves of MUMPS cost more
-      // than solving the whole factor on every rank; -fact_pc_type hypre scales to large N
+      // than solving the whole factor on every rank
       PetscCall(PCSetType(ipc, PCREDUNDANT));
     } else PetscCall(PCSetType(ipc, PCLU));
     PetscCall(KSPSetFromOptions(*ksp));

@@ -8,7 +8,6 @@ exe="${1:-build/spamguv}"
 list="${2:-}"
 tn="${3:-20}"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
-amg="$(grep -v "^#" "$(dirname "$0")/../options/parts/ch-amg.opts" | tr "\n" " ")"
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores, $(free -g | awk '/Mem:/{print $2}') GiB; load $(cut -d' ' -f1 /proc/loadavg)"
@@ -30,14 +29,14 @@ row() { # ranks N T label options...
 echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for np in 1 2; do
-  row "$np" 3990 700 "scene default (LU + ILU)"
-  row "$np" 3990 700 "AMG for the large root (parts/ch-amg.opts)" $amg
+  row "$np" 3990 700 "scene default (AMG + ILU)"
+  row "$np" 3990 700 "LU for the large root" -fact_pc_type lu
 done
 if [ -n "$list" ]; then
   for n in ${list//,/ }; do
     sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", sqrt(2 * 4 * 3.141592653589793 * 12.6^2 / n) }')"
     for np in 1 2; do
-      row "$np" "$n" "$tn" "AMG, raw lattice" $amg -geom_n "$n" -spam_sigma "$sigma" -geom_surface raw
+      row "$np" "$n" "$tn" "scene default, raw lattice" -geom_n "$n" -spam_sigma "$sigma" -geom_surface raw
     done
   done
 fi
