@@ -159,6 +159,8 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   FreeEnergyParams fe;
   CompositionParams comp;
   comp.dynamics = dyn;
+  comp.newton_tol = 0.0; // solves converged far below the comparison, so that the preconditioners
+                         // that differ with the rank count (ILU against block Jacobi, AMG) do not show
   ParticleSet ps;
   SpamSurface s;
   CompositionProblem problem;
@@ -173,6 +175,14 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   PetscCall(ps.CreateField("phi", &phi));
   PetscCall(SetInitialComposition(ps, InitialParams{}, phi));
   PetscCall(problem.CreateTS(phi, &ts));
+  {
+    SNES snes;
+    KSP ksp;
+    PetscCall(TSGetSNES(ts, &snes));
+    PetscCall(SNESSetTolerances(snes, 1e-50, 1e-9, 1e-50, 50, PETSC_DEFAULT));
+    PetscCall(SNESGetKSP(snes, &ksp));
+    PetscCall(KSPSetTolerances(ksp, 1e-11, 1e-50, PETSC_DEFAULT, 1000));
+  }
   PetscCall(TSSetTimeStep(ts, 0.05));
   PetscCall(TSSetMaxTime(ts, 5.0));
   TSAdapt adapt;
