@@ -78,6 +78,24 @@ add_test(NAME scene_smooth-dent-ch_full COMMAND $<TARGET_FILE:spamguv> -scene sm
 set_tests_properties(scene_smooth-dent-ch_full PROPERTIES LABELS "expensive" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 700\\. us \\(CONVERGED_TIME\\)")
 
+# determinism: a run repeated gives bitwise the same phi; 1 and 2 ranks of every composition scene
+# agree to solver tolerance (the scene runs above write the monitor files)
+set(SPAMGUV_DETERMINISM ${CMAKE_CURRENT_SOURCE_DIR}/robustness/determinism.py)
+add_test(NAME determinism_repeat COMMAND /usr/bin/python3 ${SPAMGUV_DETERMINISM} repeat $<TARGET_FILE:spamguv>
+  ${CMAKE_CURRENT_BINARY_DIR}/determinism -scene smooth-static-ch -geom_radius 5 -ts_max_time 2 -mon_progress 0)
+set_tests_properties(determinism_repeat PROPERTIES LABELS "regression" PASS_REGULAR_EXPRESSION "PASS")
+foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
+  set(kind "")
+  if(scene MATCHES "-ch$|spinodal")
+    set(kind conserved)
+  endif()
+  add_test(NAME determinism_ranks_${scene} COMMAND /usr/bin/python3 ${SPAMGUV_DETERMINISM} ranks
+    ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np2.csv ${kind})
+  set_tests_properties(scene_${scene}_np1 scene_${scene}_np2 PROPERTIES FIXTURES_SETUP monitor_${scene})
+  set_tests_properties(determinism_ranks_${scene} PROPERTIES LABELS "mpi" FIXTURES_REQUIRED monitor_${scene}
+    PASS_REGULAR_EXPRESSION "PASS")
+endforeach()
+
 # bad input: each case must exit non-zero with its specific message
 set(SPAMGUV_EXPECT_FAIL ${CMAKE_CURRENT_SOURCE_DIR}/expect_fail.sh)
 function(spamguv_bad_input name regex)
