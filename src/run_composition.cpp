@@ -4,6 +4,7 @@
 // series and checkpoints, report.
 #include "spamguv/checkpoint.hpp"
 #include "spamguv/coupled.hpp"
+#include "spamguv/scheme.hpp"
 #include "spamguv/initial.hpp"
 #include "spamguv/report.hpp"
 
@@ -89,11 +90,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   TS ts;
   PetscMPIInt size;
   PetscFunctionBeginUser;
-  PetscCall(g.SetFromOptions(comm));
-  PetscCall(sp.SetFromOptions(comm));
-  PetscCall(fe.SetFromOptions(comm));
-  PetscCall(comp.SetFromOptions(comm));
-  PetscCall(ip.SetFromOptions(comm));
+  PetscCall(ReadProblemOptions(comm, g, sp, cp, fe, comp, ip));
   PetscCall(mp.SetFromOptions(comm));
   PetscCall(op.SetFromOptions(comm));
   PetscCall(ckp.SetFromOptions(comm));
@@ -111,11 +108,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCheck(!scene.membrane || ckp.restart.empty(), comm, PETSC_ERR_USER_INPUT,
              "Option -restart: a checkpoint does not hold the membrane's positions and velocities; scene %s moves the membrane",
              scene.name.c_str());
-  PetscCall(fe.Check(comm));
-  PetscCall(comp.Check(comm));
-  PetscCall(ip.Check(comm));
   const bool curved = fe.coupling != Coupling::None;
-  if (curved) PetscCall(cp.SetFromOptions(comm));
   PetscCallMPI(MPI_Comm_size(comm, &size));
   const double t0 = MPI_Wtime();
   PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));

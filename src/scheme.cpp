@@ -241,7 +241,8 @@ SceneProblem::~SceneProblem() {
   VecDestroy(&phi0);
 }
 
-PetscErrorCode SceneProblem::Read(MPI_Comm comm) {
+PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp, CurvatureParams &cp, FreeEnergyParams &fe,
+                                  CompositionParams &comp, InitialParams &ip) {
   PetscFunctionBeginUser;
   PetscCall(g.SetFromOptions(comm));
   PetscCall(sp.SetFromOptions(comm));
@@ -254,6 +255,8 @@ PetscErrorCode SceneProblem::Read(MPI_Comm comm) {
   if (fe.coupling != Coupling::None) PetscCall(cp.SetFromOptions(comm));
   PetscFunctionReturn(0);
 }
+
+PetscErrorCode SceneProblem::Read(MPI_Comm comm) { return ReadProblemOptions(comm, g, sp, cp, fe, comp, ip); }
 
 PetscErrorCode SceneProblem::Build(MPI_Comm comm) {
   PetscFunctionBeginUser;

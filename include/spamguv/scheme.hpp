@@ -70,6 +70,11 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
 PetscErrorCode ObservedStabilityLimit(SchemeContext ctx, const std::string &name, Vec phi0, double lo, double hi, PetscInt steps,
                                       int iterations, double *dt, double *width);
 
+/// Reads and checks the options of a composition problem (-geom_*, -spam_*, -fe_*, -comp_*,
+/// -init_*, and -curv_* when there is a coupling), so that bad input fails before anything is built.
+PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp, CurvatureParams &cp, FreeEnergyParams &fe,
+                                  CompositionParams &comp, InitialParams &ip);
+
 /// A composition problem built from the scene's options (-geom_*, -spam_*, -fe_*, -comp_*, -init_*):
 /// Read() the options, adjust the parameters if needed, then Build().
 struct SceneProblem {
