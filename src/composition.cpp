@@ -241,12 +241,11 @@ PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], 
 
 // (I - s L) maps constants to themselves and, as 1^T L = 0, keeps sum_i x_i: so does an exact
 // solve. An approximate one (ILU, AMG) is corrected by a constant, which (I - s L) leaves alone,
-// so that GMRES never moves the total composition.
-PetscErrorCode CompositionProblem::InnerSolveKeepingSum(KSP ksp, Vec x, Vec y) const {
-  PetscScalar sx, sy;
+// so that GMRES never moves the total composition. sx = sum_i x_i.
+PetscErrorCode CompositionProblem::InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const {
+  PetscScalar sy;
   PetscFunctionBeginUser;
   PetscCall(KSPSolve(ksp, x, y));
-  PetscCall(VecSum(x, &sx));
   PetscCall(VecSum(y, &sy));
   PetscCall(VecShift(y, (sx - sy) / n_));
   PetscFunctionReturn(0);
@@ -277,8 +276,10 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
     PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
   } else {
     const bool single = p->s_[0] == p->s_[1];
-    PetscCall(p->InnerSolveKeepingSum(p->inner_[0], x, p->work2_));
-    PetscCall(p->InnerSolveKeepingSum(p->inner_[single ? 0 : 1], p->work2_, y));
+    PetscScalar sx; // both solves keep it
+    PetscCall(VecSum(x, &sx));
+    PetscCall(p->InnerSolveKeepingSum(p->inner_[0], sx, x, p->work2_));
+    PetscCall(p->InnerSolveKeepingSum(p->inner_[single ? 0 : 1], sx, p->work2_, y));
     PetscCall(VecScale(y, 1.0 / p->fact_shift_));
   }
   PetscFunctionReturn(0);

@@ -122,7 +122,7 @@ private:
   double fact_shift_ = 1.0;
   PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete);
   PetscErrorCode FactoredRoots(double s[2]) const;
-  PetscErrorCode InnerSolveKeepingSum(KSP ksp, Vec x, Vec y) const;
+  PetscErrorCode InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const;
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   bool refactor_ = false;                // L changed since the factored P was made
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
