@@ -15,6 +15,17 @@ static void SmoothSphere(SceneProblem &sc) {
   sc.ip.expression = "0.3*z/12.6+0.2*x*y/158.76";
 }
 
+// Runs the reference scheme from sc.phi0 to 2 us into ref; phi gets the same layout.
+static void Reference(const SceneProblem &sc, const SchemeContext &ctx, const char *scheme, Vec *ref, Vec *phi) {
+  VecDuplicate(sc.phi0, ref);
+  VecDuplicate(sc.phi0, phi);
+  SchemeSpec rs;
+  SchemeResult rr;
+  ASSERT_EQ(ParseScheme(PETSC_COMM_SELF, "test", scheme, &rs), 0);
+  ASSERT_EQ(RunScheme(ctx, rs, sc.phi0, *ref, &rr), 0);
+  ASSERT_TRUE(rr.ok) << rr.reason;
+}
+
 static double Rate(double e0, double e1, double dt0, double dt1) { return std::log(e0 / e1) / std::log(dt0 / dt1); }
 
 // Fixed steps 0.2 and 0.1 us against rk/5dp at rtol = atol = 1e-13: observed order above the
@@ -25,14 +36,9 @@ TEST(TemporalConvergence, FixedStepSchemesReachTheirDesignOrder) {
   SmoothSphere(sc);
   ASSERT_EQ(sc.Build(PETSC_COMM_SELF), 0);
   SchemeContext ctx = sc.Context(2.0);
-  Vec ref, phi;
-  VecDuplicate(sc.phi0, &ref);
-  VecDuplicate(sc.phi0, &phi);
-  SchemeSpec rs;
-  SchemeResult rr;
-  ASSERT_EQ(ParseScheme(PETSC_COMM_SELF, "test", "rk/5dp:1e-13", &rs), 0);
-  ASSERT_EQ(RunScheme(ctx, rs, sc.phi0, ref, &rr), 0);
-  ASSERT_TRUE(rr.ok) << rr.reason;
+  Vec ref = nullptr, phi = nullptr;
+  Reference(sc, ctx, "rk/5dp:1e-13", &ref, &phi);
+  if (HasFatalFailure()) return;
   for (const char *name : {"beuler", "cn", "bdf2", "arkimexfi/2c", "arkimexfi/3", "arkimexfi/4", "rosw/ra34pw2", "rk/3bs", "rk/4"}) {
     double e[2];
     int order = 0;
@@ -62,14 +68,9 @@ TEST(WorkPrecision, ErrorFallsAsTheToleranceTightens) {
   SmoothSphere(sc);
   ASSERT_EQ(sc.Build(PETSC_COMM_SELF), 0);
   SchemeContext ctx = sc.Context(2.0);
-  Vec ref, phi;
-  VecDuplicate(sc.phi0, &ref);
-  VecDuplicate(sc.phi0, &phi);
-  SchemeSpec rs;
-  SchemeResult rr;
-  ASSERT_EQ(ParseScheme(PETSC_COMM_SELF, "test", "bdf:1e-9", &rs), 0);
-  ASSERT_EQ(RunScheme(ctx, rs, sc.phi0, ref, &rr), 0);
-  ASSERT_TRUE(rr.ok) << rr.reason;
+  Vec ref = nullptr, phi = nullptr;
+  Reference(sc, ctx, "bdf:1e-9", &ref, &phi);
+  if (HasFatalFailure()) return;
   for (const char *name : {"beuler", "cn", "bdf", "bdf4", "arkimexfi", "rosw"}) {
     double e[3];
     for (int k = 0; k < 3; ++k) {

@@ -214,22 +214,12 @@ TEST(LinearStability, SphericalModeFollowsTheDispersionRelation) {
   }
 }
 
-// The factored preconditioner with one BoomerAMG V-cycle for the large-root factor (the scene
+// The factored preconditioner with one BoomerAMG V-cycle for the large-root factor (the
 // default) keeps GMRES at or below 15 iterations per Newton step over a 4x range of N and four
 // decades of dt, each dt taken at a state of the run where the adaptive BDF takes such steps:
 // 1e-3 us on the seed's random state, 0.1 us after 10 us, 10 us after 200 us (three fixed BDF
 // steps from the state the adaptive run reached).
 TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
-  const std::vector<std::pair<const char *, const char *>> amg = {
-      {"-fact_pc_type", "hypre"},
-      {"-fact_pc_hypre_type", "boomeramg"},
-      {"-fact_pc_hypre_boomeramg_coarsen_type", "PMIS"},
-      {"-fact_pc_hypre_boomeramg_interp_type", "ext+i"},
-      {"-fact_pc_hypre_boomeramg_P_max", "4"},
-      {"-fact_pc_hypre_boomeramg_agg_nl", "1"},
-      {"-fact_pc_hypre_boomeramg_strong_threshold", "0.5"},
-      {"-fact_pc_hypre_boomeramg_relax_type_all", "l1scaled-SOR/Jacobi"},
-  };
   struct Stage {
     const char *dt, *t_state;
   };
@@ -247,9 +237,8 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
     for (const auto &st : stages) {
       TS ts;
       if (std::atof(st.t_state) > t_now) { // the adaptive run up to the stage's state
-        auto opts = amg;
-        opts.insert(opts.end(), {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"}, {"-ts_atol", "1e-3"},
-                                 {"-ts_dt", "1e-3"}, {"-ts_max_time", st.t_state}});
+        std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"}, {"-ts_atol", "1e-3"},
+                                 {"-ts_dt", "1e-3"}, {"-ts_max_time", st.t_state}};
         SetOptions(opts);
         ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
         ASSERT_EQ(TSSetTime(ts, t_now), 0);
@@ -260,8 +249,8 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
       }
       VecCopy(r.phi, phi);
       const std::string tmax = std::to_string(3 * std::atof(st.dt));
-      auto opts = amg;
-      opts.insert(opts.end(), {{"-ts_type", "bdf"}, {"-ts_adapt_type", "none"}, {"-ts_dt", st.dt}, {"-ts_max_time", tmax.c_str()}});
+      std::vector<std::pair<const char *, const char *>> opts = {
+          {"-ts_type", "bdf"}, {"-ts_adapt_type", "none"}, {"-ts_dt", st.dt}, {"-ts_max_time", tmax.c_str()}};
       SetOptions(opts);
       ASSERT_EQ(r.problem.CreateTS(phi, &ts), 0);
       ASSERT_EQ(TSSolve(ts, phi), 0);
