@@ -50,6 +50,8 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
+  if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
+    PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
   PetscFunctionReturn(0);
 }
 
