@@ -13,6 +13,7 @@ static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
   int pcv = (int)ch_pc;
+  PetscBool dt_min_set = PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics", "Dynamics: ch (Cahn-Hilliard, Eq 17) or lg (Landau-Ginzburg, Eq 14)",
@@ -34,9 +35,13 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
                              "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
                              nullptr, newton_tol, &newton_tol, nullptr));
+  PetscCall(PetscOptionsReal("-comp_dt_min",
+                             "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
+                             nullptr, dt_min, &dt_min, &dt_min_set));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
+  if (dt_min_set) PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
   ch_pc = (ChPreconditioner)pcv;
   dynamics = (Dynamics)d;
   stat = (CompositionStat)s;
@@ -448,6 +453,29 @@ static PetscErrorCode ShiftMinus(Mat x, PetscReal shift, Mat out) {
 
 // -comp_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
 // injected to test how a run detects and stops on non-finite values)
+// Before every stage, retries included: a step below -comp_dt_min (unless it is the last one,
+// which meets the end time) stops the run with the reason, instead of crawling on ever smaller
+// steps towards a time the solver cannot pass.
+PetscErrorCode CompositionProblem::StepFloor(TS ts, PetscReal) {
+  CompositionProblem *p;
+  PetscReal t, dt, tmax;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &p));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetMaxTime(ts, &tmax));
+  if (dt < p->dt_floor_ && t + dt < tmax - p->dt_floor_ && p->floor_note_.empty()) {
+    char note[512];
+    std::snprintf(note, sizeof(note), "TS stopped: the step fell to %.3g us at t = %.10g us, below -comp_dt_min = %.3g us, so the "
+                  "solver cannot pass this time (every larger step was rejected: a non-finite or singular state?). Remedy: check the "
+                  "last outputs and the monitor file; a smaller -comp_dt_min only allows smaller steps",
+                  (double)dt, (double)t, p->dt_floor_);
+    p->floor_note_ = note;
+    PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
   PetscFunctionBeginUser;
   if (t >= cp_.fault_nan_time) {
@@ -797,6 +825,13 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
              "-ts_type %s is explicit: use -comp_formulation explicit or auto", type);
   PetscCheck(used_ != Formulation::Imex || !std::strcmp(type, TSARKIMEX) || !std::strcmp(type, TSROSW), comm,
              PETSC_ERR_USER_INPUT, "-comp_formulation imex needs -ts_type arkimex or rosw, not %s", type);
+  {
+    PetscReal tmax;
+    PetscCall(TSGetMaxTime(*ts, &tmax));
+    dt_floor_ = cp_.dt_min >= 0 ? cp_.dt_min : 1e-12 * tmax;
+    floor_note_.clear();
+    if (dt_floor_ > 0) PetscCall(TSSetPreStage(*ts, StepFloor));
+  }
   PetscCall(AttachFunctions(*ts, phi0));
   if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
     ts_ = *ts;

@@ -194,7 +194,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
       PetscCall(TSGetTimeStep(ts, &dtfail));
       PetscCall(TSGetStepNumber(ts, &sfail));
       PetscCall(monitor.Finish());
-      const std::string advice = monitor.blew_up() ? "Remedy: a smaller -ts_dt or an implicit -ts_type (bdf, beuler)" : DivergenceAdvice(ts);
+      std::string advice = monitor.blew_up() ? "Remedy: a smaller -ts_dt or an implicit -ts_type (bdf, beuler)" : DivergenceAdvice(ts);
+      if (!problem.FloorNote().empty()) advice = problem.FloorNote();
       PetscCall(TSDestroy(&ts));
       PetscCall(VecDestroy(&phi));
       PetscCall(MatDestroy(&lap));

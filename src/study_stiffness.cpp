@@ -1,6 +1,8 @@
 // -study stiffness: extreme eigenvalues (SLEPc) of the assembled Laplacian and of the CH and LG
-// Jacobians at a uniform state, the explicit stability limits they predict, and the limits
-// observed by bisection from a small perturbation of that state.
+// Jacobians at a uniform state (the largest in magnitude and the rightmost, i.e. the slowest decay
+// or the fastest linear growth, against the sphere's exact value), their stiffness ratio, the
+// explicit stability limits they predict, and the limits observed by bisection from a small
+// perturbation of that state.
 #include "spamguv/checks.hpp"
 #include "spamguv/scheme.hpp"
 #include "spamguv/spectrum.hpp"
@@ -13,10 +15,38 @@ namespace spamguv {
 /// Stability boundaries of explicit schemes on the negative real axis, |lambda dt| < c.
 static const double kEulerBoundary = 2.0, kRk4Boundary = 2.785293563405282;
 
+double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &cp, double r, double phi_u) {
+  const double v2 = fe.d2V(phi_u);
+  double best = -INFINITY;
+  for (int l = cp.dynamics == Dynamics::CahnHilliard ? 1 : 0; l <= 2000; ++l) {
+    const double q = l * (l + 1.0) / (r * r);
+    const double rate = cp.dynamics == Dynamics::CahnHilliard ? -cp.mobility * q * (v2 + fe.kappa * q) : -cp.gamma * (v2 + fe.kappa * q);
+    best = std::max(best, rate);
+  }
+  return best;
+}
+
+PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const CompositionParams &cp, double phi_u, Mat j, Vec ones,
+                                 double *right, double *right_i, double *sphere) {
+  const double v2 = fe.d2V(phi_u), q1 = 2.0 / (r * r);
+  const bool ch = cp.dynamics == Dynamics::CahnHilliard;
+  // a bound of the continuum spectrum plus a margin of the slowest mode's size, so that the
+  // shift lies right of every eigenvalue of the discrete operator too
+  const double growth = ch ? (v2 < 0 ? cp.mobility * v2 * v2 / (4 * fe.kappa) : 0.0) : std::max(0.0, -cp.gamma * v2);
+  const double margin = ch ? cp.mobility * q1 * (std::abs(v2) + fe.kappa * q1) : cp.gamma * (std::abs(v2) + fe.kappa * q1);
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
+  PetscCall(RightmostEigenvalue(j, 1.5 * growth + margin, ch ? ones : nullptr, right, right_i));
+  PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
+  *sphere = SphereRightmost(fe, cp, r, phi_u);
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
   PetscInt nlist[16] = {0}, nn = 16, steps = 400, iterations = 8;
   PetscBool set;
   double phi_u = 1.0, amplitude = 1e-4, bound = 0.0;
+  int unstable = 0;
   char out[PETSC_MAX_PATH_LEN] = "stiffness.csv";
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Stiffness study", "spamguv");
@@ -39,7 +69,8 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
 
   FILE *csv = nullptr;
   PetscCall(PetscFOpen(comm, out, "w", &csv));
-  PetscCall(PetscFPrintf(comm, csv, "n,sigma,operator,lap_max,lap_max_imag,lap_l1,lap_ratio,dynamics,jac_max,jac_max_imag,"
+  PetscCall(PetscFPrintf(comm, csv, "n,sigma,operator,lap_max,lap_max_imag,lap_l1,lap_ratio,dynamics,jac_max,jac_max_imag,jac_right,jac_right_imag,"
+                                    "jac_right_sphere,jac_ratio,"
                                     "euler_predicted,euler_observed,rk4_predicted,rk4_observed,bracket\n"));
   for (PetscInt q = 0; q < nn; ++q) {
     SceneProblem sc;
@@ -64,11 +95,13 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
                                 "(exact %.5g), stiffness ratio |lambda_max / lambda_1| = %.4g\n",
                           sc.ps.size(), sc.sp.sigma, LaplacianNames()[(int)sc.sp.laplacian].c_str(), lmax, lmax_i, l1, -2.0 / (r * r),
                           std::abs(lmax / l1)));
-    PetscCall(PetscPrintf(comm, "  %-3s %12s %10s | %11s %11s %7s | %11s %11s %7s\n", "", "J lambda_max", "imag",
-                          "Euler pred", "observed", "ratio", "RK4 pred", "observed", "ratio"));
-    Vec uniform;
+    PetscCall(PetscPrintf(comm, "  %-3s %12s %10s | %12s %12s %10s | %11s %11s %7s | %11s %11s %7s\n", "", "J lambda_max", "imag",
+                          "J rightmost", "sphere", "stiffness", "Euler pred", "observed", "ratio", "RK4 pred", "observed", "ratio"));
+    Vec uniform, ones;
     PetscCall(VecDuplicate(sc.phi0, &uniform));
     PetscCall(VecSet(uniform, phi_u));
+    PetscCall(VecDuplicate(sc.phi0, &ones));
+    PetscCall(VecSet(ones, 1.0));
     for (Dynamics dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg}) {
       SchemeContext ctx = sc.Context(1.0);
       ctx.comp.dynamics = dyn;
@@ -82,21 +115,33 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
       PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
       PetscCall(LargestMagnitudeEigenvalue(j, false, &jmax, &jmax_i));
       PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
+      double right, right_i, right_exact;
+      PetscCall(JacobianRightmost(r, ctx.fe, ctx.comp, phi_u, j, ones, &right, &right_i, &right_exact));
       const double pe = kEulerBoundary / std::abs(jmax), pr = kRk4Boundary / std::abs(jmax);
-      double oe, orr, we, wr;
-      PetscCall(ObservedStabilityLimit(ctx, "euler", sc.phi0, 0.5 * pe, 2.0 * pe, steps, (int)iterations, &oe, &we));
-      PetscCall(ObservedStabilityLimit(ctx, "rk/4", sc.phi0, 0.5 * pr, 2.0 * pr, steps, (int)iterations, &orr, &wr));
+      // about a linearly unstable state (the spinodal) every scheme grows, so there is no limit to observe
+      double oe = NAN, orr = NAN, we = NAN, wr = NAN;
+      if (right < 0) {
+        PetscCall(ObservedStabilityLimit(ctx, "euler", sc.phi0, 0.5 * pe, 2.0 * pe, steps, (int)iterations, &oe, &we));
+        PetscCall(ObservedStabilityLimit(ctx, "rk/4", sc.phi0, 0.5 * pr, 2.0 * pr, steps, (int)iterations, &orr, &wr));
+      } else {
+        ++unstable;
+      }
       const char *dn = dyn == Dynamics::CahnHilliard ? "CH" : "LG";
-      PetscCall(PetscPrintf(comm, "  %-3s %12.5g %10.2g | %11.4e %11.4e %7.3f | %11.4e %11.4e %7.3f\n", dn, jmax, jmax_i, pe, oe,
-                            oe / pe, pr, orr, orr / pr));
-      PetscCall(PetscFPrintf(comm, csv, "%d,%.6g,%s,%.8g,%.3g,%.8g,%.6g,%s,%.8g,%.3g,%.6e,%.6e,%.6e,%.6e,%.3g\n", (int)sc.ps.size(),
-                             sc.sp.sigma, LaplacianNames()[(int)sc.sp.laplacian].c_str(), lmax, lmax_i, l1, std::abs(lmax / l1), dn, jmax,
-                             jmax_i, pe, oe, pr, orr, std::max(we, wr)));
+      PetscCall(PetscPrintf(comm, "  %-3s %12.5g %10.2g | %12.5g %12.5g %10.4g | %11.4e %11.4e %7.3f | %11.4e %11.4e %7.3f\n", dn, jmax,
+                            jmax_i, right, right_exact, std::abs(jmax / right), pe, oe, oe / pe, pr, orr, orr / pr));
+      PetscCall(PetscFPrintf(comm, csv, "%d,%.6g,%s,%.8g,%.3g,%.8g,%.6g,%s,%.8g,%.3g,%.8g,%.3g,%.8g,%.6g,%.6e,%.6e,%.6e,%.6e,%.3g\n",
+                             (int)sc.ps.size(), sc.sp.sigma, LaplacianNames()[(int)sc.sp.laplacian].c_str(), lmax, lmax_i, l1,
+                             std::abs(lmax / l1), dn, jmax, jmax_i, right, right_i, right_exact, std::abs(jmax / right), pe, oe, pr, orr,
+                             std::max(we, wr)));
     }
     PetscCall(VecDestroy(&uniform));
+    PetscCall(VecDestroy(&ones));
     PetscCall(VecDestroy(&v));
   }
   PetscCall(PetscFClose(comm, csv));
+  if (unstable)
+    PetscCall(PetscPrintf(comm, "\nphi = %g is linearly unstable (the rightmost eigenvalue is its fastest growth rate): no explicit limit is observed.\n",
+                          phi_u));
   PetscCall(PetscPrintf(comm, "\nJacobians at the uniform phi = %g; predicted limits |lambda_max dt| < 2 (Euler) and 2.785 (RK4); observed: bisection "
                               "over %" PetscInt_FMT " steps from noise of amplitude %g, unstable when max |phi| > %g. Table written to %s\n",
                         phi_u, steps, amplitude, bound, out));

@@ -159,6 +159,7 @@ spamguv_bad_input(stat_gain_negative "Option -comp_stat_gain = -1 is out of rang
 spamguv_bad_input(well_depth_negative "Option -fe_a = -1 is out of range" -scene smooth-static-ch -fe_a -1)
 spamguv_bad_input(noise_amplitude_negative "Option -init_amplitude = -1 is out of range" -scene smooth-static-ch -init_type noise -init_amplitude -1)
 spamguv_bad_input(monitor_every_zero "Option -mon_every = 0 is out of range: allowed \\[1, 2147483647\\]" -scene smooth-static-ch -mon_every 0)
+spamguv_bad_input(dt_min_negative "Option -comp_dt_min = -1 is out of range: allowed \\[0, inf\\) us" -scene smooth-static-ch -comp_dt_min -1)
 spamguv_bad_input(fault_time_negative "Option -comp_fault_nan_time = -1 is out of range: allowed \\[0, inf\\) us \\(or inf: none\\)" -scene smooth-static-ch -comp_fault_nan_time -1)
 spamguv_bad_input(unknown_ch_pc "Unknown value 'jacobi' for option -comp_ch_pc; known values: mixed, factored, assembled" -scene smooth-static-ch -comp_ch_pc jacobi)
 

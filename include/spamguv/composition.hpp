@@ -6,6 +6,8 @@
 // stiff linear part implicit, the rest explicit) and explicit (RHSFunction).
 #pragma once
 
+#include <string>
+
 #include "spamguv/free_energy.hpp"
 #include "spamguv/operators.hpp"
 
@@ -32,6 +34,9 @@ struct CompositionParams {
   /// TS's weighted RMS norm (0: only the -snes_* tolerances)
   double newton_tol = 0.1;
   double fault_nan_time = INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
+  /// The run stops when a step (other than the last, which meets the end time) would be smaller
+  /// than this; negative: 1e-12 of -ts_max_time [us]
+  double dt_min = -1.0;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -79,6 +84,8 @@ public:
   const FreeEnergyParams &free_energy() const { return fe_; }
   Mat laplacian() const { return lap_; }
   PetscInt size() const { return n_; }
+  /// Why the run stopped when the step fell below -comp_dt_min ("" otherwise).
+  std::string FloorNote() const { return floor_note_; }
 
   // TS callbacks
   static PetscErrorCode IFunctionImplicit(TS, PetscReal, Vec, Vec, Vec, void *);
@@ -90,6 +97,7 @@ public:
   static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
   static PetscErrorCode PostStep(TS);
   static PetscErrorCode FiniteStage(TS, PetscReal, Vec, PetscBool *);
+  static PetscErrorCode StepFloor(TS, PetscReal);
   // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
   static PetscErrorCode ChPcSetUp(PC);
   static PetscErrorCode ChPcApply(PC, Vec, Vec);
@@ -129,6 +137,8 @@ private:
   bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation
   PetscErrorCode AssembleMixed();
   PetscInt n_ = 0;
+  double dt_floor_ = 0.0;  // -comp_dt_min in effect
+  std::string floor_note_; // set when StepFloor stopped the run
   Formulation used_ = Formulation::Implicit;
 };
 

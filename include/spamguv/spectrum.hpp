@@ -13,4 +13,9 @@ PetscErrorCode NearestEigenpair(Mat a, double target, bool symmetric, double *la
 /// Eigenvalue of largest magnitude (real part) of a; imag (may be nullptr) gets its imaginary part.
 PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda, double *imag = nullptr);
 
+/// Rightmost eigenvalue (largest real part) of a by shift-and-invert about target, which must lie
+/// right of the whole spectrum. deflate (may be nullptr) is a known right eigenvector left out of
+/// the search, e.g. the constant null vector of a conservative operator.
+PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *lambda, double *imag = nullptr);
+
 } // namespace spamguv

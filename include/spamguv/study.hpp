@@ -1,6 +1,7 @@
 // Verification studies driven from the command line (-study NAME).
 #pragma once
 
+#include "spamguv/composition.hpp"
 #include "spamguv/operators.hpp"
 
 namespace spamguv {
@@ -50,6 +51,15 @@ PetscErrorCode RunTemporalStudy(MPI_Comm comm);
 /// -study stiffness: SLEPc extreme eigenvalues of the Laplacian and the composition Jacobian, and
 /// the explicit stability limits they predict against bisection.
 PetscErrorCode RunStiffnessStudy(MPI_Comm comm);
+/// Rightmost eigenvalue of the continuum linearisation on a sphere of radius r at the uniform state
+/// phi_u (eigenvalues q_l = l(l+1)/r^2 of -lap): CH max over l >= 1 of -M q (V'' + kappa q) (l = 0 is
+/// the conserved mean), LG without a composition-stat max over l >= 0 of -Gamma (V'' + kappa q).
+double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &cp, double r, double phi_u);
+/// Rightmost eigenvalue of the Jacobian j of dynamics cp at the uniform phi_u on a vesicle of radius r,
+/// by shift-and-invert from a bound of the spectrum; for CH the constant null vector ones is
+/// deflated. sphere gets SphereRightmost.
+PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const CompositionParams &cp, double phi_u, Mat j, Vec ones,
+                                 double *right, double *right_i, double *sphere);
 /// -study spatial: N-refinement of a mode's linear CH decay rate and of the scene's final state.
 PetscErrorCode RunSpatialStudy(MPI_Comm comm);
 

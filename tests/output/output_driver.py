@@ -12,7 +12,8 @@ Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
                run to the time-integration tolerance
   failed-write a checkpoint that cannot be written mid-run stops the run with a clear message and
                leaves the previous checkpoint readable
-  nan          a NaN injected into the right-hand side at t = 1 us stops the run with the reason;
+  nan          a NaN injected into the right-hand side at t = 1 us stops the run with the reason
+               (the step falls below -comp_dt_min);
                the checkpoint before it is intact and a restart from it runs on
   files        writes the files of the bad-input cases of -restart: a checkpoint, an output series
                (not a checkpoint) and a truncated checkpoint
@@ -275,7 +276,8 @@ def case_nan(exe, wd, mpiexec):
     p = run(cmd, expect_ok=False)
     if p.returncode == 0:
         fail("the run went on past non-finite values")
-    if "The run stopped at t = 1. us" not in p.stdout or "DIVERGED_STEP_REJECTED" not in p.stdout:
+    # every step past t = 1 fails, so the steps shrink towards t = 1 until -comp_dt_min stops the run
+    if "The run stopped at t = 1. us" not in p.stdout or "below -comp_dt_min" not in p.stdout:
         print(p.stdout)
         fail("no clear message about where and why the run stopped")
     t = checkpoint_time(ck)

@@ -70,6 +70,46 @@ TEST(Stiffness, ExplicitLimitMatchesTheSpectrum) {
   VecDestroy(&u);
 }
 
+// The rightmost eigenvalue of the CH and LG Jacobians (corrected operator, N = 600) against the
+// sphere's exact linear rates: at phi = 0 (spinodal) the fastest growth, l = 3 for CH and the
+// uniform mode for LG; at phi = 1 (a well) the slowest decay, l = 1 for CH. The corrected l = 1
+// eigenvalue is within 1.2e-3 of -2/R^2 at this N, and the rates inherit that error, so 3e-3.
+TEST(Stiffness, RightmostEigenvalueIsTheSphereLinearRate) {
+  SceneProblem sc;
+  sc.g = test::Sphere(600, 2.0, Surface::Smooth, 200);
+  sc.sp.sigma = test::SigmaFor(sc.g);
+  sc.sp.laplacian = LaplacianType::Corrected;
+  sc.fe.coupling = Coupling::None;
+  sc.comp.stat = CompositionStat::None;
+  ASSERT_EQ(sc.Build(PETSC_COMM_SELF), 0);
+  Vec u, ones;
+  VecDuplicate(sc.phi0, &u);
+  VecDuplicate(sc.phi0, &ones);
+  VecSet(ones, 1.0);
+  for (double phi_u : {0.0, 1.0}) {
+    VecSet(u, phi_u);
+    for (Dynamics dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg}) {
+      CompositionParams cp = sc.comp;
+      cp.dynamics = dyn;
+      CompositionProblem problem;
+      ASSERT_EQ(problem.Setup(sc.surf, sc.lap, nullptr, sc.fe, cp, 4 * M_PI * 12.6 * 12.6), 0);
+      Mat j;
+      double right = 0, imag = 1, sphere = 0;
+      ASSERT_EQ(problem.Linearisation(u, &j), 0);
+      ASSERT_EQ(JacobianRightmost(sc.g.radius, sc.fe, cp, phi_u, j, ones, &right, &imag, &sphere), 0);
+      std::printf("  %s phi = %g: rightmost %.8g, sphere %.8g, relative error %.2e\n", dyn == Dynamics::CahnHilliard ? "CH" : "LG",
+                  phi_u, right, sphere, std::abs(right / sphere - 1));
+      EXPECT_NEAR(right / sphere, 1.0, 3e-3);
+      // the corrected operator is not symmetric: the split (2l+1)-fold cluster may carry imaginary
+      // parts of the order of its splitting (measured 1.8e-6 relative for l = 3)
+      EXPECT_LT(std::abs(imag), 1e-4 * std::abs(right));
+      EXPECT_EQ(right > 0, phi_u == 0.0); // growth exactly in the spinodal
+    }
+  }
+  VecDestroy(&u);
+  VecDestroy(&ones);
+}
+
 // The N = 600 rough vesicle with random phi0 and one parameter pushed far from Table 1.
 struct Extreme {
   const char *what;
