@@ -30,13 +30,15 @@ PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const Com
                                  double *right, double *right_i, double *sphere) {
   const double v2 = fe.d2V(phi_u), q1 = 2.0 / (r * r);
   const bool ch = cp.dynamics == Dynamics::CahnHilliard;
-  // a bound of the continuum spectrum plus a margin of the slowest mode's size, so that the
-  // shift lies right of every eigenvalue of the discrete operator too
+  // a bound of the continuum spectrum (exact for a negative semidefinite L) plus a small margin of
+  // the slowest mode's size
   const double growth = ch ? (v2 < 0 ? cp.mobility * v2 * v2 / (4 * fe.kappa) : 0.0) : std::max(0.0, -cp.gamma * v2);
   const double margin = ch ? cp.mobility * q1 * (std::abs(v2) + fe.kappa * q1) : cp.gamma * (std::abs(v2) + fe.kappa * q1);
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
-  PetscCall(RightmostEigenvalue(j, 1.5 * growth + margin, ch ? ones : nullptr, right, right_i));
+  // close to the bound: the spinodal's fastest modes are clustered, and shift-and-invert separates
+  // them well only from nearby
+  PetscCall(RightmostEigenvalue(j, 1.02 * growth + 0.05 * margin, ch ? ones : nullptr, right, right_i));
   PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
   *sphere = SphereRightmost(fe, cp, r, phi_u);
   PetscFunctionReturn(0);
