@@ -21,12 +21,11 @@ find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
 
-execute_process(COMMAND git rev-parse --short HEAD
-  WORKING_DIRECTORY ${CMAKE_SOURCE_DIR} OUTPUT_VARIABLE SPAMGUV_REVISION
-  OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
-if(NOT SPAMGUV_REVISION)
-  set(SPAMGUV_REVISION "unknown")
-endif()
+# the revision is read at every build (not only at configure time), into a generated source
+set(SPAMGUV_REVISION_SOURCE ${CMAKE_BINARY_DIR}/generated/revision.cpp)
+add_custom_target(spamguv_revision
+  COMMAND ${CMAKE_COMMAND} -DSRC=${CMAKE_SOURCE_DIR} -DOUT=${SPAMGUV_REVISION_SOURCE} -P ${CMAKE_SOURCE_DIR}/cmake/revision.cmake
+  BYPRODUCTS ${SPAMGUV_REVISION_SOURCE} COMMENT "Reading the source revision" VERBATIM)
 
 add_library(spamguv_warnings INTERFACE)
 target_compile_options(spamguv_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
@@ -37,10 +36,11 @@ endif()
 
 file(GLOB SPAMGUV_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM SPAMGUV_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp)
-add_library(spamguv_core STATIC ${SPAMGUV_SOURCES})
+add_library(spamguv_core STATIC ${SPAMGUV_SOURCES} ${SPAMGUV_REVISION_SOURCE})
+add_dependencies(spamguv_core spamguv_revision)
 target_include_directories(spamguv_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_compile_definitions(spamguv_core PUBLIC
-  SPAMGUV_VERSION="${PROJECT_VERSION}" SPAMGUV_REVISION="${SPAMGUV_REVISION}"
+  SPAMGUV_VERSION="${PROJECT_VERSION}"
   SPAMGUV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(spamguv_core PUBLIC PkgConfig::SLEPC PkgConfig::PETSC MPI::MPI_CXX
   hdf5::hdf5 Eigen3::Eigen PkgConfig::MUPARSER spamguv_warnings)

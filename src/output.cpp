@@ -40,7 +40,7 @@ PetscErrorCode Provenance::Write(PetscViewer v, const std::string &prefix) const
   PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)v), &size));
   PetscCall(PetscOptionsGetAll(nullptr, &options));
   std::vector<std::pair<std::string, std::string>> texts_all = {
-      {"program", "spamguv"}, {"version", SPAMGUV_VERSION}, {"revision", SPAMGUV_REVISION}, {"options", options}};
+      {"program", "spamguv"}, {"version", SPAMGUV_VERSION}, {"revision", Revision()}, {"options", options}};
   PetscCall(PetscFree(options));
   texts_all.insert(texts_all.end(), texts.begin(), texts.end());
   for (const auto &[name, value] : texts_all)

@@ -34,7 +34,7 @@ PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(VecMax(surf.density(), nullptr, &rmax));
   PetscCall(VecSum(surf.density(), &rsum));
   const double rho0 = ps.size() * ps.mass() / g.Area();
-  PetscCall(PetscPrintf(comm, "spamguv %s (%s): scene %s on %d rank(s)\n", SPAMGUV_VERSION, SPAMGUV_REVISION,
+  PetscCall(PetscPrintf(comm, "spamguv %s (%s): scene %s on %d rank(s)\n", SPAMGUV_VERSION, Revision(),
                         scene.name.c_str(), size));
   PetscCall(PetscPrintf(comm, "  %s\n", scene.description.c_str()));
   PetscCall(PetscPrintf(comm, "  particles N = %" PetscInt_FMT ", sigma = %g um, rho* = %g, area %.2f um^2\n",

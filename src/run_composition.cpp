@@ -166,7 +166,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   Checkpointer checkpointer(ckp, prov, problem, monitor, output, identity);
   PetscCall(checkpointer.Attach(ts, state.time));
   const double t1 = MPI_Wtime();
-  PetscCall(PetscPrintf(comm, "spamguv %s (%s): scene %s on %d rank(s)\n  %s\n", SPAMGUV_VERSION, SPAMGUV_REVISION, scene.name.c_str(),
+  PetscCall(PetscPrintf(comm, "spamguv %s (%s): scene %s on %d rank(s)\n  %s\n", SPAMGUV_VERSION, Revision(), scene.name.c_str(),
                         size, scene.description.c_str()));
   if (restart)
     PetscCall(PetscPrintf(comm, "  restart from %s at t = %g us, step %" PetscInt_FMT ", dt %g us (saved with -ts_type %s)%s\n", ckp.restart.c_str(),

@@ -23,6 +23,10 @@ using Mat3 = Eigen::Matrix3d;
 /// Register the package's log events and stages once per run.
 PetscErrorCode RegisterLogEvents();
 
+/// The source revision of this build (git describe, "-dirty" with uncommitted changes), read
+/// at build time.
+const char *Revision();
+
 struct LogEvents {
   PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study, output, checkpoint;
   PetscLogEvent membrane_step, membrane_forces, refill, coupled;
