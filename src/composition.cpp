@@ -38,6 +38,10 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-comp_dt_min",
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
+  PetscCall(PetscOptionsReal("-comp_ilu_limit",
+                             "Factored CH preconditioner without -fact_pc_type: ILU(0) for the large-root factor I - s0 L while "
+                             "s0 ||L||_inf is below this, one BoomerAMG V-cycle above [-]",
+                             nullptr, ilu_limit, &ilu_limit, nullptr));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
@@ -55,6 +59,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
+  PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
     PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
   PetscFunctionReturn(0);
@@ -81,6 +86,7 @@ CompositionProblem::~CompositionProblem() {
     MatDestroy(&factor_[k]);
     KSPDestroy(&inner_[k]);
   }
+  KSPDestroy(&inner_ilu_);
   VecDestroy(&mixed_x_);
   VecDestroy(&d2v_);
   VecDestroy(&mixed_b_);
@@ -197,6 +203,18 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
     else PetscCall(MatCopy(p->lap_, p->factor_[k], SAME_NONZERO_PATTERN));
     PetscCall(MatScale(p->factor_[k], -s[k]));
     PetscCall(MatShift(p->factor_[k], 1.0));
+    if (k == 0 && !p->user_large_pc_) {
+      // ILU(0) is 4-5x cheaper per apply than a V-cycle and as good while the factor is close to
+      // diagonally dominant; past that, its iterations grow like sqrt(s0 ||L||)
+      PetscReal lnorm;
+      PetscCall(MatNorm(p->lap_, NORM_INFINITY, &lnorm));
+      p->large_ilu_ = s[0] * lnorm < p->cp_.ilu_limit;
+      PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s[0], s[0] * lnorm, p->large_ilu_ ? "ILU(0)" : "BoomerAMG"));
+      if (p->large_ilu_) {
+        PetscCall(p->SetUpInnerSolver(pc, "fact_ilu_", p->factor_[0], &p->inner_ilu_, true));
+        continue;
+      }
+    }
     PetscCall(p->SetUpInnerSolver(pc, k ? "fact_small_" : "fact_", p->factor_[k], &p->inner_[k], k == 1));
   }
   if (single) p->s_[1] = p->s_[0];
@@ -285,8 +303,9 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
     const bool single = p->s_[0] == p->s_[1];
     PetscScalar sx; // both solves keep it
     PetscCall(VecSum(x, &sx));
-    PetscCall(p->InnerSolveKeepingSum(p->inner_[0], sx, x, p->work2_));
-    PetscCall(p->InnerSolveKeepingSum(p->inner_[single ? 0 : 1], sx, p->work2_, y));
+    KSP large = p->large_ilu_ ? p->inner_ilu_ : p->inner_[0];
+    PetscCall(p->InnerSolveKeepingSum(large, sx, x, p->work2_));
+    PetscCall(p->InnerSolveKeepingSum(single ? large : p->inner_[1], sx, p->work2_, y));
     PetscCall(VecScale(y, 1.0 / p->fact_shift_));
   }
   PetscFunctionReturn(0);
@@ -797,6 +816,9 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PCSetType(pc, PCSHELL));
     PetscCall(PCShellSetContext(pc, this));
     PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
+    PetscBool user;
+    PetscCall(PetscOptionsHasName(nullptr, "fact_", "-pc_type", &user));
+    user_large_pc_ = user;
     PetscCall(PCShellSetApply(pc, ChPcApply));
     PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - s L)^2"));
   } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap

@@ -37,6 +37,9 @@ struct CompositionParams {
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
+  /// Factored CH preconditioner without -fact_pc_type: the large-root factor I - s0 L gets ILU(0)
+  /// while s0 ||L||_inf is below this, one BoomerAMG V-cycle above it [-]
+  double ilu_limit = 5000.0;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -126,6 +129,9 @@ private:
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
   Mat factor_[2] = {nullptr, nullptr}; // factored: I - s_k L
   KSP inner_[2] = {nullptr, nullptr};  // the mixed (first only) or factored inner solvers
+  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU(0) of the large-root factor
+  bool large_ilu_ = false;             // it is in use (else inner_[0])
+  bool user_large_pc_ = false;         // -fact_pc_type given: inner_[0] always
   double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use
   double fact_shift_ = 1.0;
   PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete);

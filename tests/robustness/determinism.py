@@ -4,9 +4,13 @@
   determinism.py repeat EXE WORKDIR ARGS...   the same run twice gives bitwise the same final phi
   determinism.py ranks CSV1 CSV2 [conserved]  the monitor files of a 1- and a 2-rank run of a scene
                                               agree to solver tolerance in every row (time, energy
-                                              and its parts, phi range): 1e-4 relative, the Newton
-                                              stopping level (0.1 of the scenes' TS tolerance 1e-3);
-                                              with 'conserved' (CH) both keep sum phi to 1e-10
+                                              and its parts, phi range): the scenes' TS tolerance
+                                              1e-3 relative. The preconditioners differ with the
+                                              rank count (ILU on one rank, block Jacobi ILU on two),
+                                              so each Newton solve stops at a different iterate
+                                              within 0.1 of that tolerance, and the steps carry
+                                              these differences on; with 'conserved' (CH) both keep
+                                              sum phi to 1e-10
 """
 import csv
 import os
@@ -59,7 +63,7 @@ def ranks(a, b, conserved):
     for r in (ra[-1], rb[-1]) if conserved else ():
         if abs(float(r["composition_drift"])) > 1e-10:
             fail(f"composition drift {r['composition_drift']}")
-    if worst > 1e-4:
+    if worst > 1e-3:
         fail(f"1 and 2 ranks differ by {worst:.2e} (relative) in {cols}")
     print(f"PASS: 1 and 2 ranks agree to {worst:.1e} over {len(ra)} rows")
 
