@@ -145,6 +145,45 @@ TEST(Parallel, PeriodicPatchMatchesSerial) {
   CheckScene(p);
 }
 
+// Particles are owned by index blocks, not by region: when they move, each rank's ghost layer is
+// rebuilt from its particles' new bounding box. A twist about x by up to a quarter turn
+// (theta = pi/2 x/R, a shear that keeps the sphere) carries the particles far out of their rank's
+// former region (the halves split along z become interleaved) and gives each rank other
+// neighbours; the operators refreshed on two ranks must still equal the serial ones.
+TEST(Parallel, OperatorsAfterLargeMotionMatchSerial) {
+  Pair p;
+  p.g = test::Sphere(0, 2.0, Surface::Smooth, 300);
+  ASSERT_EQ(p.Build(), 0);
+  const PetscInt ghosts_before = p.par.ghosts();
+  for (ParticleSet *ps : {&p.par, &p.ser})
+    for (PetscInt i = 0; i < ps->owned(); ++i) {
+      Vec3 &x = ps->pos()[i];
+      const double th = 0.5 * M_PI * x[0] / p.g.radius, c = std::cos(th), sn = std::sin(th);
+      x = Vec3(x[0], c * x[1] - sn * x[2], sn * x[1] + c * x[2]);
+    }
+  bool changed_par = false, changed_ser = false;
+  ASSERT_EQ(p.spar.Refresh(p.g, &p.cp, &changed_par), 0);
+  ASSERT_EQ(p.sser.Refresh(p.g, &p.cp, &changed_ser), 0);
+  std::printf("  ghosts on this rank: %d before the twist, %d after\n", (int)ghosts_before, (int)p.par.ghosts());
+  EXPECT_NE(ghosts_before, p.par.ghosts()) << "the twist should change the ghost layer";
+  bool same = false;
+  ASSERT_EQ(SamePositions(p, &same), 0);
+  EXPECT_TRUE(same);
+  for (auto t : {LaplacianType::Seed, LaplacianType::Brookshaw}) {
+    Mat a, b;
+    double diff = 1;
+    ASSERT_EQ(p.spar.AssembleLaplacian(t, &a), 0);
+    ASSERT_EQ(p.sser.AssembleLaplacian(t, &b), 0);
+    ASSERT_EQ(RelativeDifference(a, b, &diff), 0);
+    EXPECT_LT(diff, 1e-12) << LaplacianNames()[(int)t];
+    MatDestroy(&a);
+    MatDestroy(&b);
+  }
+  const CurvatureReport &rp = p.spar.curvature_report(), &rs = p.sser.curvature_report();
+  EXPECT_NEAR(rp.max_h, rs.max_h, 1e-12);
+  EXPECT_NEAR(rp.min_h, rs.min_h, 1e-12);
+}
+
 #include "spamguv/composition.hpp"
 #include "spamguv/initial.hpp"
 
