@@ -29,7 +29,8 @@ row() { # ranks N T label options...
 echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for np in 1 2; do
-  row "$np" 3990 700 "scene default (AMG + ILU)"
+  row "$np" 3990 700 "scene default (ILU(0) for both roots)"
+  row "$np" 3990 700 "BoomerAMG for the large root" -comp_ilu_limit 0
   row "$np" 3990 700 "LU for the large root" -fact_pc_type lu
 done
 if [ -n "$list" ]; then
