@@ -83,6 +83,10 @@ PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &t
   std::snprintf(buf, sizeof(buf), "%.17g", spec->value);
   if (spec->fixed) {
     spec->options.push_back({"-ts_adapt_type", "none"});
+    if (spec->family.rfind("bdf", 0) == 0 && spec->design_order >= 3) {
+      spec->startup_dt = std::min(spec->value, std::pow(spec->value, 0.5 * spec->design_order));
+      std::snprintf(buf, sizeof(buf), "%.17g", spec->startup_dt);
+    }
     spec->options.push_back({"-ts_dt", buf});
   } else {
     spec->options.push_back({"-ts_adapt_type", "basic"});
@@ -144,6 +148,25 @@ static PetscErrorCode RestoreRunOptions(const std::vector<SavedOption> &saved) {
   PetscFunctionReturn(0);
 }
 
+// After each step of a start-up: the next step is kStartupRatio times larger, up to the fixed dt.
+// Once dt is reached the monitor stops intervening, so that the TS meets the end time itself.
+struct Startup {
+  double dt, last;
+  bool done = false;
+};
+
+static PetscErrorCode StartupMonitor(TS ts, PetscInt step, PetscReal t, Vec, void *ctx) {
+  auto *st = static_cast<Startup *>(ctx);
+  PetscReal tmax;
+  PetscFunctionBeginUser;
+  if (step == 0 || st->done) PetscFunctionReturn(0);
+  PetscCall(TSGetMaxTime(ts, &tmax));
+  st->last = std::min(st->dt, kStartupRatio * st->last);
+  st->done = st->last == st->dt;
+  PetscCall(TSSetTimeStep(ts, std::min(st->last, tmax - t)));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi, SchemeResult *r) {
   std::vector<SavedOption> saved;
   CompositionParams cp = ctx.comp;
@@ -164,6 +187,8 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
   if (!ierr) ierr = TSSetMaxSteps(ts, ctx.max_steps);
   if (!ierr) ierr = TSSetErrorIfStepFails(ts, PETSC_FALSE);
   if (!ierr) ierr = AttachBlowUpCheck(ts, &blow);
+  Startup startup{spec.value, spec.startup_dt};
+  if (!ierr && spec.startup_dt > 0) ierr = TSMonitorSet(ts, StartupMonitor, &startup, nullptr);
   const double t0 = MPI_Wtime();
   const std::clock_t c0 = std::clock();
   if (!ierr) ierr = TSSolve(ts, phi);

@@ -29,7 +29,13 @@ struct SchemeSpec {
   bool fixed = false;  ///< fixed steps (value = dt [us]) or adaptive (value = rtol = atol)
   double value = 0.0;
   int design_order = 0; ///< the scheme's classical order (0: unknown)
+  /// Fixed-step BDF of order k >= 3: the run starts with steps of dt^(k/2) (in us) growing by
+  /// kStartupRatio to dt, so that the start-up at lower orders (PETSc's BDF raises the order
+  /// one step at a time from BDF1) errs by O(dt^k) and not O(dt^2). 0: no start-up.
+  double startup_dt = 0.0;
 };
+/// Step ratio of that start-up (variable-step BDF3 and BDF4 are zero-stable below it).
+constexpr double kStartupRatio = 1.2;
 
 /// Parses one scheme; an unknown name or malformed entry fails naming opt and the known names.
 PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text, SchemeSpec *spec);

@@ -29,8 +29,9 @@ static void Reference(const SceneProblem &sc, const SchemeContext &ctx, const ch
 static double Rate(double e0, double e1, double dt0, double dt1) { return std::log(e0 / e1) / std::log(dt0 / dt1); }
 
 // Fixed steps 0.2 and 0.1 us against rk/5dp at rtol = atol = 1e-13: observed order above the
-// design order - 0.3. (PETSc 3.18's BDF starts with lower orders, so bdf3 and bdf4 show order 2
-// at fixed steps; they are not asserted at their design order, see docs/studies.md.)
+// design order - 0.3. bdf3 and bdf4 start with steps of dt^(k/2) growing by 1.2 to dt (PETSc's
+// BDF raises its order one step at a time); that start-up spans 0.9 of the 2 us at dt = 0.2, so
+// they are measured at 0.1 and 0.05 us, in the asymptotic range (docs/studies.md).
 TEST(TemporalConvergence, FixedStepSchemesReachTheirDesignOrder) {
   SceneProblem sc;
   SmoothSphere(sc);
@@ -39,20 +40,22 @@ TEST(TemporalConvergence, FixedStepSchemesReachTheirDesignOrder) {
   Vec ref = nullptr, phi = nullptr;
   Reference(sc, ctx, "rk/5dp:1e-13", &ref, &phi);
   if (HasFatalFailure()) return;
-  for (const char *name : {"beuler", "cn", "bdf2", "arkimexfi/2c", "arkimexfi/3", "arkimexfi/4", "rosw/ra34pw2", "rk/3bs", "rk/4"}) {
+  for (const char *name :
+       {"beuler", "cn", "bdf2", "bdf3", "bdf4", "arkimexfi/2c", "arkimexfi/3", "arkimexfi/4", "rosw/ra34pw2", "rk/3bs", "rk/4"}) {
     double e[2];
     int order = 0;
+    const double dt0 = std::string(name) == "bdf3" || std::string(name) == "bdf4" ? 0.1 : 0.2;
     for (int k = 0; k < 2; ++k) {
       SchemeSpec s;
       SchemeResult r;
-      ASSERT_EQ(FixedStepScheme(PETSC_COMM_SELF, "test", name, 0.2 / (1 << k), &s), 0);
+      ASSERT_EQ(FixedStepScheme(PETSC_COMM_SELF, "test", name, dt0 / (1 << k), &s), 0);
       TightSolves(&s);
       order = s.design_order;
       ASSERT_EQ(RunScheme(ctx, s, sc.phi0, phi, &r), 0);
       ASSERT_TRUE(r.ok) << name << ": " << r.reason;
       ASSERT_EQ(RelativeDistance(phi, ref, &e[k]), 0);
     }
-    const double p = Rate(e[0], e[1], 0.2, 0.1);
+    const double p = Rate(e[0], e[1], dt0, dt0 / 2);
     std::printf("  %-14s design %d: errors %.3e %.3e, observed order %.2f\n", name, order, e[0], e[1], p);
     EXPECT_GT(p, order - 0.3) << name;
   }
