@@ -8,6 +8,7 @@
 #include <cinttypes>
 #include <cstdio>
 #include <cstring>
+#include <unistd.h>
 
 namespace spamguv {
 
@@ -185,7 +186,11 @@ PetscErrorCode Checkpointer::Callback(TS ts, PetscInt, PetscReal t, Vec u, void 
   if (!due) PetscFunctionReturn(0);
   PetscCall(PetscLogEventBegin(kEvents.checkpoint, 0, 0, 0, 0));
   c->schedule_.Advance(t);
-  PetscCall(c->Write(ts, u));
+  const std::string tmp = c->cp_.file + ".tmp";
+  PetscCall(CheckWritable(PetscObjectComm((PetscObject)ts), tmp, "-checkpoint_file"));
+  const std::string kept =
+      access(c->cp_.file.c_str(), F_OK) == 0 ? "the previous checkpoint " + c->cp_.file + " is as it was" : "there was no earlier checkpoint";
+  PetscCall(GuardedWrite(PetscObjectComm((PetscObject)ts), "-checkpoint_file", c->cp_.file + ".tmp", kept, [&]() { return c->Write(ts, u); }));
   c->last_ = t;
   PetscCall(PetscLogEventEnd(kEvents.checkpoint, 0, 0, 0, 0));
   PetscFunctionReturn(0);
@@ -204,7 +209,6 @@ PetscErrorCode Checkpointer::Write(TS ts, Vec u) {
   state_.monitor = monitor_.state();
   monitor_.Flush();
   state_.output = output_.cursor();
-  PetscCall(CheckWritable(comm, tmp, "-checkpoint_file"));
   PetscCall(PetscViewerHDF5Open(comm, tmp.c_str(), FILE_MODE_WRITE, &v));
   PetscCall(PetscObjectSetName((PetscObject)u, "phi"));
   PetscCall(VecView(u, v));

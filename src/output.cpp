@@ -93,6 +93,21 @@ PetscErrorCode CheckWritable(MPI_Comm comm, const std::string &path, const char 
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode GuardedWrite(MPI_Comm comm, const char option[], const std::string &path, const std::string &kept,
+                            const std::function<PetscErrorCode()> &write) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
+  const PetscErrorCode ierr = write();
+  PetscCall(PetscPopErrorHandler());
+  if (ierr) {
+    const char *text = nullptr;
+    PetscErrorMessage(ierr, &text, nullptr);
+    SETERRQ(comm, PETSC_ERR_FILE_WRITE, "Option %s: writing %s failed (%s: is the disk full, or a file-size limit reached?); %s", option,
+            path.c_str(), text ? text : "I/O error", kept.c_str());
+  }
+  PetscFunctionReturn(0);
+}
+
 OutputSeries::~OutputSeries() { VecDestroy(&time_); }
 
 void OutputSeries::AddField(Vec v, bool varies) {
@@ -175,7 +190,10 @@ PetscErrorCode OutputSeries::Callback(TS ts, PetscInt, PetscReal t, Vec u, void 
   PetscCall(o->schedule_.Due(ts, t, o->times_.empty() ? -INFINITY : o->times_.back(), &due));
   if (!due) PetscFunctionReturn(0);
   PetscCall(PetscLogEventBegin(kEvents.output, 0, 0, 0, 0));
-  PetscCall(o->Write(PetscObjectComm((PetscObject)ts), t, u));
+  char kept[128];
+  std::snprintf(kept, sizeof(kept), "the series keeps its %zu earlier outputs", o->times_.size());
+  PetscCall(GuardedWrite(PetscObjectComm((PetscObject)ts), "-out_file", o->op_.file, kept,
+                         [&]() { return o->Write(PetscObjectComm((PetscObject)ts), t, u); }));
   o->schedule_.Advance(t);
   PetscCall(PetscLogEventEnd(kEvents.output, 0, 0, 0, 0));
   PetscFunctionReturn(0);

@@ -185,7 +185,7 @@ if(SPAMGUV_NO_H5PY)
   message(WARNING "${SPAMGUV_PYTHON} cannot import h5py, numpy, scipy and matplotlib: the output tests are not registered")
 else()
   set(SPAMGUV_OUTPUT_DRIVER ${CMAKE_CURRENT_SOURCE_DIR}/output/output_driver.py)
-  foreach(case xdmf ranks kill bdf failed-write nan files)
+  foreach(case xdmf ranks kill bdf failed-write nan disk-full files)
     add_test(NAME output_${case} COMMAND ${SPAMGUV_PYTHON} ${SPAMGUV_OUTPUT_DRIVER} ${case} $<TARGET_FILE:spamguv>
       ${CMAKE_CURRENT_BINARY_DIR}/output_${case} ${MPIEXEC_EXECUTABLE})
     set_tests_properties(output_${case} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}" PASS_REGULAR_EXPRESSION "PASS")

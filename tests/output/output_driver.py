@@ -15,6 +15,10 @@ Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
   nan          a NaN injected into the right-hand side at t = 1 us stops the run with the reason
                (the step falls below -comp_dt_min);
                the checkpoint before it is intact and a restart from it runs on
+  disk-full    a file-size limit (RLIMIT_FSIZE, SIGXFSZ ignored: writes fail with EFBIG as on a
+               full disk) stops a restarted run whose series outgrows it, and then one whose
+               checkpoint does, each with a clear message; the series keeps its earlier outputs
+               and the checkpoint its last good state
   files        writes the files of the bad-input cases of -restart: a checkpoint, an output series
                (not a checkpoint) and a truncated checkpoint
 """
@@ -287,6 +291,61 @@ def case_nan(exe, wd, mpiexec):
     print(f"stopped with exit {p.returncode} at t = 1 us; the checkpoint at t = {t:g} us restarts")
 
 
+def limited(cmd, limit_bytes):
+    """Runs cmd with its files limited to limit_bytes; OpenMPI starts without its helper daemon,
+    whose session files the limit would break."""
+    import resource
+
+    def limit():
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
+
+    env = dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
+    return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=limit, env=env)
+
+
+def series_times(path):
+    with h5py.File(path, "r") as f:
+        return [float(t) for t in np.ravel(f["time"][()])]
+
+
+def case_disk_full(exe, wd, mpiexec):
+    ck, series = os.path.join(wd, "ck.h5"), os.path.join(wd, "run.h5")
+    for f in (ck, series, ck + ".tmp"):
+        if os.path.exists(f):
+            os.remove(f)
+    out = ["-out_file", series, "-out_interval", "0.1", "-checkpoint_file", ck, "-checkpoint_interval", "0.5"]
+    run([exe] + SMALL + FIXED + ["-ts_max_time", "1"] + out)
+    before, t_ck = series_times(series), checkpoint_time(ck)
+    size = os.path.getsize(series)
+    # the series may grow by about 20 kB more, the checkpoint (10 kB) fits
+    p = limited([exe] + SMALL + FIXED + ["-ts_max_time", "4", "-restart", ck] + out, size + 20000)
+    if p.returncode == 0:
+        fail("the run went on although its output series could not be written")
+    if f"Option -out_file: writing {series} failed" not in p.stdout or "the series keeps its" not in p.stdout:
+        print(p.stdout)
+        fail("no clear message about the failed output")
+    after = series_times(series)
+    if after[: len(before)] != before or len(after) <= len(before) or after != sorted(after):
+        fail(f"the series lost earlier outputs: {len(before)} before, times now {after}")
+    t_after = checkpoint_time(ck)
+    if not t_ck <= t_after < 4:
+        fail(f"the checkpoint is not intact (time {t_after})")
+    # now a limit below the checkpoint's size: its FILE.tmp fails, the last good one stays
+    p = limited([exe] + SMALL + FIXED + ["-ts_max_time", "4", "-restart", ck, "-checkpoint_file", ck,
+                                         "-checkpoint_interval", "0.5"], 4000)
+    if p.returncode == 0:
+        fail("the run went on although its checkpoint could not be written")
+    if f"Option -checkpoint_file: writing {ck}.tmp failed" not in p.stdout or "is as it was" not in p.stdout:
+        print(p.stdout)
+        fail("no clear message about the failed checkpoint")
+    if checkpoint_time(ck) != t_after:
+        fail(f"the last good checkpoint changed (time {checkpoint_time(ck)}, was {t_after})")
+    run([exe] + SMALL + FIXED + ["-ts_max_time", "4", "-restart", ck])
+    print(f"series: {len(before)} outputs before, {len(after)} after the failed write; the checkpoint at t = {t_after:g} us "
+          "survived both failures and restarts")
+
+
 def case_files(exe, wd, mpiexec):
     ck, series, cut = (os.path.join(wd, f) for f in ("ck.h5", "series.h5", "truncated.h5"))
     for f in (ck, series):
@@ -305,5 +364,5 @@ if __name__ == "__main__":
     mpiexec = sys.argv[4] if len(sys.argv) > 4 else "mpiexec"
     os.makedirs(wd, exist_ok=True)
     {"xdmf": case_xdmf, "ranks": case_ranks, "kill": case_kill, "bdf": case_bdf, "failed-write": case_failed_write, "nan": case_nan,
-     "files": case_files}[case](exe, wd, mpiexec)
+     "disk-full": case_disk_full, "files": case_files}[case](exe, wd, mpiexec)
     print("PASS")
