@@ -145,6 +145,13 @@ PetscErrorCode ReadCheckpoint(const ParticleSet &ps, const std::string &file, Ve
   PetscCheck(format == kFormat, comm, PETSC_ERR_FILE_UNEXPECTED, "Option -restart %s: checkpoint format %" PetscInt_FMT ", this program reads %" PetscInt_FMT,
              file.c_str(), format, kFormat);
   PetscCheck(!ierr, comm, PETSC_ERR_FILE_READ, "Option -restart %s: cannot read the dataset phi (truncated or damaged file)", file.c_str());
+  {
+    PetscReal norm;
+    PetscCall(VecNorm(phi, NORM_INFINITY, &norm));
+    PetscCheck(!PetscIsInfOrNanReal(norm), comm, PETSC_ERR_FILE_UNEXPECTED,
+               "Option -restart %s: the dataset phi has values that are not finite (Inf or NaN); a checkpoint is only written from a good state",
+               file.c_str());
+  }
   std::string sum;
   PetscCall(PositionsChecksum(ps, &sum));
   PetscCheck(sum == state->positions_checksum, comm, PETSC_ERR_USER_INPUT,

@@ -104,6 +104,10 @@ PetscErrorCode SetInitialComposition(const ParticleSet &ps, const InitialParams 
     PetscCheck(!ierr, ps.comm(), PETSC_ERR_FILE_UNEXPECTED,
                "Option -init_file %s: no dataset 'phi' with %" PetscInt_FMT " values (a file from -phi_final_view hdf5:FILE of a run with the same N)",
                ip.file.c_str(), ps.size());
+    PetscReal norm;
+    PetscCall(VecNorm(phi, NORM_INFINITY, &norm));
+    PetscCheck(!PetscIsInfOrNanReal(norm), ps.comm(), PETSC_ERR_FILE_UNEXPECTED, "Option -init_file %s: the dataset 'phi' has values that are not finite (Inf or NaN)",
+               ip.file.c_str());
     PetscCall(VecGetArray(phi, &a));
     break;
   }

@@ -195,13 +195,17 @@ else()
   set(files ${CMAKE_CURRENT_BINARY_DIR}/output_files)
   spamguv_bad_input(restart_truncated "Option -restart [^ ]*/truncated.h5: the HDF5 file cannot be opened \\(truncated or damaged\\)"
     -scene smooth-static-ch -geom_radius 5 -restart ${files}/truncated.h5)
+  spamguv_bad_input(restart_nan "Option -restart [^ ]*/nan.h5: the dataset phi has values that are not finite"
+    -scene smooth-static-ch -geom_radius 5 -restart ${files}/nan.h5)
+  spamguv_bad_input(init_file_nan "Option -init_file [^ ]*/nan.h5: the dataset 'phi' has values that are not finite"
+    -scene smooth-static-ch -geom_radius 5 -init_type file -init_file ${files}/nan.h5)
   spamguv_bad_input(restart_foreign "Option -restart [^ ]*/series.h5: not a spamguv checkpoint"
     -scene smooth-static-ch -geom_radius 5 -restart ${files}/series.h5)
   spamguv_bad_input(restart_other_vesicle "the checkpoint holds 628 particles, this run [0-9]+: the geometry options"
     -scene smooth-static-ch -geom_radius 6 -restart ${files}/ck.h5)
   spamguv_bad_input(out_file_exists "Option -out_file [^ ]*/series.h5: the file exists; give -out_overwrite to replace it"
     -scene smooth-static-ch -geom_radius 5 -out_file ${files}/series.h5)
-  set_tests_properties(bad_restart_truncated bad_restart_foreign bad_restart_other_vesicle bad_out_file_exists
+  set_tests_properties(bad_restart_truncated bad_restart_nan bad_init_file_nan bad_restart_foreign bad_restart_other_vesicle bad_out_file_exists
     PROPERTIES FIXTURES_REQUIRED restart_files)
 endif()
 spamguv_gtest(stiff_cases_tests regression regression/test_stiff_cases.cpp)

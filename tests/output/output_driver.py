@@ -20,7 +20,7 @@ Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
                checkpoint does, each with a clear message; the series keeps its earlier outputs
                and the checkpoint its last good state
   files        writes the files of the bad-input cases of -restart: a checkpoint, an output series
-               (not a checkpoint) and a truncated checkpoint
+               (not a checkpoint), a truncated checkpoint and one whose phi holds a NaN
 """
 import os
 import shutil
@@ -356,6 +356,10 @@ def case_files(exe, wd, mpiexec):
         data = f.read()
     with open(cut, "wb") as f:
         f.write(data[: len(data) // 2])
+    nan = os.path.join(wd, "nan.h5")  # a checkpoint whose phi holds a NaN
+    shutil.copyfile(ck, nan)
+    with h5py.File(nan, "r+") as f:
+        f["phi"][3] = np.nan
     print(f"wrote {ck}, {series} and {cut} ({len(data) // 2} of {len(data)} bytes)")
 
 
