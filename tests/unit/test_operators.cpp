@@ -194,6 +194,7 @@ TEST(Operators, CorrectedNeedsNeighbours) {
   EXPECT_FALSE(ok);
   Mat lap = nullptr;
   EXPECT_NE(test::Quietly([&] { return f.s.AssembleLaplacian(LaplacianType::Corrected, &lap); }), 0);
+  MatDestroy(&lap); // the failed assembly has already created the matrix
 }
 
 // After a small motion the refilled Laplacian (same pattern) equals a fresh assembly; after a
