@@ -31,7 +31,10 @@ endif()
 add_library(spamguv_warnings INTERFACE)
 target_compile_options(spamguv_warnings INTERFACE -Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter)
 if(SPAMGUV_SANITIZE)
-  target_compile_options(spamguv_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer)
+  # -O1 in the Debug build: at -O0 the instrumented, uninlined Eigen expressions make the unit
+  # tests more than five times slower; -O2 runs no faster than -O1 and compiles much longer
+  target_compile_options(spamguv_warnings INTERFACE -fsanitize=address,undefined -fno-omit-frame-pointer
+    $<$<CONFIG:Debug>:-O1>)
   target_link_options(spamguv_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 

@@ -222,3 +222,18 @@ add_test(NAME study_spatial COMMAND $<TARGET_FILE:spamguv> -study spatial -sp_n 
 set_tests_properties(study_spatial PROPERTIES PASS_REGULAR_EXPRESSION "brookshaw +1000 .*Table written")
 set_tests_properties(study_workprecision study_temporal study_stiffness study_spatial PROPERTIES LABELS "regression"
   ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
+
+# the sanitizer build (-DSPAMGUV_SANITIZE=ON): every test runs with these options, and any report
+# fails it. Open MPI and PETSc are built without frame pointers, so the fast unwinder stops at
+# their first frame; the slow one (fast_unwind_on_malloc=0) gives the whole allocation stacks that
+# the suppressions (Open MPI's own start-up and shut-down only) need to match.
+if(SPAMGUV_SANITIZE)
+  set(SPAMGUV_SANITIZER_DIR ${CMAKE_CURRENT_SOURCE_DIR}/sanitizer)
+  get_property(SPAMGUV_ALL_TESTS DIRECTORY PROPERTY TESTS)
+  set_property(TEST ${SPAMGUV_ALL_TESTS} APPEND PROPERTY ENVIRONMENT
+    "ASAN_OPTIONS=detect_leaks=1:fast_unwind_on_malloc=0:check_initialization_order=1"
+    "LSAN_OPTIONS=suppressions=${SPAMGUV_SANITIZER_DIR}/lsan.supp:print_suppressions=0"
+    "UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1")
+  set_property(TEST ${SPAMGUV_ALL_TESTS} APPEND PROPERTY FAIL_REGULAR_EXPRESSION
+    "ERROR: AddressSanitizer" "ERROR: LeakSanitizer" "runtime error: ")
+endif()

@@ -39,6 +39,9 @@ def fail(msg):
 
 def run(cmd, expect_ok=True):
     p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    if any(s in p.stdout for s in ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error: ")):
+        print(p.stdout)
+        fail(f"sanitizer report: {' '.join(cmd)}")
     if expect_ok and (p.returncode != 0 or "There are no unused options" not in p.stdout):
         print(p.stdout)
         fail(f"exit {p.returncode}: {' '.join(cmd)}")
