@@ -119,7 +119,7 @@ PetscErrorCode RunSpatialStudy(MPI_Comm comm) {
       double sh;
       PetscCall(ModeRate(sc.surf, sc.g, j, (int)l, &sh));
       const double lam = MakeMode(sc.g, (int)l).lambda;
-      const double s = sc.comp.mobility * lam * (-sc.fe.kappa * lam + sc.fe.d2V(phi_u)), err = std::abs(sh - s) / std::abs(s);
+      const double s = UniformStateRate(sc.fe, sc.comp, phi_u, lam), err = std::abs(sh - s) / std::abs(s);
       const double order = q > 0 ? std::log(prev / err) / std::log(std::sqrt((double)nlist[q] / nlist[q - 1])) : NAN;
       PetscCall(PetscPrintf(comm, "%-10s %8" PetscInt_FMT " %8.4f %13.6e %13.6e %10.3e %6.2f\n", LaplacianNames()[(int)t].c_str(), sc.ps.size(),
                             sc.sp.sigma, sh, s, err, order));

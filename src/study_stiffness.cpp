@@ -15,14 +15,15 @@ namespace spamguv {
 /// Stability boundaries of explicit schemes on the negative real axis, |lambda dt| < c.
 static const double kEulerBoundary = 2.0, kRk4Boundary = 2.785293563405282;
 
+double UniformStateRate(const FreeEnergyParams &fe, const CompositionParams &cp, double phi_u, double lambda) {
+  const double b = fe.d2V(phi_u) - fe.kappa * lambda; // B = V*'' - kappa L on the mode
+  return cp.dynamics == Dynamics::CahnHilliard ? cp.mobility * lambda * b : -cp.gamma * b;
+}
+
 double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &cp, double r, double phi_u) {
-  const double v2 = fe.d2V(phi_u);
   double best = -INFINITY;
-  for (int l = cp.dynamics == Dynamics::CahnHilliard ? 1 : 0; l <= 2000; ++l) {
-    const double q = l * (l + 1.0) / (r * r);
-    const double rate = cp.dynamics == Dynamics::CahnHilliard ? -cp.mobility * q * (v2 + fe.kappa * q) : -cp.gamma * (v2 + fe.kappa * q);
-    best = std::max(best, rate);
-  }
+  for (int l = cp.dynamics == Dynamics::CahnHilliard ? 1 : 0; l <= 2000; ++l)
+    best = std::max(best, UniformStateRate(fe, cp, phi_u, -l * (l + 1.0) / (r * r)));
   return best;
 }
 

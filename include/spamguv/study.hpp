@@ -51,6 +51,9 @@ PetscErrorCode RunTemporalStudy(MPI_Comm comm);
 /// -study stiffness: SLEPc extreme eigenvalues of the Laplacian and the composition Jacobian, and
 /// the explicit stability limits they predict against bisection.
 PetscErrorCode RunStiffnessStudy(MPI_Comm comm);
+/// Linear rate of a Laplacian eigenmode (eigenvalue lambda <= 0) about the uniform phi_u, without
+/// a composition-stat: CH M* lambda (V*'' - kappa lambda), LG -Gamma* (V*'' - kappa lambda) [1/us].
+double UniformStateRate(const FreeEnergyParams &fe, const CompositionParams &cp, double phi_u, double lambda);
 /// Rightmost eigenvalue of the continuum linearisation on a sphere of radius r at the uniform state
 /// phi_u (eigenvalues q_l = l(l+1)/r^2 of -lap): CH max over l >= 1 of -M q (V'' + kappa q) (l = 0 is
 /// the conserved mean), LG without a composition-stat max over l >= 0 of -Gamma (V'' + kappa q).
