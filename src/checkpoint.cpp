@@ -197,7 +197,7 @@ PetscErrorCode Checkpointer::Callback(TS ts, PetscInt, PetscReal t, Vec u, void 
   PetscCall(CheckWritable(PetscObjectComm((PetscObject)ts), tmp, "-checkpoint_file"));
   const std::string kept =
       access(c->cp_.file.c_str(), F_OK) == 0 ? "the previous checkpoint " + c->cp_.file + " is as it was" : "there was no earlier checkpoint";
-  PetscCall(GuardedWrite(PetscObjectComm((PetscObject)ts), "-checkpoint_file", c->cp_.file + ".tmp", kept, [&]() { return c->Write(ts, u); }));
+  PetscCall(GuardedWrite(PetscObjectComm((PetscObject)ts), "-checkpoint_file", tmp, kept, [&]() { return c->Write(ts, u); }));
   c->last_ = t;
   PetscCall(PetscLogEventEnd(kEvents.checkpoint, 0, 0, 0, 0));
   PetscFunctionReturn(0);

@@ -1,6 +1,7 @@
 #include "spamguv/composition.hpp"
 
 #include "spamguv/checks.hpp"
+#include "spamguv/monitor.hpp"
 
 #include <cstring>
 
@@ -234,10 +235,8 @@ PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], 
     PetscCall(KSPSetOptionsPrefix(*ksp, prefix));
     PetscCall(KSPSetType(*ksp, KSPPREONLY));
     PetscCall(KSPGetPC(*ksp, &ipc));
-    PetscBool user_pc;
-    PetscCall(PetscOptionsHasName(nullptr, prefix, "-pc_type", &user_pc));
     if (incomplete) PetscCall(PCSetType(ipc, size > 1 ? PCBJACOBI : PCILU));
-    else if (!std::strcmp(prefix, "fact_") && !user_pc) {
+    else if (!std::strcmp(prefix, "fact_") && !user_large_pc_) {
       // one BoomerAMG V-cycle, tuned for the 2-D surface Laplacian: PMIS coarsening, extended+i
       // interpolation (at most 4 entries per row), one level of aggressive coarsening, strong
       // threshold 0.5, l1-scaled SOR (5x faster per cycle than BoomerAMG's defaults here)
@@ -470,8 +469,8 @@ static PetscErrorCode ShiftMinus(Mat x, PetscReal shift, Mat out) {
   PetscFunctionReturn(0);
 }
 
-// -comp_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
-// injected to test how a run detects and stops on non-finite values)
+std::string CompositionProblem::StopReason(TS ts) const { return floor_note_.empty() ? DivergenceAdvice(ts) : floor_note_; }
+
 // Before every stage, retries included: a step below -comp_dt_min (unless it is the last one,
 // which meets the end time) stops the run with the reason, instead of crawling on ever smaller
 // steps towards a time the solver cannot pass.
@@ -495,6 +494,8 @@ PetscErrorCode CompositionProblem::StepFloor(TS ts, PetscReal) {
   PetscFunctionReturn(0);
 }
 
+// -comp_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
+// injected to test how a run detects and stops on non-finite values)
 PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
   PetscFunctionBeginUser;
   if (t >= cp_.fault_nan_time) {

@@ -194,8 +194,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
       PetscCall(TSGetTimeStep(ts, &dtfail));
       PetscCall(TSGetStepNumber(ts, &sfail));
       PetscCall(monitor.Finish());
-      std::string advice = monitor.blew_up() ? "Remedy: a smaller -ts_dt or an implicit -ts_type (bdf, beuler)" : DivergenceAdvice(ts);
-      if (!problem.FloorNote().empty()) advice = problem.FloorNote();
+      const std::string advice = monitor.blew_up() ? "Remedy: a smaller -ts_dt or an implicit -ts_type (bdf, beuler)" : problem.StopReason(ts);
       PetscCall(TSDestroy(&ts));
       PetscCall(VecDestroy(&phi));
       PetscCall(MatDestroy(&lap));

@@ -206,7 +206,7 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
     r->reason = TSConvergedReasons[reason];
     r->ok = !ierr && reason > 0 && std::abs(r->t_final - ctx.t_end) <= 1e-9 * std::max(1.0, ctx.t_end) && !blow.blown;
     if (blow.blown) r->reason = "blow-up (max |phi| above the bound or not finite)";
-    else if (reason < 0) r->reason = problem.FloorNote().empty() ? DivergenceAdvice(ts) : problem.FloorNote();
+    else if (reason < 0) r->reason = problem.StopReason(ts);
   }
   if (ierr) {
     const char *text = nullptr;

@@ -87,8 +87,9 @@ public:
   const FreeEnergyParams &free_energy() const { return fe_; }
   Mat laplacian() const { return lap_; }
   PetscInt size() const { return n_; }
-  /// Why the run stopped when the step fell below -comp_dt_min ("" otherwise).
-  std::string FloorNote() const { return floor_note_; }
+  /// Why ts stopped, with a remedy: the step fell below -comp_dt_min, or the TS's own reason
+  /// (DivergenceAdvice; "" when it did not fail).
+  std::string StopReason(TS ts) const;
 
   // TS callbacks
   static PetscErrorCode IFunctionImplicit(TS, PetscReal, Vec, Vec, Vec, void *);
