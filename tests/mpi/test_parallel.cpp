@@ -86,6 +86,20 @@ static PetscErrorCode SamePositions(Pair &p, bool *same) {
   PetscFunctionReturn(0);
 }
 
+// Each Laplacian of types assembled on both sets: the parallel one equals the serial one.
+static void ExpectSameLaplacians(Pair &p, const std::vector<LaplacianType> &types) {
+  for (auto t : types) {
+    Mat a, b;
+    double diff = 1;
+    ASSERT_EQ(p.spar.AssembleLaplacian(t, &a), 0);
+    ASSERT_EQ(p.sser.AssembleLaplacian(t, &b), 0);
+    ASSERT_EQ(RelativeDifference(a, b, &diff), 0);
+    EXPECT_LT(diff, 1e-12) << LaplacianNames()[(int)t];
+    MatDestroy(&a);
+    MatDestroy(&b);
+  }
+}
+
 static void CheckScene(Pair &p) {
   ASSERT_EQ(p.Build(), 0);
   PetscMPIInt size;
@@ -98,17 +112,9 @@ static void CheckScene(Pair &p) {
   ASSERT_EQ(PositionsChecksum(p.par, &sum_par), 0);
   ASSERT_EQ(PositionsChecksum(p.ser, &sum_ser), 0);
   EXPECT_EQ(sum_par, sum_ser) << "the checkpoint's checksum of the positions depends on the rank count";
-  for (auto t : {LaplacianType::Seed, LaplacianType::Brookshaw, LaplacianType::Corrected}) {
-    if (t == LaplacianType::Corrected && p.sp.laplacian != LaplacianType::Corrected) continue;
-    Mat a, b;
-    double diff = 1;
-    ASSERT_EQ(p.spar.AssembleLaplacian(t, &a), 0);
-    ASSERT_EQ(p.sser.AssembleLaplacian(t, &b), 0);
-    ASSERT_EQ(RelativeDifference(a, b, &diff), 0);
-    EXPECT_LT(diff, 1e-12) << LaplacianNames()[(int)t];
-    MatDestroy(&a);
-    MatDestroy(&b);
-  }
+  std::vector<LaplacianType> types = {LaplacianType::Seed, LaplacianType::Brookshaw};
+  if (p.sp.laplacian == LaplacianType::Corrected) types.push_back(LaplacianType::Corrected);
+  ExpectSameLaplacians(p, types);
   Mat a, b;
   double diff = 1;
   ASSERT_EQ(p.spar.AssembleGradient(&a), 0);
@@ -169,16 +175,7 @@ TEST(Parallel, OperatorsAfterLargeMotionMatchSerial) {
   bool same = false;
   ASSERT_EQ(SamePositions(p, &same), 0);
   EXPECT_TRUE(same);
-  for (auto t : {LaplacianType::Seed, LaplacianType::Brookshaw}) {
-    Mat a, b;
-    double diff = 1;
-    ASSERT_EQ(p.spar.AssembleLaplacian(t, &a), 0);
-    ASSERT_EQ(p.sser.AssembleLaplacian(t, &b), 0);
-    ASSERT_EQ(RelativeDifference(a, b, &diff), 0);
-    EXPECT_LT(diff, 1e-12) << LaplacianNames()[(int)t];
-    MatDestroy(&a);
-    MatDestroy(&b);
-  }
+  ExpectSameLaplacians(p, {LaplacianType::Seed, LaplacianType::Brookshaw});
   const CurvatureReport &rp = p.spar.curvature_report(), &rs = p.sser.curvature_report();
   EXPECT_NEAR(rp.max_h, rs.max_h, 1e-12);
   EXPECT_NEAR(rp.min_h, rs.min_h, 1e-12);
