@@ -4,7 +4,6 @@
 #include <sys/resource.h>
 
 #include <algorithm>
-#include <array>
 #include <vector>
 
 namespace spamguv {
@@ -88,7 +87,12 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscCall(CheckIntRange(comm, "-bench_repeat", reps, 1, 100));
   PetscCall(CheckIntRange(comm, "-bench_products", products, 0, 100000));
   PetscCall(CheckIntRange(comm, "-bench_triad_n", triad_n, 1000, 1000000000));
-  std::vector<std::array<double, 4>> rows;
+  struct Apply {
+    PetscInt n;
+    LaplacianType op;
+    double seconds, gbs;
+  };
+  std::vector<Apply> rows;
   PetscCallMPI(MPI_Comm_size(comm, &size));
   PetscCall(PetscPrintf(comm, "SPAM core benchmark on %d rank(s): sphere R = %g um, rho* = %g, jittered lattice (no anneal)\n",
                         size, g.radius, g.rho_star));
@@ -137,7 +141,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
     PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %8.4f %8.2f %12.4f %14.3e %10.3f %10.3f %10.3f %10" PetscInt_FMT " %9.1f\n",
                           ps.size(), sp.sigma, nbr, best_search, ps.size() / best_search / size, t_op[0], t_op[1], t_op[2],
                           nl.builds(), mem_max));
-    for (int t = 0; t < 3 && products > 0; ++t) rows.push_back({(double)ps.size(), (double)t, mult_s[t], mult_gbs[t]});
+    for (int t = 0; t < 3 && products > 0; ++t) rows.push_back({ps.size(), (LaplacianType)t, mult_s[t], mult_gbs[t]});
   }
   if (products > 0) {
     double triad = 0;
@@ -147,8 +151,8 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
                           products, triad_n, triad, size));
     PetscCall(PetscPrintf(comm, "%10s %10s %12s %12s %10s\n", "N", "operator", "apply [ms]", "GB/s", "of triad"));
     for (const auto &row : rows)
-      PetscCall(PetscPrintf(comm, "%10.0f %10s %12.3f %12.2f %9.0f%%\n", row[0], LaplacianNames()[(int)row[1]].c_str(), 1e3 * row[2], row[3],
-                            100 * row[3] / triad));
+      PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.3f %12.2f %9.0f%%\n", row.n, LaplacianNames()[(int)row.op].c_str(), 1e3 * row.seconds,
+                            row.gbs, 100 * row.gbs / triad));
     PetscCall(PetscPrintf(comm, "traffic model: 12 bytes per nonzero + 20 per row (CSR values, column indices, row pointers, x and y once)\n"));
   }
   PetscCall(PetscPrintf(comm, "search: cell list + sorted rows within sigma + skin; seed = G, D and D*G; corr = degree-%d least squares\n",
