@@ -13,7 +13,7 @@ static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
-  int pcv = (int)ch_pc;
+  int pcv = (int)ch_pc, rv = (int)roots;
   PetscBool dt_min_set = PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
@@ -32,6 +32,9 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                               "CH linear solves: factored (shift (I - s L)^2, -fact_ KSP), mixed (exact (phi, mu) block solve, "
                               "-mixed_ KSP) or assembled (-pc_type on the Jacobian)",
                               {"mixed", "factored", "assembled"}, &pcv, nullptr));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_fact_roots",
+                              "Roots of the factored CH preconditioner: local (from V*'' of each particle) or mean (from the mean of V*'')",
+                              {"local", "mean"}, &rv, nullptr));
   PetscCall(PetscOptionsReal("-comp_newton_tol",
                              "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
                              "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
@@ -48,6 +51,7 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscOptionsEnd();
   if (dt_min_set) PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
   ch_pc = (ChPreconditioner)pcv;
+  roots = (RootChoice)rv;
   dynamics = (Dynamics)d;
   stat = (CompositionStat)s;
   formulation = (Formulation)f;
@@ -90,6 +94,8 @@ CompositionProblem::~CompositionProblem() {
   KSPDestroy(&inner_ilu_);
   VecDestroy(&mixed_x_);
   VecDestroy(&d2v_);
+  VecDestroy(&sv_[0]);
+  VecDestroy(&sv_[1]);
   VecDestroy(&mixed_b_);
 }
 
@@ -189,8 +195,16 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
     PetscCall(p->SetUpInnerSolver(pc, "mixed_", p->fact_, &p->inner_[0], false));
     PetscFunctionReturn(0);
   }
-  // P depends on the shift and the mean of V*'' alone: each factor is kept while its root stays
-  // within a factor of 1.5 of the one it was made for (GMRES absorbs the difference)
+  // the IMEX implicit part has c = 0 everywhere: its roots are constant
+  const bool local = p->cp_.roots == RootChoice::Local && !p->imex_b_;
+  if (local != p->local_in_use_) p->refactor_ = true; // the factors were made the other way
+  p->local_in_use_ = local;
+  if (p->local_in_use_) {
+    PetscCall(p->LocalFactors(pc));
+    PetscFunctionReturn(0);
+  }
+  // mean roots: P depends on the shift and the mean of V*'' alone: each factor is kept while its
+  // root stays within a factor of 1.5 of the one it was made for (GMRES absorbs the difference)
   double s[2];
   PetscCall(p->FactoredRoots(s));
   const bool force = p->refactor_; // L changed since the factors were made
@@ -219,6 +233,75 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
     PetscCall(p->SetUpInnerSolver(pc, k ? "fact_small_" : "fact_", p->factor_[k], &p->inner_[k], k == 1));
   }
   if (single) p->s_[1] = p->s_[0];
+  PetscFunctionReturn(0);
+}
+
+// Local roots: P = shift (I - L S0)(I - S1 L), S_k = diag(s_k,i), whose roots at particle i
+// are those of the constant-coefficient P with c = V*''_i: s0 + s1 = M* c / shift, s0 s1 = M*
+// kappa / shift (the double root where c is below 2 sqrt(kappa shift / M*)). Up to the
+// commutator of S1 and L, P = shift I - M* L diag(V*'') + M* kappa L^2: the Jacobian.
+PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
+  PetscFunctionBeginUser;
+  const double prod = cp_.mobility * fe_.kappa / shift_, root = std::sqrt(prod);
+  if (!sv_[0]) {
+    PetscCall(VecDuplicate(work_, &sv_[0]));
+    PetscCall(VecDuplicate(work_, &sv_[1]));
+  }
+  // the factors are kept while the roots stay, in the root mean square of log(s / s_made), within
+  // a factor of 1.5 of the ones they were made for
+  bool keep = factor_[0] && !refactor_;
+  {
+    const PetscScalar *f2 = nullptr;
+    PetscScalar *a0, *a1;
+    PetscInt nl;
+    PetscCall(VecGetLocalSize(work_, &nl));
+    if (!imex_b_) PetscCall(VecGetArrayRead(d2v_, &f2));
+    PetscCall(VecGetArray(sv_[0], &a0));
+    PetscCall(VecGetArray(sv_[1], &a1));
+    std::vector<double> s0(nl);
+    double drift[2] = {0.0, 0.0}, all[2];
+    for (PetscInt i = 0; i < nl; ++i) {
+      const double c = f2 ? PetscRealPart(f2[i]) : 0.0;
+      const double sum = std::max(2.0 * root, cp_.mobility * c / shift_), d2 = sum * sum - 4.0 * prod;
+      s0[i] = d2 <= 1e-12 * sum * sum ? root : 0.5 * (sum + std::sqrt(d2));
+      if (keep) {
+        const double l0 = std::log(s0[i] / PetscRealPart(a0[i])), l1 = std::log(prod / s0[i] / PetscRealPart(a1[i]));
+        drift[0] += l0 * l0;
+        drift[1] += l1 * l1;
+      }
+    }
+    PetscCallMPI(MPIU_Allreduce(drift, all, 2, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)pc)));
+    const double tol = std::log(1.5);
+    keep = keep && std::sqrt(all[0] / n_) < tol && std::sqrt(all[1] / n_) < tol;
+    if (!keep)
+      for (PetscInt i = 0; i < nl; ++i) {
+        a0[i] = s0[i];
+        a1[i] = prod / s0[i];
+      }
+    PetscCall(VecRestoreArray(sv_[0], &a0));
+    PetscCall(VecRestoreArray(sv_[1], &a1));
+    if (f2) PetscCall(VecRestoreArrayRead(d2v_, &f2));
+  }
+  fact_shift_ = shift_;
+  if (keep) PetscFunctionReturn(0);
+  refactor_ = false;
+  for (int k = 0; k < 2; ++k) {
+    if (!factor_[k]) PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &factor_[k]));
+    else PetscCall(MatCopy(lap_, factor_[k], SAME_NONZERO_PATTERN));
+    if (k == 0) PetscCall(MatDiagonalScale(factor_[k], nullptr, sv_[0]));
+    else PetscCall(MatDiagonalScale(factor_[k], sv_[1], nullptr));
+    PetscCall(MatScale(factor_[k], -1.0));
+    PetscCall(MatShift(factor_[k], 1.0));
+  }
+  PetscReal smax;
+  PetscCall(VecMax(sv_[0], nullptr, &smax));
+  PetscReal lnorm;
+  PetscCall(MatNorm(lap_, NORM_INFINITY, &lnorm));
+  large_ilu_ = !user_large_pc_ && smax * lnorm < cp_.ilu_limit;
+  PetscCall(PetscInfo(pc, "local roots, largest %g, s0 ||L||_inf = %g: %s\n", smax, smax * lnorm, large_ilu_ ? "ILU(0)" : "BoomerAMG"));
+  if (large_ilu_) PetscCall(SetUpInnerSolver(pc, "fact_ilu_", factor_[0], &inner_ilu_, true));
+  else PetscCall(SetUpInnerSolver(pc, "fact_", factor_[0], &inner_[0], false));
+  PetscCall(SetUpInnerSolver(pc, "fact_small_", factor_[1], &inner_[1], true));
   PetscFunctionReturn(0);
 }
 
@@ -298,6 +381,15 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
     for (PetscInt i = 0; i < nl; ++i) out[i] = in[2 * i];
     PetscCall(VecRestoreArray(y, &out));
     PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
+  } else if (p->local_in_use_) { // one constant at the end gives sum y = sum x / shift
+    KSP large = p->large_ilu_ ? p->inner_ilu_ : p->inner_[0];
+    PetscScalar sx, sy;
+    PetscCall(VecSum(x, &sx));
+    PetscCall(KSPSolve(large, x, p->work2_));
+    PetscCall(KSPSolve(p->inner_[1], p->work2_, y));
+    PetscCall(VecScale(y, 1.0 / p->fact_shift_));
+    PetscCall(VecSum(y, &sy));
+    PetscCall(VecShift(y, (sx / p->fact_shift_ - sy) / p->n_));
   } else {
     const bool single = p->s_[0] == p->s_[1];
     PetscScalar sx; // both solves keep it

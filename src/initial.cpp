@@ -22,6 +22,10 @@ PetscErrorCode InitialParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsInt("-init_seed", "Seed of the random initial composition [-]", nullptr, seed, &seed, nullptr));
   PetscCall(PetscOptionsReal("-init_mean", "Mean composition of the noise type [-]", nullptr, mean, &mean, nullptr));
   PetscCall(PetscOptionsReal("-init_amplitude", "Noise amplitude [-]", nullptr, amplitude, &amplitude, nullptr));
+  PetscCall(PetscOptionsReal("-init_correlation_length",
+                             "Random and noise types: > 0 gives a Gaussian random field with this correlation length and the "
+                             "variance of the uniform values, the same at every N; 0: independent values per particle [um]",
+                             nullptr, correlation_length, &correlation_length, nullptr));
   PetscCall(PetscOptionsString("-init_expression", "phi as an expression of x, y, z [um], theta, phi [rad]", nullptr, expr, expr, sizeof(expr), &set));
   PetscCall(PetscOptionsString("-init_file", "HDF5 file with the dataset phi of an earlier run", nullptr, fname, fname, sizeof(fname), &fset));
   PetscOptionsEnd();
@@ -35,10 +39,27 @@ PetscErrorCode InitialParams::Check(MPI_Comm comm) const {
   PetscFunctionBeginUser;
   PetscCall(CheckRange(comm, "-init_amplitude", amplitude, 0.0, INFINITY, true, false, "(dimensionless)"));
   PetscCall(CheckRange(comm, "-init_mean", mean, -INFINITY, INFINITY, false, false, "(finite)"));
+  PetscCall(CheckRange(comm, "-init_correlation_length", correlation_length, 0.0, INFINITY, true, false, "um (0: independent values)"));
   PetscCheck(type != InitialType::Expression || !expression.empty(), comm, PETSC_ERR_USER_INPUT,
              "-init_type expression needs -init_expression");
   PetscCheck(type != InitialType::File || !file.empty(), comm, PETSC_ERR_USER_INPUT, "-init_type file needs -init_file");
   PetscFunctionReturn(0);
+}
+
+RandomField::RandomField(std::uint64_t seed, double length) : k_(kRandomFieldModes), theta_(kRandomFieldModes) {
+  for (int m = 0; m < kRandomFieldModes; ++m) {
+    for (int d = 0; d < 3; ++d) { // Box-Muller, one normal deviate per (mode, component)
+      const double u1 = 1.0 - Uniform01(seed, 21 + 2 * d, m), u2 = Uniform01(seed, 22 + 2 * d, m);
+      k_[m][d] = std::sqrt(-2.0 * std::log(u1)) * std::cos(2.0 * M_PI * u2) / length;
+    }
+    theta_[m] = 2.0 * M_PI * Uniform01(seed, 27, m);
+  }
+}
+
+double RandomField::operator()(const Vec3 &x) const {
+  double s = 0.0;
+  for (int m = 0; m < kRandomFieldModes; ++m) s += std::cos(k_[m].dot(x) + theta_[m]);
+  return std::sqrt(2.0 / kRandomFieldModes) * s;
 }
 
 PetscErrorCode SetInitialComposition(const ParticleSet &ps, const InitialParams &ip, Vec phi) {
@@ -50,7 +71,11 @@ PetscErrorCode SetInitialComposition(const ParticleSet &ps, const InitialParams 
   case InitialType::Random:
   case InitialType::Noise: {
     const double mean = ip.type == InitialType::Random ? 0.0 : ip.mean, amp = ip.type == InitialType::Random ? 1.0 : ip.amplitude;
-    for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = mean + amp * (2.0 * Uniform01(ip.seed, 20, ps.begin() + i) - 1.0);
+    if (ip.correlation_length > 0) {
+      const RandomField f(ip.seed, ip.correlation_length);
+      for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = mean + amp / std::sqrt(3.0) * f(ps.pos()[i]);
+    } else
+      for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = mean + amp * (2.0 * Uniform01(ip.seed, 20, ps.begin() + i) - 1.0);
     break;
   }
   case InitialType::Expression: {

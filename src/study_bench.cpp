@@ -4,6 +4,7 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <cstring>
 #include <vector>
 
 namespace spamguv {
@@ -39,16 +40,19 @@ static PetscErrorCode StreamTriad(MPI_Comm comm, PetscInt n, PetscInt reps, doub
   PetscFunctionReturn(0);
 }
 
-// y = A x on the assembled AIJ matrix, repeated: the best time and the bandwidth it achieves
-// against the minimum traffic of a CSR product, 12 bytes per nonzero (value and column index)
-// plus 20 per row (row pointer, x and y once each) [GB/s].
-static PetscErrorCode MatMultBandwidth(Mat a, PetscInt reps, double *seconds, double *gbs) {
+// y = A x on a copy of the assembled matrix in the given format (AIJ: CSR; SELL: sliced
+// ELLPACK), repeated: the best time and the bandwidth it achieves against the minimum traffic of
+// a CSR product, 12 bytes per nonzero (value and column index) plus 20 per row (row pointer, x
+// and y once each) [GB/s]; SELL's padding is not counted as traffic.
+static PetscErrorCode MatMultBandwidth(Mat a0, MatType type, PetscInt reps, double *seconds, double *gbs) {
   Vec x, y;
+  Mat a;
   MatInfo info;
   PetscInt m, n;
   double best = 1e300;
-  MPI_Comm comm = PetscObjectComm((PetscObject)a);
+  MPI_Comm comm = PetscObjectComm((PetscObject)a0);
   PetscFunctionBeginUser;
+  PetscCall(MatConvert(a0, type, MAT_INITIAL_MATRIX, &a)); // a copy in the format timed
   PetscCall(MatCreateVecs(a, &x, &y));
   PetscCall(VecSet(x, 1.0));
   PetscCall(MatMult(a, x, y)); // ghost scatter set up
@@ -65,12 +69,14 @@ static PetscErrorCode MatMultBandwidth(Mat a, PetscInt reps, double *seconds, do
   *gbs = (12.0 * info.nz_used + 20.0 * m) / best / 1e9;
   PetscCall(VecDestroy(&x));
   PetscCall(VecDestroy(&y));
+  PetscCall(MatDestroy(&a));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscInt nn = 16, reps = 3, products = 50, triad_n = 20000000;
   PetscInt nlist[16] = {10000, 100000, 1000000};
+  char mat_type[64] = "aij";
   PetscMPIInt size;
   GeometryParams g;
   PetscBool set;
@@ -82,8 +88,12 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscCall(PetscOptionsInt("-bench_repeat", "Repetitions of each timing (the best is kept) [-]", nullptr, reps, &reps, nullptr));
   PetscCall(PetscOptionsInt("-bench_products", "Operator applies y = L x timed per operator, against a STREAM triad (0: none) [-]", nullptr,
                             products, &products, nullptr));
+  PetscCall(PetscOptionsString("-bench_mat_type", "Matrix format of the timed operator applies: aij (CSR, the run's) or sell (sliced ELLPACK)", nullptr,
+                               mat_type, mat_type, sizeof(mat_type), nullptr));
   PetscCall(PetscOptionsInt("-bench_triad_n", "Doubles per array and rank of the STREAM triad [-]", nullptr, triad_n, &triad_n, nullptr));
   PetscOptionsEnd();
+  PetscCheck(!std::strcmp(mat_type, "aij") || !std::strcmp(mat_type, "sell"), comm, PETSC_ERR_USER_INPUT,
+             "Unknown value '%s' for option -bench_mat_type; known values: aij, sell", mat_type);
   PetscCall(CheckIntRange(comm, "-bench_repeat", reps, 1, 100));
   PetscCall(CheckIntRange(comm, "-bench_products", products, 0, 100000));
   PetscCall(CheckIntRange(comm, "-bench_triad_n", triad_n, 1000, 1000000000));
@@ -133,7 +143,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
         PetscCall(s.AssembleLaplacian((LaplacianType)t, &lap));
         PetscCallMPI(MPI_Barrier(comm));
         t_op[t] = std::min(t_op[t], MPI_Wtime() - t0);
-        if (r == 0 && products > 0) PetscCall(MatMultBandwidth(lap, products, &mult_s[t], &mult_gbs[t]));
+        if (r == 0 && products > 0) PetscCall(MatMultBandwidth(lap, mat_type, products, &mult_s[t], &mult_gbs[t]));
         PetscCall(MatDestroy(&lap));
       }
     double mem = PeakMemoryMiB(), mem_max;
@@ -146,9 +156,9 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   if (products > 0) {
     double triad = 0;
     PetscCall(StreamTriad(comm, triad_n, 10, &triad));
-    PetscCall(PetscPrintf(comm, "\nOperator apply y = L x (best of %" PetscInt_FMT ") against the STREAM triad (%" PetscInt_FMT
+    PetscCall(PetscPrintf(comm, "\nOperator apply y = L x, %s format (best of %" PetscInt_FMT ") against the STREAM triad (%" PetscInt_FMT
                                 " doubles per rank, best of 10) in this run: %.2f GB/s on %d rank(s)\n",
-                          products, triad_n, triad, size));
+                          mat_type, products, triad_n, triad, size));
     PetscCall(PetscPrintf(comm, "%10s %10s %12s %12s %10s\n", "N", "operator", "apply [ms]", "GB/s", "of triad"));
     for (const auto &row : rows)
       PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.3f %12.2f %9.0f%%\n", row.n, LaplacianNames()[(int)row.op].c_str(), 1e3 * row.seconds,

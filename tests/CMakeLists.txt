@@ -158,6 +158,8 @@ spamguv_bad_input(gamma_zero "Option -comp_gamma = 0 is out of range: allowed \\
 spamguv_bad_input(stat_gain_negative "Option -comp_stat_gain = -1 is out of range" -scene smooth-static-lg -comp_stat_gain -1)
 spamguv_bad_input(well_depth_negative "Option -fe_a = -1 is out of range" -scene smooth-static-ch -fe_a -1)
 spamguv_bad_input(noise_amplitude_negative "Option -init_amplitude = -1 is out of range" -scene smooth-static-ch -init_type noise -init_amplitude -1)
+spamguv_bad_input(correlation_length_negative "Option -init_correlation_length = -1 is out of range: allowed \\[0, inf\\) um" -scene smooth-static-ch -init_correlation_length -1)
+spamguv_bad_input(unknown_fact_roots "Unknown value 'max' for option -comp_fact_roots; known values: local, mean" -scene smooth-static-ch -comp_fact_roots max)
 spamguv_bad_input(monitor_every_zero "Option -mon_every = 0 is out of range: allowed \\[1, 2147483647\\]" -scene smooth-static-ch -mon_every 0)
 spamguv_bad_input(dt_min_negative "Option -comp_dt_min = -1 is out of range: allowed \\[0, inf\\) us" -scene smooth-static-ch -comp_dt_min -1)
 spamguv_bad_input(fault_time_negative "Option -comp_fault_nan_time = -1 is out of range: allowed \\[0, inf\\) us \\(or inf: none\\)" -scene smooth-static-ch -comp_fault_nan_time -1)
@@ -171,12 +173,6 @@ spamguv_bad_input(restart_missing "Option -restart: cannot read /nonexistent/ck.
 spamguv_bad_input(restart_text "Option -restart [^ ]*/README.md: not an HDF5 file" -scene smooth-static-ch -geom_radius 5 -restart ${CMAKE_SOURCE_DIR}/README.md)
 
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
-# the solver-scaling target (at most 15 GMRES iterations per Newton step) is not met at N = 2400,
-# dt = 10 us (15.9): labelled expensive (not in CI) until the preconditioner meets it
-set_tests_properties(dynamics_tests PROPERTIES ENVIRONMENT "${SPAMGUV_TEST_ENV};GTEST_FILTER=-*KrylovIterationsPerNewtonStepBounded")
-add_test(NAME solver_iterations_target COMMAND dynamics_tests --gtest_filter=*KrylovIterationsPerNewtonStepBounded -options_left)
-set_tests_properties(solver_iterations_target PROPERTIES LABELS "expensive" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
-  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
 
 # output series, XDMF index and checkpoint/restart through whole runs (Debian's python3 with h5py)
 set(SPAMGUV_PYTHON /usr/bin/python3 CACHE FILEPATH "Python with h5py, numpy, scipy and matplotlib for the output tests")

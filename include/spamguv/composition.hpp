@@ -19,6 +19,8 @@ enum class Dynamics { CahnHilliard, LandauGinzburg };
 enum class CompositionStat { Feedback, Projection, None };
 enum class Formulation { Auto, Implicit, Imex, Explicit };
 enum class ChPreconditioner { Mixed, Factored, Assembled };
+/// Roots of the factored CH preconditioner: from V*'' of each particle, or from its mean
+enum class RootChoice { Local, Mean };
 
 struct CompositionParams {
   Dynamics dynamics = Dynamics::CahnHilliard;
@@ -29,6 +31,9 @@ struct CompositionParams {
   /// CH linear solves: mixed (exact, through the sparse (phi, mu) block system), factored
   /// (shift (I - s L)^2 with two Laplacian-like solves) or assembled (-pc_type on the Jacobian)
   ChPreconditioner ch_pc = ChPreconditioner::Factored;
+  /// local: P = shift (I - L S0)(I - S1 L) with the roots of each particle's V*''; mean: the
+  /// constant roots of the mean of V*''
+  RootChoice roots = RootChoice::Local;
   Formulation formulation = Formulation::Auto;
   /// Newton stops once its last update is below this fraction of the TS error tolerance in the
   /// TS's weighted RMS norm (0: only the -snes_* tolerances)
@@ -133,10 +138,13 @@ private:
   KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU(0) of the large-root factor
   bool large_ilu_ = false;             // it is in use (else inner_[0])
   bool user_large_pc_ = false;         // -fact_pc_type given: inner_[0] always
-  double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use
+  double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use (mean roots)
   double fact_shift_ = 1.0;
+  bool local_in_use_ = false;         // P has local roots (else the mean's)
+  Vec sv_[2] = {nullptr, nullptr};    // local roots: s_k of each particle in use
   PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete);
   PetscErrorCode FactoredRoots(double s[2]) const;
+  PetscErrorCode LocalFactors(PC pc);
   PetscErrorCode InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const;
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   bool refactor_ = false;                // L changed since the factored P was made

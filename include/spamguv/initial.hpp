@@ -14,6 +14,10 @@ struct InitialParams {
   PetscInt seed = 1;          ///< seed of the random values [-]
   double mean = 0.0;          ///< constant of the noise type [-]
   double amplitude = 1.0;     ///< noise amplitude: values in mean +- amplitude [-]
+  /// > 0: the random and noise values are instead a seeded Gaussian random field with covariance
+  /// exp(-d^2 / (2 l^2)) (d the distance in space) and the variance amplitude^2 / 3 of the
+  /// uniform values; the same field at every N [um]
+  double correlation_length = 0.0;
   std::string expression;     ///< phi(x, y, z, theta, phi); x, y, z in um, angles in rad
   std::string file;           ///< HDF5 file with a dataset "phi" of the same N (e.g. from -phi_final_view hdf5:F)
 
@@ -23,6 +27,21 @@ struct InitialParams {
 
 /// Fills phi on the owned particles. Values depend only on (seed, global index, position), so they
 /// are the same on any number of ranks; the random type then has its mean removed exactly.
+/// With a correlation length they depend on (seed, position) alone.
 PetscErrorCode SetInitialComposition(const ParticleSet &ps, const InitialParams &ip, Vec phi);
+
+/// The unit-variance random field of SetInitialComposition at x: sqrt(2/K) sum_k cos(k_k . x +
+/// theta_k) over K = kRandomFieldModes wave vectors k_k ~ N(0, I / l^2) and phases theta_k ~
+/// U(0, 2 pi) drawn from the seed (random Fourier features of the squared-exponential covariance).
+constexpr int kRandomFieldModes = 512;
+class RandomField {
+public:
+  RandomField(std::uint64_t seed, double length);
+  double operator()(const Vec3 &x) const;
+
+private:
+  std::vector<Vec3> k_;
+  std::vector<double> theta_;
+};
 
 } // namespace spamguv

@@ -203,3 +203,30 @@ TEST(InitialComposition, RandomHasZeroMeanAndExpressionsEvaluate) {
   EXPECT_NE(test::Quietly([&] { return SetInitialComposition(ps, ip, phi); }), 0);
   VecDestroy(&phi);
 }
+
+// The correlated noise has the covariance it names: over 32 seeds and 500 point pairs each at
+// distance d in random directions, <f(x) f(x + d e)> = exp(-d^2 / (2 l^2)) for d = 0, l, 2 l,
+// with the sampling error of the estimate (standard error about 0.01).
+TEST(InitialComposition, CorrelatedNoiseHasTheGaussianCovariance) {
+  const double l = 1.5, ds[3] = {0.0, l, 2.0 * l};
+  const int seeds = 32, pairs = 500;
+  for (double d : ds) {
+    std::vector<double> per_seed;
+    for (int seed = 1; seed <= seeds; ++seed) {
+      const RandomField f(seed, l);
+      double c = 0.0;
+      for (int p = 0; p < pairs; ++p) {
+        const Vec3 x(20.0 * Uniform01(99, 0, p), 20.0 * Uniform01(99, 1, p), 20.0 * Uniform01(99, 2, p));
+        const double z = 2.0 * Uniform01(99, 3, p) - 1.0, a = 2.0 * M_PI * Uniform01(99, 4, p), r = std::sqrt(1.0 - z * z);
+        c += f(x) * f(x + d * Vec3(r * std::cos(a), r * std::sin(a), z));
+      }
+      per_seed.push_back(c / pairs);
+    }
+    double mean = 0.0, var = 0.0;
+    for (double c : per_seed) mean += c / seeds;
+    for (double c : per_seed) var += (c - mean) * (c - mean) / (seeds - 1);
+    const double exact = std::exp(-0.5 * d * d / (l * l)), se = std::sqrt(var / seeds);
+    std::printf("  d = %.2f um: covariance %.4f, exact %.4f, standard error %.4f\n", d, mean, exact, se);
+    EXPECT_NEAR(mean, exact, 0.04);
+  }
+}
