@@ -13,7 +13,7 @@ static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
-  int pcv = (int)ch_pc, rv = (int)roots;
+  int pcv = (int)ch_pc, rv = (int)roots, lf = sell_products ? 1 : 0;
   PetscBool dt_min_set = PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
@@ -35,6 +35,10 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_fact_roots",
                               "Roots of the factored CH preconditioner: local (from V*'' of each particle) or mean (from the mean of V*'')",
                               {"local", "mean"}, &rv, nullptr));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
+                              "Format of L in the products of the residual and the matrix-free CH Jacobian: aij (the assembled CSR matrix) or "
+                              "sell (a sliced-ELLPACK copy)",
+                              {"aij", "sell"}, &lf, nullptr));
   PetscCall(PetscOptionsReal("-comp_newton_tol",
                              "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
                              "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
@@ -43,8 +47,8 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
   PetscCall(PetscOptionsReal("-comp_ilu_limit",
-                             "Factored CH preconditioner without -fact_pc_type: ILU(0) for the large-root factor I - s0 L while "
-                             "s0 ||L||_inf is below this, one BoomerAMG V-cycle above [-]",
+                             "Factored CH preconditioner without -fact_pc_type: ILU(0) for the large-root factor while its largest "
+                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU(0)) [-]",
                              nullptr, ilu_limit, &ilu_limit, nullptr));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
@@ -52,6 +56,7 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   if (dt_min_set) PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
   ch_pc = (ChPreconditioner)pcv;
   roots = (RootChoice)rv;
+  sell_products = lf == 1;
   dynamics = (Dynamics)d;
   stat = (CompositionStat)s;
   formulation = (Formulation)f;
@@ -64,7 +69,8 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
-  PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
+  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU(0)
+    PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
     PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
   PetscFunctionReturn(0);
@@ -94,6 +100,7 @@ CompositionProblem::~CompositionProblem() {
   KSPDestroy(&inner_ilu_);
   VecDestroy(&mixed_x_);
   VecDestroy(&d2v_);
+  MatDestroy(&lap_sell_);
   VecDestroy(&sv_[0]);
   VecDestroy(&sv_[1]);
   VecDestroy(&mixed_b_);
@@ -417,6 +424,7 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   n_ = surface.particles().size();
   weight_ = area / n_;
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
+  PetscCall(RefreshProducts());
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));
   PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry
@@ -454,10 +462,20 @@ PetscErrorCode CompositionProblem::LocalTerms(Vec phi, Vec out, bool second) con
   PetscFunctionReturn(0);
 }
 
+// The SELL copy of L for products (sliced ELLPACK: rows in slices of 8, padded to the slice's
+// longest, so that the product vectorises over rows; measured 1.1-1.8x faster than CSR at
+// N = 1e6, docs/performance.md), made again whenever L changes.
+PetscErrorCode CompositionProblem::RefreshProducts() {
+  PetscFunctionBeginUser;
+  PetscCall(MatDestroy(&lap_sell_));
+  if (cp_.sell_products) PetscCall(MatConvert(lap_, MATSELL, MAT_INITIAL_MATRIX, &lap_sell_));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::ChemicalPotential(Vec phi, Vec mu) const {
   PetscFunctionBeginUser;
   PetscCall(LocalTerms(phi, work2_, false));
-  PetscCall(MatMult(lap_, phi, mu));
+  PetscCall(MatMult(Products(), phi, mu));
   PetscCall(VecAYPX(mu, -fe_.kappa, work2_)); // mu = -kappa L phi + V*' + dC
   PetscFunctionReturn(0);
 }
@@ -466,7 +484,7 @@ PetscErrorCode CompositionProblem::RightHandSide(Vec phi, Vec r) const {
   PetscFunctionBeginUser;
   PetscCall(ChemicalPotential(phi, work_));
   if (cp_.dynamics == Dynamics::CahnHilliard) {
-    PetscCall(MatMult(lap_, work_, r));
+    PetscCall(MatMult(Products(), work_, r));
     PetscCall(VecScale(r, cp_.mobility));
   } else {
     PetscCall(VecCopy(work_, r));
@@ -613,11 +631,11 @@ PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
   CompositionProblem *p;
   PetscFunctionBeginUser;
   PetscCall(MatShellGetContext(a, &p));
-  PetscCall(MatMult(p->lap_, x, p->work_));
+  PetscCall(MatMult(p->Products(), x, p->work_));
   PetscCall(VecScale(p->work_, -p->fe_.kappa));
   PetscCall(VecPointwiseMult(p->work2_, p->d2v_, x));
   PetscCall(VecAXPY(p->work_, 1.0, p->work2_)); // B x
-  PetscCall(MatMult(p->lap_, p->work_, y));
+  PetscCall(MatMult(p->Products(), p->work_, y));
   PetscCall(VecAXPBY(y, p->shift_, -p->cp_.mobility, x));
   PetscFunctionReturn(0);
 }
@@ -869,6 +887,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
     else PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
     PetscCall(MatScale(stiff_, cp_.dynamics == Dynamics::CahnHilliard ? -cp_.mobility * fe_.kappa : cp_.gamma * fe_.kappa));
   }
+  PetscCall(RefreshProducts());
   refactor_ = true; // the factored preconditioner is made again at its next set-up
   PetscFunctionReturn(0);
 }

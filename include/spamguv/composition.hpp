@@ -34,6 +34,9 @@ struct CompositionParams {
   /// local: P = shift (I - L S0)(I - S1 L) with the roots of each particle's V*''; mean: the
   /// constant roots of the mean of V*''
   RootChoice roots = RootChoice::Local;
+  /// format of the Laplacian's copy for the products of the residual and the matrix-free
+  /// Jacobian: false: L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
+  bool sell_products = true;
   Formulation formulation = Formulation::Auto;
   /// Newton stops once its last update is below this fraction of the TS error tolerance in the
   /// TS's weighted RMS norm (0: only the -snes_* tolerances)
@@ -42,9 +45,10 @@ struct CompositionParams {
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
-  /// Factored CH preconditioner without -fact_pc_type: the large-root factor I - s0 L gets ILU(0)
-  /// while s0 ||L||_inf is below this, one BoomerAMG V-cycle above it [-]
-  double ilu_limit = 5000.0;
+  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU(0) while
+  /// its largest root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above it; inf
+  /// (the default, measured faster on every scene and N up to 64000): always ILU(0) [-]
+  double ilu_limit = INFINITY;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -127,6 +131,9 @@ private:
   CompositionParams cp_;
   Mat lap_ = nullptr, lap2_ = nullptr, b_ = nullptr, jr_ = nullptr, jac_ = nullptr, stiff_ = nullptr;
   Mat lrc_ = nullptr, u_ = nullptr, v_ = nullptr; // rank-one correction of the projection
+  Mat lap_sell_ = nullptr; // -comp_lap_format sell: the copy of L for products
+  Mat Products() const { return lap_sell_ ? lap_sell_ : lap_; }
+  PetscErrorCode RefreshProducts();
   Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr, res2_ = nullptr;
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
   TS ts_ = nullptr;      // the TS of NewtonConverged (not owned)
