@@ -312,6 +312,8 @@ PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
   PetscFunctionReturn(0);
 }
 
+constexpr int kLargeRootIluLevels = 2;
+
 // The large-root factor gets one tuned BoomerAMG V-cycle unless -fact_pc_type is given; the
 // mixed system an exact solve (LU, redundant LU in parallel); the well-conditioned small-root
 // factor I - s1 L, s1 <= sqrt(M* kappa / shift), incomplete LU (block Jacobi in parallel).
@@ -325,8 +327,22 @@ PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], 
     PetscCall(KSPSetOptionsPrefix(*ksp, prefix));
     PetscCall(KSPSetType(*ksp, KSPPREONLY));
     PetscCall(KSPGetPC(*ksp, &ipc));
-    if (incomplete) PetscCall(PCSetType(ipc, size > 1 ? PCBJACOBI : PCILU));
-    else if (!std::strcmp(prefix, "fact_") && !user_large_pc_) {
+    if (incomplete) {
+      // serial: ILU; parallel: additive Schwarz with ILU on each rank's block grown by 2 (large
+      // root) or 1 (small root) layers of neighbours (at N = 16000 on 2 ranks: 6.6 GMRES
+      // iterations per Newton step against 28 with block Jacobi, and faster than one rank).
+      // The large-root factor gets ILU(2): at N = 64000 it needs 7.5 GMRES iterations per Newton
+      // step against 46 with ILU(0), and the run takes 24 s against 135 s.
+      const bool large = !std::strcmp(prefix, "fact_ilu_");
+      PetscCall(PCSetType(ipc, size > 1 ? PCASM : PCILU));
+      if (size > 1) PetscCall(PCASMSetOverlap(ipc, large ? 2 : 1));
+      if (large && size == 1) PetscCall(PCFactorSetLevels(ipc, kLargeRootIluLevels));
+      if (large && size > 1) {
+        PetscBool set;
+        PetscCall(PetscOptionsHasName(nullptr, prefix, "-sub_pc_factor_levels", &set));
+        if (!set) PetscCall(PetscOptionsSetValue(nullptr, "-fact_ilu_sub_pc_factor_levels", std::to_string(kLargeRootIluLevels).c_str()));
+      }
+    } else if (!std::strcmp(prefix, "fact_") && !user_large_pc_) {
       // one BoomerAMG V-cycle, tuned for the 2-D surface Laplacian: PMIS coarsening, extended+i
       // interpolation (at most 4 entries per row), one level of aggressive coarsening, strong
       // threshold 0.5, l1-scaled SOR (5x faster per cycle than BoomerAMG's defaults here)

@@ -1,12 +1,13 @@
 #!/usr/bin/env bash
 # Prints the Cahn-Hilliard benchmark table: the scene smooth-static-ch with its default implicit
 # solver on 1 and 2 ranks, then (with an N list) the same model at growing N over a shorter time.
-# Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us]
-#   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 20
+# Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us] [rank list of the N series]
+#   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
 set -euo pipefail
 exe="${1:-build/spamguv}"
 list="${2:-}"
 tn="${3:-20}"
+nps="${4:-1,2}"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
@@ -29,14 +30,16 @@ row() { # ranks N T label options...
 echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for np in 1 2; do
-  row "$np" 3990 700 "scene default (ILU(0) for both roots)"
-  row "$np" 3990 700 "BoomerAMG for the large root" -comp_ilu_limit 0
-  row "$np" 3990 700 "LU for the large root" -fact_pc_type lu
+  row "$np" 3990 700 "scene default (local roots, ILU(0) for both factors, SELL products)"
+  row "$np" 3990 700 "mean roots (-comp_fact_roots mean)" -comp_fact_roots mean
+  row "$np" 3990 700 "CSR products (-comp_lap_format aij)" -comp_lap_format aij
+  row "$np" 3990 700 "BoomerAMG for the large root (-comp_ilu_limit 0)" -comp_ilu_limit 0
+  row "$np" 3990 700 "LU for the large root (-fact_pc_type lu)" -fact_pc_type lu
 done
 if [ -n "$list" ]; then
   for n in ${list//,/ }; do
     sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", sqrt(2 * 4 * 3.141592653589793 * 12.6^2 / n) }')"
-    for np in 1 2; do
+    for np in ${nps//,/ }; do
       row "$np" "$n" "$tn" "scene default, raw lattice" -geom_n "$n" -spam_sigma "$sigma" -geom_surface raw
     done
   done
