@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Prints the Cahn-Hilliard benchmark table: the scene smooth-static-ch with its default implicit
 # solver on 1 and 2 ranks, then (with an N list) the same model at growing N over a shorter time.
-# Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us] [rank list of the N series]
+# Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us] [rank list, default 1,2]
 #   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
 set -euo pipefail
 exe="${1:-build/spamguv}"
@@ -29,8 +29,8 @@ row() { # ranks N T label options...
 }
 echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-for np in 1 2; do
-  row "$np" 3990 700 "scene default (local roots, ILU(0) for both factors, SELL products)"
+for np in ${nps//,/ }; do
+  row "$np" 3990 700 "scene default (local roots, ILU(2) and ILU(0), SELL products)"
   row "$np" 3990 700 "mean roots (-comp_fact_roots mean)" -comp_fact_roots mean
   row "$np" 3990 700 "CSR products (-comp_lap_format aij)" -comp_lap_format aij
   row "$np" 3990 700 "BoomerAMG for the large root (-comp_ilu_limit 0)" -comp_ilu_limit 0
