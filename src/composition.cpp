@@ -173,6 +173,13 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
 // matches the Jacobian shift I - M* L (V*'' - kappa L) with V*'' replaced by a constant c: the
 // mean of V*'' at the linearisation point (0 for the IMEX implicit part). Real roots need
 // c >= 2 sqrt(kappa shift / M*); below that the double root s0 = s1 = sqrt(M* kappa / shift) is used.
+// The larger root of s^2 - sum s + prod with sum = max(2 sqrt(prod), mc) (mc = M* c / shift):
+// the double root sqrt(prod) when the discriminant is at rounding level or below.
+static double LargeRoot(double mc, double prod) {
+  const double root = std::sqrt(prod), sum = std::max(2.0 * root, mc), d2 = sum * sum - 4.0 * prod;
+  return d2 <= 1e-12 * sum * sum ? root : 0.5 * (sum + std::sqrt(d2));
+}
+
 PetscErrorCode CompositionProblem::FactoredRoots(double s[2]) const {
   PetscFunctionBeginUser;
   const double prod = cp_.mobility * fe_.kappa / shift_, root = std::sqrt(prod);
@@ -182,14 +189,8 @@ PetscErrorCode CompositionProblem::FactoredRoots(double s[2]) const {
     PetscCall(VecSum(d2v_, &sum));
     c = PetscRealPart(sum) / n_;
   }
-  const double sum = std::max(2.0 * root, cp_.mobility * c / shift_);
-  const double d2 = sum * sum - 4.0 * prod;
-  if (d2 <= 1e-12 * sum * sum) { // the double root (a rounding-level discriminant included)
-    s[0] = s[1] = root;
-    PetscFunctionReturn(0);
-  }
-  s[0] = 0.5 * (sum + std::sqrt(d2));
-  s[1] = prod / s[0]; // the small root without cancellation
+  s[0] = LargeRoot(cp_.mobility * c / shift_, prod);
+  s[1] = s[0] == root ? root : prod / s[0]; // the small root without cancellation
   PetscFunctionReturn(0);
 }
 
@@ -249,7 +250,7 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
 // commutator of S1 and L, P = shift I - M* L diag(V*'') + M* kappa L^2: the Jacobian.
 PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
   PetscFunctionBeginUser;
-  const double prod = cp_.mobility * fe_.kappa / shift_, root = std::sqrt(prod);
+  const double prod = cp_.mobility * fe_.kappa / shift_;
   if (!sv_[0]) {
     PetscCall(VecDuplicate(work_, &sv_[0]));
     PetscCall(VecDuplicate(work_, &sv_[1]));
@@ -268,9 +269,7 @@ PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
     std::vector<double> s0(nl);
     double drift[2] = {0.0, 0.0}, all[2];
     for (PetscInt i = 0; i < nl; ++i) {
-      const double c = f2 ? PetscRealPart(f2[i]) : 0.0;
-      const double sum = std::max(2.0 * root, cp_.mobility * c / shift_), d2 = sum * sum - 4.0 * prod;
-      s0[i] = d2 <= 1e-12 * sum * sum ? root : 0.5 * (sum + std::sqrt(d2));
+      s0[i] = LargeRoot(cp_.mobility * (f2 ? PetscRealPart(f2[i]) : 0.0) / shift_, prod);
       if (keep) {
         const double l0 = std::log(s0[i] / PetscRealPart(a0[i])), l1 = std::log(prod / s0[i] / PetscRealPart(a1[i]));
         drift[0] += l0 * l0;
