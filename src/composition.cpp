@@ -47,8 +47,8 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
   PetscCall(PetscOptionsReal("-comp_ilu_limit",
-                             "Factored CH preconditioner without -fact_pc_type: ILU(0) for the large-root factor while its largest "
-                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU(0)) [-]",
+                             "Factored CH preconditioner without -fact_pc_type: ILU(2) for the large-root factor while its largest "
+                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU(2)) [-]",
                              nullptr, ilu_limit, &ilu_limit, nullptr));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
@@ -69,7 +69,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
-  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU(0)
+  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU(2)
     PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
     PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
@@ -169,10 +169,6 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
   PetscFunctionReturn(0);
 }
 
-// The factored preconditioner P = shift (I - s0 L)(I - s1 L) = shift I - M* c L + M* kappa L^2
-// matches the Jacobian shift I - M* L (V*'' - kappa L) with V*'' replaced by a constant c: the
-// mean of V*'' at the linearisation point (0 for the IMEX implicit part). Real roots need
-// c >= 2 sqrt(kappa shift / M*); below that the double root s0 = s1 = sqrt(M* kappa / shift) is used.
 // The larger root of s^2 - sum s + prod with sum = max(2 sqrt(prod), mc) (mc = M* c / shift):
 // the double root sqrt(prod) when the discriminant is at rounding level or below.
 static double LargeRoot(double mc, double prod) {
@@ -180,6 +176,10 @@ static double LargeRoot(double mc, double prod) {
   return d2 <= 1e-12 * sum * sum ? root : 0.5 * (sum + std::sqrt(d2));
 }
 
+// The factored preconditioner P = shift (I - s0 L)(I - s1 L) = shift I - M* c L + M* kappa L^2
+// matches the Jacobian shift I - M* L (V*'' - kappa L) with V*'' replaced by a constant c: the
+// mean of V*'' at the linearisation point (0 for the IMEX implicit part). Real roots need
+// c >= 2 sqrt(kappa shift / M*); below that the double root s0 = s1 = sqrt(M* kappa / shift) is used.
 PetscErrorCode CompositionProblem::FactoredRoots(double s[2]) const {
   PetscFunctionBeginUser;
   const double prod = cp_.mobility * fe_.kappa / shift_, root = std::sqrt(prod);
@@ -226,19 +226,8 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
     else PetscCall(MatCopy(p->lap_, p->factor_[k], SAME_NONZERO_PATTERN));
     PetscCall(MatScale(p->factor_[k], -s[k]));
     PetscCall(MatShift(p->factor_[k], 1.0));
-    if (k == 0 && !p->user_large_pc_) {
-      // ILU(0) is 4-5x cheaper per apply than a V-cycle and as good while the factor is close to
-      // diagonally dominant; past that, its iterations grow like sqrt(s0 ||L||)
-      PetscReal lnorm;
-      PetscCall(MatNorm(p->lap_, NORM_INFINITY, &lnorm));
-      p->large_ilu_ = s[0] * lnorm < p->cp_.ilu_limit;
-      PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s[0], s[0] * lnorm, p->large_ilu_ ? "ILU(0)" : "BoomerAMG"));
-      if (p->large_ilu_) {
-        PetscCall(p->SetUpInnerSolver(pc, "fact_ilu_", p->factor_[0], &p->inner_ilu_, true));
-        continue;
-      }
-    }
-    PetscCall(p->SetUpInnerSolver(pc, k ? "fact_small_" : "fact_", p->factor_[k], &p->inner_[k], k == 1));
+    if (k == 0) PetscCall(p->SetUpLargeRootSolver(pc, s[0]));
+    else PetscCall(p->SetUpInnerSolver(pc, "fact_small_", p->factor_[1], &p->inner_[1], true));
   }
   if (single) p->s_[1] = p->s_[0];
   PetscFunctionReturn(0);
@@ -266,23 +255,22 @@ PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
     if (!imex_b_) PetscCall(VecGetArrayRead(d2v_, &f2));
     PetscCall(VecGetArray(sv_[0], &a0));
     PetscCall(VecGetArray(sv_[1], &a1));
-    std::vector<double> s0(nl);
-    double drift[2] = {0.0, 0.0}, all[2];
-    for (PetscInt i = 0; i < nl; ++i) {
-      s0[i] = LargeRoot(cp_.mobility * (f2 ? PetscRealPart(f2[i]) : 0.0) / shift_, prod);
-      if (keep) {
-        const double l0 = std::log(s0[i] / PetscRealPart(a0[i])), l1 = std::log(prod / s0[i] / PetscRealPart(a1[i]));
+    auto root_at = [&](PetscInt i) { return LargeRoot(cp_.mobility * (f2 ? PetscRealPart(f2[i]) : 0.0) / shift_, prod); };
+    if (keep) { // keep is the same on every rank
+      double drift[2] = {0.0, 0.0}, all[2];
+      for (PetscInt i = 0; i < nl; ++i) {
+        const double s0 = root_at(i), l0 = std::log(s0 / PetscRealPart(a0[i])), l1 = std::log(prod / s0 / PetscRealPart(a1[i]));
         drift[0] += l0 * l0;
         drift[1] += l1 * l1;
       }
+      PetscCallMPI(MPIU_Allreduce(drift, all, 2, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)pc)));
+      const double tol = std::log(1.5);
+      keep = std::sqrt(all[0] / n_) < tol && std::sqrt(all[1] / n_) < tol;
     }
-    PetscCallMPI(MPIU_Allreduce(drift, all, 2, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)pc)));
-    const double tol = std::log(1.5);
-    keep = keep && std::sqrt(all[0] / n_) < tol && std::sqrt(all[1] / n_) < tol;
     if (!keep)
       for (PetscInt i = 0; i < nl; ++i) {
-        a0[i] = s0[i];
-        a1[i] = prod / s0[i];
+        a0[i] = root_at(i);
+        a1[i] = prod / a0[i];
       }
     PetscCall(VecRestoreArray(sv_[0], &a0));
     PetscCall(VecRestoreArray(sv_[1], &a1));
@@ -301,21 +289,31 @@ PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
   }
   PetscReal smax;
   PetscCall(VecMax(sv_[0], nullptr, &smax));
+  PetscCall(SetUpLargeRootSolver(pc, smax));
+  PetscCall(SetUpInnerSolver(pc, "fact_small_", factor_[1], &inner_[1], true));
+  PetscFunctionReturn(0);
+}
+
+// The large-root factor's solver (factor_[0], largest root s0): ILU(2) (inner_ilu_) while
+// s0 ||L||_inf is below -comp_ilu_limit and -fact_pc_type is not given, else inner_[0] (one
+// BoomerAMG V-cycle, or the -fact_pc_type solve).
+PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
   PetscReal lnorm;
+  PetscFunctionBeginUser;
   PetscCall(MatNorm(lap_, NORM_INFINITY, &lnorm));
-  large_ilu_ = !user_large_pc_ && smax * lnorm < cp_.ilu_limit;
-  PetscCall(PetscInfo(pc, "local roots, largest %g, s0 ||L||_inf = %g: %s\n", smax, smax * lnorm, large_ilu_ ? "ILU(0)" : "BoomerAMG"));
+  large_ilu_ = !user_large_pc_ && s0 * lnorm < cp_.ilu_limit;
+  PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s0, s0 * lnorm, large_ilu_ ? "ILU(2)" : user_large_pc_ ? "-fact_pc_type" : "BoomerAMG"));
   if (large_ilu_) PetscCall(SetUpInnerSolver(pc, "fact_ilu_", factor_[0], &inner_ilu_, true));
   else PetscCall(SetUpInnerSolver(pc, "fact_", factor_[0], &inner_[0], false));
-  PetscCall(SetUpInnerSolver(pc, "fact_small_", factor_[1], &inner_[1], true));
   PetscFunctionReturn(0);
 }
 
 constexpr int kLargeRootIluLevels = 2;
 
-// The large-root factor gets one tuned BoomerAMG V-cycle unless -fact_pc_type is given; the
-// mixed system an exact solve (LU, redundant LU in parallel); the well-conditioned small-root
-// factor I - s1 L, s1 <= sqrt(M* kappa / shift), incomplete LU (block Jacobi in parallel).
+// incomplete: ILU (additive Schwarz in parallel), ILU(2) for the large-root factor (prefix
+// fact_ilu_) and ILU(0) for the well-conditioned small-root one (fact_small_, s1 <= sqrt(M*
+// kappa / shift)). Otherwise the large-root factor (fact_) gets one tuned BoomerAMG V-cycle
+// unless -fact_pc_type is given, and the mixed system an exact solve (LU, redundant in parallel).
 PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete) {
   PetscFunctionBeginUser;
   if (!*ksp) {
@@ -404,10 +402,9 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
     PetscCall(VecRestoreArray(y, &out));
     PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
   } else if (p->local_in_use_) { // one constant at the end gives sum y = sum x / shift
-    KSP large = p->large_ilu_ ? p->inner_ilu_ : p->inner_[0];
     PetscScalar sx, sy;
     PetscCall(VecSum(x, &sx));
-    PetscCall(KSPSolve(large, x, p->work2_));
+    PetscCall(KSPSolve(p->LargeRootSolver(), x, p->work2_));
     PetscCall(KSPSolve(p->inner_[1], p->work2_, y));
     PetscCall(VecScale(y, 1.0 / p->fact_shift_));
     PetscCall(VecSum(y, &sy));
@@ -416,7 +413,7 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
     const bool single = p->s_[0] == p->s_[1];
     PetscScalar sx; // both solves keep it
     PetscCall(VecSum(x, &sx));
-    KSP large = p->large_ilu_ ? p->inner_ilu_ : p->inner_[0];
+    const KSP large = p->LargeRootSolver();
     PetscCall(p->InnerSolveKeepingSum(large, sx, x, p->work2_));
     PetscCall(p->InnerSolveKeepingSum(single ? large : p->inner_[1], sx, p->work2_, y));
     PetscCall(VecScale(y, 1.0 / p->fact_shift_));

@@ -45,9 +45,9 @@ struct CompositionParams {
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
-  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU(0) while
+  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU(2) while
   /// its largest root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above it; inf
-  /// (the default, measured faster on every scene and N up to 64000): always ILU(0) [-]
+  /// (the default, measured faster on every scene and N up to 64000): always ILU(2) [-]
   double ilu_limit = INFINITY;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
@@ -142,7 +142,7 @@ private:
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
   Mat factor_[2] = {nullptr, nullptr}; // factored: I - s_k L
   KSP inner_[2] = {nullptr, nullptr};  // the mixed (first only) or factored inner solvers
-  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU(0) of the large-root factor
+  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU(2) of the large-root factor
   bool large_ilu_ = false;             // it is in use (else inner_[0])
   bool user_large_pc_ = false;         // -fact_pc_type given: inner_[0] always
   double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use (mean roots)
@@ -152,6 +152,8 @@ private:
   PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete);
   PetscErrorCode FactoredRoots(double s[2]) const;
   PetscErrorCode LocalFactors(PC pc);
+  PetscErrorCode SetUpLargeRootSolver(PC pc, double s0);
+  KSP LargeRootSolver() const { return large_ilu_ ? inner_ilu_ : inner_[0]; }
   PetscErrorCode InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const;
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   bool refactor_ = false;                // L changed since the factored P was made
