@@ -88,7 +88,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscCall(PetscOptionsInt("-bench_repeat", "Repetitions of each timing (the best is kept) [-]", nullptr, reps, &reps, nullptr));
   PetscCall(PetscOptionsInt("-bench_products", "Operator applies y = L x timed per operator, against a STREAM triad (0: none) [-]", nullptr,
                             products, &products, nullptr));
-  PetscCall(PetscOptionsString("-bench_mat_type", "Matrix format of the timed operator applies: aij (CSR, the run's) or sell (sliced ELLPACK)", nullptr,
+  PetscCall(PetscOptionsString("-bench_mat_type", "Matrix format of the timed operator applies: aij (CSR, as assembled) or sell (sliced ELLPACK, the CH products' default)", nullptr,
                                mat_type, mat_type, sizeof(mat_type), nullptr));
   PetscCall(PetscOptionsInt("-bench_triad_n", "Doubles per array and rank of the STREAM triad [-]", nullptr, triad_n, &triad_n, nullptr));
   PetscOptionsEnd();
