@@ -3,6 +3,7 @@
 #include "spamguv/checks.hpp"
 #include "spamguv/monitor.hpp"
 
+#include <algorithm>
 #include <cstring>
 
 namespace spamguv {
@@ -47,9 +48,16 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
   PetscCall(PetscOptionsReal("-comp_ilu_limit",
-                             "Factored CH preconditioner without -fact_pc_type: ILU(2) for the large-root factor while its largest "
-                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU(2)) [-]",
+                             "Factored CH preconditioner without -fact_pc_type: ILU(3) for the large-root factor while its largest "
+                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU(3)) [-]",
                              nullptr, ilu_limit, &ilu_limit, nullptr));
+  PetscCall(PetscOptionsInt("-comp_ilu_target",
+                            "Factored CH preconditioner: both factors' ILU levels rise by one when GMRES needed more than this "
+                            "many iterations per Newton step over the last 16 Newton steps (0: fixed levels) [-]",
+                            nullptr, ilu_target, &ilu_target, nullptr));
+  PetscCall(PetscOptionsInt("-comp_ilu_levels_max",
+                            "Highest ILU level of the large-root factor under -comp_ilu_target (the small root's is two below) [-]",
+                            nullptr, ilu_levels_max, &ilu_levels_max, nullptr));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
@@ -69,14 +77,18 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
-  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU(2)
+  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU(3)
     PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
+  PetscCall(CheckIntRange(comm, "-comp_ilu_target", ilu_target, 0, 500));
+  PetscCall(CheckIntRange(comm, "-comp_ilu_levels_max", ilu_levels_max, 2, 20));
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
     PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
   PetscFunctionReturn(0);
 }
 
 CompositionProblem::~CompositionProblem() {
+  if (set_sub_levels_[0]) PetscOptionsClearValue(nullptr, "-fact_ilu_sub_pc_factor_levels");
+  if (set_sub_levels_[1]) PetscOptionsClearValue(nullptr, "-fact_small_sub_pc_factor_levels");
   MatDestroy(&lap2_);
   MatDestroy(&b_);
   MatDestroy(&jr_);
@@ -203,6 +215,7 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
     PetscCall(p->SetUpInnerSolver(pc, "mixed_", p->fact_, &p->inner_[0], false));
     PetscFunctionReturn(0);
   }
+  PetscCall(p->AdaptIluFill(pc));
   // the IMEX implicit part has c = 0 everywhere: its roots are constant
   const bool local = p->cp_.roots == RootChoice::Local && !p->imex_b_;
   if (local != p->local_in_use_) p->refactor_ = true; // the factors were made the other way
@@ -294,7 +307,7 @@ PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
   PetscFunctionReturn(0);
 }
 
-// The large-root factor's solver (factor_[0], largest root s0): ILU(2) (inner_ilu_) while
+// The large-root factor's solver (factor_[0], largest root s0): ILU(3) (inner_ilu_) while
 // s0 ||L||_inf is below -comp_ilu_limit and -fact_pc_type is not given, else inner_[0] (one
 // BoomerAMG V-cycle, or the -fact_pc_type solve).
 PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
@@ -302,18 +315,79 @@ PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
   PetscFunctionBeginUser;
   PetscCall(MatNorm(lap_, NORM_INFINITY, &lnorm));
   large_ilu_ = !user_large_pc_ && s0 * lnorm < cp_.ilu_limit;
-  PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s0, s0 * lnorm, large_ilu_ ? "ILU(2)" : user_large_pc_ ? "-fact_pc_type" : "BoomerAMG"));
+  PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s0, s0 * lnorm, large_ilu_ ? "ILU(3)" : user_large_pc_ ? "-fact_pc_type" : "BoomerAMG"));
   if (large_ilu_) PetscCall(SetUpInnerSolver(pc, "fact_ilu_", factor_[0], &inner_ilu_, true));
   else PetscCall(SetUpInnerSolver(pc, "fact_", factor_[0], &inner_[0], false));
   PetscFunctionReturn(0);
 }
 
-constexpr int kLargeRootIluLevels = 2;
+// Default ILU fill levels of the two factors, raised together by AdaptIluFill. Both factors
+// become Laplacian-like as dt grows (s0 grows as dt, s1 tends to kappa / V*'') and as N grows
+// (||L|| grows as N), and one level stops being enough. On the quadric-curvature vesicle
+// (t = 100-140 us, dt ~ 2 us) GMRES needs per Newton step, with ILU levels (large, small):
+//   N = 64000:  12.5 with (2, 0), 8.4 with (2, 1), 5.5 with (3, 2), 4.6 with (4, 2); 4.4 with LU;
+//   N = 256000: 18.6 with (3, 2), 10.8 with (4, 3), 4.9 with (6, 4), each faster than the one before.
+// Small problems are fastest at the defaults (N = 3990: 1.4 s of time stepping against 1.9 s at (3, 2)).
+constexpr int kLargeRootIluLevels = 2, kSmallRootIluLevels = 0;
 
-// incomplete: ILU (additive Schwarz in parallel), ILU(2) for the large-root factor (prefix
-// fact_ilu_) and ILU(0) for the well-conditioned small-root one (fact_small_, s1 <= sqrt(M*
-// kappa / shift)). Otherwise the large-root factor (fact_) gets one tuned BoomerAMG V-cycle
-// unless -fact_pc_type is given, and the mixed system an exact solve (LU, redundant in parallel).
+PetscInt CompositionProblem::IluLevel(int k) const {
+  const PetscInt large = std::min<PetscInt>(kLargeRootIluLevels + ilu_raise_, std::max<PetscInt>(cp_.ilu_levels_max, kLargeRootIluLevels));
+  return k == 0 ? large : std::max<PetscInt>(kSmallRootIluLevels, large - (kLargeRootIluLevels - kSmallRootIluLevels));
+}
+
+PetscErrorCode CompositionProblem::IluNonzeros(int k, PetscInt *nz) const {
+  PetscFunctionBeginUser;
+  *nz = 0;
+  const KSP ksp = k == 0 ? (large_ilu_ ? inner_ilu_ : nullptr) : inner_[1];
+  if (!ksp) PetscFunctionReturn(0);
+  PC ipc, fpc;
+  PetscBool asm_;
+  PetscCall(KSPGetPC(ksp, &ipc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)ipc, PCASM, &asm_));
+  fpc = ipc;
+  if (asm_) {
+    KSP *sub;
+    PetscInt nsub;
+    PetscCall(PCASMGetSubKSP(ipc, &nsub, nullptr, &sub));
+    PetscCall(KSPGetPC(sub[0], &fpc));
+  }
+  Mat f;
+  MatInfo info;
+  PetscCall(PCFactorGetMatrix(fpc, &f));
+  PetscCall(MatGetInfo(f, MAT_LOCAL, &info));
+  PetscInt local = (PetscInt)info.nz_used;
+  PetscCallMPI(MPIU_Allreduce(&local, nz, 1, MPIU_INT, MPI_SUM, PetscObjectComm((PetscObject)ksp)));
+  PetscFunctionReturn(0);
+}
+
+// The adaptive fill: once the last kIluWindow Newton steps needed more than -comp_ilu_target
+// GMRES iterations on average, both ILU levels rise by one (up to -comp_ilu_levels_max) and the
+// factors are made again, with a new symbolic factorisation. Levels given on the command line
+// stay as given; the rule never lowers a level.
+PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
+  PetscFunctionBeginUser;
+  if (!outer_ksp_ || cp_.ilu_target <= 0 || (!inner_ilu_ && !inner_[1])) PetscFunctionReturn(0);
+  PetscInt its;
+  PetscCall(KSPGetIterationNumber(outer_ksp_, &its)); // the last solve's, with these levels
+  its_window_[its_count_++ % kIluWindow] = its;
+  if (its_count_ < kIluWindow) PetscFunctionReturn(0);
+  PetscInt sum = 0;
+  for (PetscInt v : its_window_) sum += v;
+  if (sum <= cp_.ilu_target * kIluWindow || IluLevel(0) >= cp_.ilu_levels_max || (user_levels_[0] && user_levels_[1])) PetscFunctionReturn(0);
+  ++ilu_raise_;
+  its_count_ = 0;
+  PetscCall(PetscInfo(pc, "GMRES needed %g iterations per Newton step: ILU levels raised to %" PetscInt_FMT " and %" PetscInt_FMT "\n",
+                      (double)sum / kIluWindow, IluLevel(0), IluLevel(1)));
+  if (!user_levels_[0]) PetscCall(KSPDestroy(&inner_ilu_));
+  if (!user_levels_[1]) PetscCall(KSPDestroy(&inner_[1]));
+  refactor_ = true;
+  PetscFunctionReturn(0);
+}
+
+// incomplete: ILU (additive Schwarz with ILU in parallel), ILU(3) for the large-root factor
+// (prefix fact_ilu_) and ILU(2) for the small-root one (fact_small_). Otherwise the large-root
+// factor (fact_) gets one tuned BoomerAMG V-cycle unless -fact_pc_type is given, and the mixed
+// system an exact solve (LU, redundant in parallel).
 PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete) {
   PetscFunctionBeginUser;
   if (!*ksp) {
@@ -328,17 +402,18 @@ PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], 
       // serial: ILU; parallel: additive Schwarz with ILU on each rank's block grown by 2 (large
       // root) or 1 (small root) layers of neighbours (at N = 16000 on 2 ranks: 6.6 GMRES
       // iterations per Newton step against 28 with block Jacobi, and faster than one rank).
-      // The large-root factor gets ILU(2): at N = 64000 it needs 7.5 GMRES iterations per Newton
-      // step against 46 with ILU(0), and the run takes 24 s against 135 s.
+      // The levels are defaults: -fact_ilu_pc_factor_levels, -fact_small_sub_pc_factor_levels, ...
+      // override them.
       const bool large = !std::strcmp(prefix, "fact_ilu_");
+      const PetscInt levels = IluLevel(large ? 0 : 1);
       PetscCall(PCSetType(ipc, size > 1 ? PCASM : PCILU));
-      if (size > 1) PetscCall(PCASMSetOverlap(ipc, large ? 2 : 1));
-      if (large && size == 1) PetscCall(PCFactorSetLevels(ipc, kLargeRootIluLevels));
-      if (large && size > 1) {
-        PetscBool set;
-        PetscCall(PetscOptionsHasName(nullptr, prefix, "-sub_pc_factor_levels", &set));
-        if (!set) PetscCall(PetscOptionsSetValue(nullptr, "-fact_ilu_sub_pc_factor_levels", std::to_string(kLargeRootIluLevels).c_str()));
-      }
+      if (size > 1) {
+        PetscCall(PCASMSetOverlap(ipc, large ? 2 : 1));
+        if (!user_levels_[large ? 0 : 1]) { // removed again by the destructor
+          PetscCall(PetscOptionsSetValue(nullptr, (std::string("-") + prefix + "sub_pc_factor_levels").c_str(), std::to_string(levels).c_str()));
+          set_sub_levels_[large ? 0 : 1] = true;
+        }
+      } else PetscCall(PCFactorSetLevels(ipc, levels));
     } else if (!std::strcmp(prefix, "fact_") && !user_large_pc_) {
       // one BoomerAMG V-cycle, tuned for the 2-D surface Laplacian: PMIS coarsening, extended+i
       // interpolation (at most 4 entries per row), one level of aggressive coarsening, strong
@@ -943,6 +1018,14 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscBool user;
     PetscCall(PetscOptionsHasName(nullptr, "fact_", "-pc_type", &user));
     user_large_pc_ = user;
+    outer_ksp_ = ksp;
+    const char *prefixes[2] = {"fact_ilu_", "fact_small_"};
+    for (int k = 0; k < 2; ++k) {
+      PetscBool serial, sub;
+      PetscCall(PetscOptionsHasName(nullptr, prefixes[k], "-pc_factor_levels", &serial));
+      PetscCall(PetscOptionsHasName(nullptr, prefixes[k], "-sub_pc_factor_levels", &sub));
+      user_levels_[k] = serial || sub;
+    }
     PetscCall(PCShellSetApply(pc, ChPcApply));
     PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - s L)^2"));
   } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap

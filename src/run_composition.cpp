@@ -230,6 +230,10 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(PetscPrintf(comm, "  free-energy increases between accepted steps: %" PetscInt_FMT " (largest relative %.2e)\n",
                           monitor.energy_increases(), monitor.largest_increase()));
   else PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.alpha()));
+  if (problem.ilu_raises() > 0)
+    PetscCall(PetscPrintf(comm, "  ILU levels of the factored preconditioner raised %" PetscInt_FMT " time(s) by -comp_ilu_target, to %" PetscInt_FMT
+                                " (large root) and %" PetscInt_FMT " (small root)\n",
+                          problem.ilu_raises(), problem.IluLevel(0), problem.IluLevel(1)));
   if (curved) {
     double r = 0.0;
     PetscCall(Correlation(phi, surf.curvature(), &r));

@@ -45,10 +45,17 @@ struct CompositionParams {
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
-  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU(2) while
+  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU(3) while
   /// its largest root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above it; inf
-  /// (the default, measured faster on every scene and N up to 64000): always ILU(2) [-]
+  /// (the default, measured faster on every scene and N up to 64000): always ILU(3) [-]
   double ilu_limit = INFINITY;
+  /// Adaptive ILU fill of the factored preconditioner: both factors' ILU levels rise by one when
+  /// GMRES needed more than this many iterations per Newton step over the last kIluWindow
+  /// solves (0: fixed levels) [-]
+  PetscInt ilu_target = 15;
+  /// Upper bound of the large-root factor's ILU level under that rule (the small root's is two
+  /// below) [-]
+  PetscInt ilu_levels_max = 8;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -72,6 +79,14 @@ public:
   /// curvature field (refilled in place) changed. Remakes what depends on them and, for a new
   /// pattern, gives ts the new Jacobian; the preconditioner is set up again at its next use.
   PetscErrorCode OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi);
+  /// ILU levels of the factored preconditioner's large-root (k = 0) and small-root (k = 1)
+  /// factors in use, as raised by -comp_ilu_target
+  PetscInt IluLevel(int k) const;
+  /// Nonzeros (summed over the ranks) of the incomplete factorisation in use for factor k of
+  /// the factored preconditioner; 0 when that factor has no ILU yet
+  PetscErrorCode IluNonzeros(int k, PetscInt *nz) const;
+  /// How many times -comp_ilu_target raised them
+  PetscInt ilu_raises() const { return ilu_raise_; }
 
   PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
   /// Full right-hand side R(phi) with the current alpha.
@@ -142,7 +157,7 @@ private:
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
   Mat factor_[2] = {nullptr, nullptr}; // factored: I - s_k L
   KSP inner_[2] = {nullptr, nullptr};  // the mixed (first only) or factored inner solvers
-  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU(2) of the large-root factor
+  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU(3) of the large-root factor
   bool large_ilu_ = false;             // it is in use (else inner_[0])
   bool user_large_pc_ = false;         // -fact_pc_type given: inner_[0] always
   double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use (mean roots)
@@ -154,6 +169,15 @@ private:
   PetscErrorCode LocalFactors(PC pc);
   PetscErrorCode SetUpLargeRootSolver(PC pc, double s0);
   KSP LargeRootSolver() const { return large_ilu_ ? inner_ilu_ : inner_[0]; }
+  // adaptive ILU fill: the levels in use are IluLevel(0) (large root) and IluLevel(1) (small root)
+  static constexpr int kIluWindow = 16;   // Newton steps averaged by the rule
+  KSP outer_ksp_ = nullptr;               // the SNES's KSP (owned by the TS)
+  PetscInt ilu_raise_ = 0;                // levels added to both factors' defaults
+  bool user_levels_[2] = {false, false};  // -fact_ilu_ / -fact_small_ levels given: kept as given
+  bool set_sub_levels_[2] = {false, false}; // -fact_*_sub_pc_factor_levels set here (parallel)
+  PetscInt its_window_[kIluWindow] = {};  // the last GMRES counts per Newton step
+  int its_count_ = 0;                     // entries of its_window_ filled since the last raise
+  PetscErrorCode AdaptIluFill(PC pc);
   PetscErrorCode InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const;
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   bool refactor_ = false;                // L changed since the factored P was made

@@ -186,7 +186,9 @@ TEST(Parallel, OperatorsAfterLargeMotionMatchSerial) {
 
 // CH and LG on two ranks against one: fixed steps, so both runs take the same steps; the states
 // agree to the linear solver's tolerance.
-static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
+// ilu: when not null, -comp_ilu_target 1 with a cap of 4 (else fixed levels, target 0), and the
+// nonzeros of the two incomplete factors after the run.
+static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0, PetscInt *ilu = nullptr, bool raise = false) {
   GeometryParams g = test::Sphere(600, 2.0, Surface::Rough, 100);
   g.bumps = 20;
   SpamParams sp;
@@ -197,6 +199,10 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   comp.dynamics = dyn;
   comp.newton_tol = 0.0; // solves converged far below the comparison, so that the preconditioners
                          // that differ with the rank count (ILU against block Jacobi, AMG) do not show
+  if (ilu) {
+    comp.ilu_target = raise ? 1 : 0;
+    comp.ilu_levels_max = 4;
+  }
   ParticleSet ps;
   SpamSurface s;
   CompositionProblem problem;
@@ -225,6 +231,12 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   PetscCall(TSGetAdapt(ts, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
   PetscCall(TSSolve(ts, phi));
+  if (ilu) {
+    PetscCall(problem.IluNonzeros(0, &ilu[0]));
+    PetscCall(problem.IluNonzeros(1, &ilu[1]));
+    ilu[2] = problem.IluLevel(0);
+    ilu[3] = problem.IluLevel(1);
+  }
   VecScatter sc;
   PetscCall(VecScatterCreateToZero(phi, &sc, out_x0));
   PetscCall(VecScatterBegin(sc, phi, *out_x0, INSERT_VALUES, SCATTER_FORWARD));
@@ -236,23 +248,50 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   PetscFunctionReturn(0);
 }
 
+// ||ser - par|| / ||ser|| of the states gathered on rank 0 (ser is overwritten), on every rank.
+static double DifferenceOnZero(Vec ser, Vec par) {
+  PetscMPIInt rank;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  double diff = 0, ref = 1;
+  if (!rank) {
+    VecNorm(ser, NORM_2, &ref);
+    VecAXPY(ser, -1.0, par);
+    VecNorm(ser, NORM_2, &diff);
+  }
+  MPI_Bcast(&diff, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
+  MPI_Bcast(&ref, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
+  return diff / ref;
+}
+
 TEST(Parallel, CompositionDynamicsMatchSerial) {
   for (auto dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg}) {
     Vec par, ser;
     ASSERT_EQ(EvolveOn(PETSC_COMM_WORLD, dyn, &par), 0);
     ASSERT_EQ(EvolveOn(PETSC_COMM_SELF, dyn, &ser), 0);
-    PetscMPIInt rank;
-    MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
-    double diff = 0, ref = 1;
-    if (!rank) {
-      VecNorm(ser, NORM_2, &ref);
-      VecAXPY(ser, -1.0, par);
-      VecNorm(ser, NORM_2, &diff);
-    }
-    MPI_Bcast(&diff, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
-    MPI_Bcast(&ref, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
-    EXPECT_LT(diff / ref, 1e-8) << (dyn == Dynamics::CahnHilliard ? "CH" : "LG");
+    EXPECT_LT(DifferenceOnZero(ser, par), 1e-8) << (dyn == Dynamics::CahnHilliard ? "CH" : "LG");
     VecDestroy(&par);
     VecDestroy(&ser);
   }
+}
+
+// On two ranks the factors are additive Schwarz with ILU on each block: raising the levels
+// (-comp_ilu_target) remakes those blocks with more fill, and the answer is that of one rank.
+TEST(Parallel, AdaptiveIluFillOnTwoRanks) {
+  PetscInt fixed[4], raised[4];
+  Vec a, b, ser;
+  ASSERT_EQ(EvolveOn(PETSC_COMM_WORLD, Dynamics::CahnHilliard, &a, fixed, false), 0);
+  ASSERT_EQ(EvolveOn(PETSC_COMM_WORLD, Dynamics::CahnHilliard, &b, raised, true), 0);
+  ASSERT_EQ(EvolveOn(PETSC_COMM_SELF, Dynamics::CahnHilliard, &ser), 0);
+  EXPECT_EQ(fixed[2], 2);
+  EXPECT_EQ(fixed[3], 0);
+  EXPECT_EQ(raised[2], 4);
+  EXPECT_EQ(raised[3], 2);
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_GT(fixed[k], 0);
+    EXPECT_GT(raised[k], fixed[k]) << "factor " << k;
+  }
+  EXPECT_LT(DifferenceOnZero(ser, b), 1e-8);
+  VecDestroy(&a);
+  VecDestroy(&b);
+  VecDestroy(&ser);
 }

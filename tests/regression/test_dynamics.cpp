@@ -214,7 +214,7 @@ TEST(LinearStability, SphericalModeFollowsTheDispersionRelation) {
   }
 }
 
-// The factored preconditioner with its defaults (local roots; ILU(0), or one BoomerAMG V-cycle
+// The factored preconditioner with its defaults (local roots; ILU(3) and ILU(2), or one BoomerAMG V-cycle
 // for the large-root factor when s0 ||L||_inf >= 5000) keeps GMRES at or below 15 iterations per
 // Newton step over a 4x range of N and four decades of dt (measured at most 9.0), each dt taken at a state of the run where the adaptive BDF takes such steps:
 // 1e-3 us on the seed's random state, 0.1 us after 10 us, 10 us after 200 us (three fixed BDF
@@ -272,5 +272,53 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
       EXPECT_LE(per, 15.0) << "N " << n << " dt " << st.dt;
     }
     VecDestroy(&phi);
+  }
+}
+
+// -comp_ilu_target: when GMRES needs more iterations per Newton step than the target, both ILU
+// levels rise by one (here to the cap, with a target of 1), the factors are made again with the
+// new fill (more nonzeros in both incomplete factors) and the total composition is kept as
+// before. With a target of 0 the levels stay at their defaults (2 and 0). (At this N both fills
+// are close to exact: GMRES needs about 4 iterations per Newton step either way.)
+TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
+  PetscInt nz[2][2];
+  for (int adapt = 0; adapt < 2; ++adapt) {
+    DynRun r;
+    r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
+    r.sp.sigma = test::SigmaFor(r.g);
+    r.comp.ilu_target = adapt ? 1 : 0;
+    r.comp.ilu_levels_max = 5;
+    ASSERT_EQ(r.Build(), 0);
+    InitialParams ip;
+    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+    double total0, total;
+    ASSERT_EQ(r.problem.TotalComposition(r.phi, &total0), 0);
+    std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"},
+                                                               {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"}, {"-ts_max_time", "50"}};
+    SetOptions(opts);
+    TS ts;
+    ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
+    ASSERT_EQ(TSSolve(ts, r.phi), 0);
+    PetscInt newton, krylov;
+    TSConvergedReason reason;
+    TSGetSNESIterations(ts, &newton);
+    TSGetKSPIterations(ts, &krylov);
+    TSGetConvergedReason(ts, &reason);
+    TSDestroy(&ts);
+    ClearOptions(opts);
+    ASSERT_EQ(r.problem.TotalComposition(r.phi, &total), 0);
+    for (int k = 0; k < 2; ++k) ASSERT_EQ(r.problem.IluNonzeros(k, &nz[adapt][k]), 0);
+    std::printf("  -comp_ilu_target %d: ILU levels %d and %d after %d raises (%d and %d nonzeros), %.2f GMRES iterations per Newton step\n", adapt,
+                (int)r.problem.IluLevel(0), (int)r.problem.IluLevel(1), (int)r.problem.ilu_raises(), (int)nz[adapt][0], (int)nz[adapt][1],
+                (double)krylov / newton);
+    EXPECT_EQ(reason, TS_CONVERGED_TIME);
+    EXPECT_EQ(r.problem.IluLevel(0), adapt ? 5 : 2);
+    EXPECT_EQ(r.problem.IluLevel(1), adapt ? 3 : 0);
+    EXPECT_EQ(r.problem.ilu_raises(), adapt ? 3 : 0);
+    EXPECT_LT(std::abs(total - total0), 1e-10 * 1200);
+  }
+  for (int k = 0; k < 2; ++k) {
+    EXPECT_GT(nz[0][k], 0);
+    EXPECT_GT(nz[1][k], nz[0][k]) << "factor " << k;
   }
 }
