@@ -48,8 +48,8 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
   PetscCall(PetscOptionsReal("-comp_ilu_limit",
-                             "Factored CH preconditioner without -fact_pc_type: ILU(3) for the large-root factor while its largest "
-                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU(3)) [-]",
+                             "Factored CH preconditioner without -fact_pc_type: ILU for the large-root factor while its largest "
+                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU) [-]",
                              nullptr, ilu_limit, &ilu_limit, nullptr));
   PetscCall(PetscOptionsInt("-comp_ilu_target",
                             "Factored CH preconditioner: both factors' ILU levels rise by one when GMRES needed more than this "
@@ -77,7 +77,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
-  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU(3)
+  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU
     PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
   PetscCall(CheckIntRange(comm, "-comp_ilu_target", ilu_target, 0, 500));
   PetscCall(CheckIntRange(comm, "-comp_ilu_levels_max", ilu_levels_max, 2, 20));
@@ -307,7 +307,7 @@ PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
   PetscFunctionReturn(0);
 }
 
-// The large-root factor's solver (factor_[0], largest root s0): ILU(3) (inner_ilu_) while
+// The large-root factor's solver (factor_[0], largest root s0): ILU (inner_ilu_) while
 // s0 ||L||_inf is below -comp_ilu_limit and -fact_pc_type is not given, else inner_[0] (one
 // BoomerAMG V-cycle, or the -fact_pc_type solve).
 PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
@@ -315,7 +315,8 @@ PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
   PetscFunctionBeginUser;
   PetscCall(MatNorm(lap_, NORM_INFINITY, &lnorm));
   large_ilu_ = !user_large_pc_ && s0 * lnorm < cp_.ilu_limit;
-  PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s0, s0 * lnorm, large_ilu_ ? "ILU(3)" : user_large_pc_ ? "-fact_pc_type" : "BoomerAMG"));
+  const std::string ilu = "ILU(" + std::to_string(IluLevel(0)) + ")";
+  PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s0, s0 * lnorm, large_ilu_ ? ilu.c_str() : user_large_pc_ ? "-fact_pc_type" : "BoomerAMG"));
   if (large_ilu_) PetscCall(SetUpInnerSolver(pc, "fact_ilu_", factor_[0], &inner_ilu_, true));
   else PetscCall(SetUpInnerSolver(pc, "fact_", factor_[0], &inner_[0], false));
   PetscFunctionReturn(0);
@@ -384,8 +385,8 @@ PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
   PetscFunctionReturn(0);
 }
 
-// incomplete: ILU (additive Schwarz with ILU in parallel), ILU(3) for the large-root factor
-// (prefix fact_ilu_) and ILU(2) for the small-root one (fact_small_). Otherwise the large-root
+// incomplete: ILU (additive Schwarz with ILU in parallel) at the levels IluLevel gives: 2 and 0 by
+// default for the large-root (prefix fact_ilu_) and small-root (fact_small_) factors. Otherwise the large-root
 // factor (fact_) gets one tuned BoomerAMG V-cycle unless -fact_pc_type is given, and the mixed
 // system an exact solve (LU, redundant in parallel).
 PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete) {
@@ -1011,6 +1012,16 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
     PetscCall(KSPSetType(ksp, KSPGMRES));
     PetscCall(KSPSetTolerances(ksp, 1e-2, 1e-50, PETSC_DEFAULT, 500)); // inexact Newton
+    // full Newton steps: GMRES (left-preconditioned, rtol 1e-2) need not give a descent direction
+    // for ||F||, and the backtracking line search then fails the stage. At N = 1e6 from t = 6 to
+    // 8 us that cost 29 steps (12 rejected, 10 of them by the line search) and 226 s, against 5
+    // steps and 62 s with full steps; right preconditioning also avoids the failures but needs
+    // 2.6x the GMRES iterations there. The TS error control rejects a step Newton got wrong.
+    {
+      SNESLineSearch ls;
+      PetscCall(SNESGetLineSearch(snes, &ls));
+      PetscCall(SNESLineSearchSetType(ls, SNESLINESEARCHBASIC));
+    }
     PetscCall(KSPGMRESSetRestart(ksp, 100));
     PetscCall(PCSetType(pc, PCSHELL));
     PetscCall(PCShellSetContext(pc, this));

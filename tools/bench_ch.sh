@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Prints the Cahn-Hilliard benchmark table: the scene smooth-static-ch with its default implicit
-# solver on 1 and 2 ranks, then (with an N list) the same model at growing N over a shorter time.
+# solver on 1 and 2 ranks, then (with an N list) the same model at growing N on the unannealed
+# lattice with the quadric curvature estimator (exact on the sphere at every N).
 # Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us] [rank list, default 1,2]
 #   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
 set -euo pipefail
@@ -40,7 +41,7 @@ if [ -n "$list" ]; then
   for n in ${list//,/ }; do
     sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", sqrt(2 * 4 * 3.141592653589793 * 12.6^2 / n) }')"
     for np in ${nps//,/ }; do
-      row "$np" "$n" "$tn" "scene default, raw lattice" -geom_n "$n" -spam_sigma "$sigma" -geom_surface raw
+      row "$np" "$n" "$tn" "scene default, raw lattice, quadric H" -geom_n "$n" -spam_sigma "$sigma" -geom_surface raw -curv_estimator quadric
     done
   done
 fi

@@ -45,9 +45,9 @@ struct CompositionParams {
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
-  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU(3) while
+  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU while
   /// its largest root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above it; inf
-  /// (the default, measured faster on every scene and N up to 64000): always ILU(3) [-]
+  /// (the default, measured faster on every scene and N up to 64000): always ILU [-]
   double ilu_limit = INFINITY;
   /// Adaptive ILU fill of the factored preconditioner: both factors' ILU levels rise by one when
   /// GMRES needed more than this many iterations per Newton step over the last kIluWindow
@@ -157,7 +157,7 @@ private:
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
   Mat factor_[2] = {nullptr, nullptr}; // factored: I - s_k L
   KSP inner_[2] = {nullptr, nullptr};  // the mixed (first only) or factored inner solvers
-  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU(3) of the large-root factor
+  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU of the large-root factor
   bool large_ilu_ = false;             // it is in use (else inner_[0])
   bool user_large_pc_ = false;         // -fact_pc_type given: inner_[0] always
   double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use (mean roots)
