@@ -31,7 +31,7 @@ row() { # ranks N T label options...
 echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for np in ${nps//,/ }; do
-  row "$np" 3990 700 "scene default (local roots, ILU(3) and ILU(2), SELL products)"
+  row "$np" 3990 700 "scene default (local roots, ILU from (2, 0) by -comp_ilu_target, SELL products)"
   row "$np" 3990 700 "mean roots (-comp_fact_roots mean)" -comp_fact_roots mean
   row "$np" 3990 700 "CSR products (-comp_lap_format aij)" -comp_lap_format aij
   row "$np" 3990 700 "BoomerAMG for the large root (-comp_ilu_limit 0)" -comp_ilu_limit 0
