@@ -214,9 +214,10 @@ TEST(LinearStability, SphericalModeFollowsTheDispersionRelation) {
   }
 }
 
-// The factored preconditioner with its defaults (local roots; ILU(3) and ILU(2), or one BoomerAMG V-cycle
-// for the large-root factor when s0 ||L||_inf >= 5000) keeps GMRES at or below 15 iterations per
-// Newton step over a 4x range of N and four decades of dt (measured at most 9.0), each dt taken at a state of the run where the adaptive BDF takes such steps:
+// The factored preconditioner with its defaults (local roots; ILU(2) and ILU(0), raised by
+// -comp_ilu_target when GMRES needs more than 15 per Newton step) keeps GMRES at or below 15
+// iterations per Newton step over a 4x range of N and four decades of dt (measured at most 7.7),
+// each dt taken at a state of the run where the adaptive BDF takes such steps:
 // 1e-3 us on the seed's random state, 0.1 us after 10 us, 10 us after 200 us (three fixed BDF
 // steps from the state the adaptive run reached).
 TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
