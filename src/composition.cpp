@@ -332,7 +332,7 @@ PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
 constexpr int kLargeRootIluLevels = 2, kSmallRootIluLevels = 0;
 
 PetscInt CompositionProblem::IluLevel(int k) const {
-  const PetscInt large = std::min<PetscInt>(kLargeRootIluLevels + ilu_raise_, std::max<PetscInt>(cp_.ilu_levels_max, kLargeRootIluLevels));
+  const PetscInt large = std::min<PetscInt>(kLargeRootIluLevels + ilu_raise_, cp_.ilu_levels_max); // Check: max >= 2
   return k == 0 ? large : std::max<PetscInt>(kSmallRootIluLevels, large - (kLargeRootIluLevels - kSmallRootIluLevels));
 }
 
@@ -1035,7 +1035,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
       PetscBool serial, sub;
       PetscCall(PetscOptionsHasName(nullptr, prefixes[k], "-pc_factor_levels", &serial));
       PetscCall(PetscOptionsHasName(nullptr, prefixes[k], "-sub_pc_factor_levels", &sub));
-      user_levels_[k] = serial || sub;
+      if (!set_sub_levels_[k]) user_levels_[k] = serial || sub; // a value set here is not the user's
     }
     PetscCall(PCShellSetApply(pc, ChPcApply));
     PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - s L)^2"));
