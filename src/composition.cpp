@@ -44,6 +44,25 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
                              "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
                              nullptr, newton_tol, &newton_tol, nullptr));
+  {
+    PetscBool b = clip_guess ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool("-comp_clip_guess",
+                               "Newton's initial guess (the TS's predictor) is clipped to [min phi, max phi] of the last "
+                               "accepted state",
+                               nullptr, b, &b, nullptr));
+    clip_guess = b;
+    b = newton_max_norm ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool("-comp_newton_max_norm",
+                               "-comp_newton_tol measures Newton's update by its largest weighted entry instead of the "
+                               "weighted RMS norm",
+                               nullptr, b, &b, nullptr));
+    newton_max_norm = b;
+    PetscCall(PetscOptionsReal("-comp_newton_bound",
+                               "Newton's iterates stay within the range of the last accepted state widened by this fraction "
+                               "of its width (at least 1) on either side; a stage whose last iterate was clipped has not "
+                               "converged (negative: unbounded) [1]",
+                               nullptr, newton_bound, &newton_bound, nullptr));
+  }
   PetscCall(PetscOptionsReal("-comp_dt_min",
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
@@ -728,9 +747,88 @@ PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
   PetscFunctionReturn(0);
 }
 
-// The update x_k - x_{k-1} of Newton's last iteration, in the TS's weighted RMS norm, is an
-// estimate of the error left in the stage: below newton_tol of the error tolerance it cannot
-// spoil the step's error estimate (the criterion of the BDF codes of Hindmarsh and Brown).
+PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count) {
+  PetscScalar *a;
+  PetscInt nl, local = 0, n;
+  double removed = 0.0, total;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetLocalSize(x, &nl));
+  PetscCall(VecGetSize(x, &n));
+  PetscCall(VecGetArray(x, &a));
+  for (PetscInt i = 0; i < nl; ++i) {
+    const PetscReal v = PetscRealPart(a[i]);
+    if (v < lo || v > hi) {
+      a[i] = std::min(std::max(v, lo), hi);
+      removed += v - PetscRealPart(a[i]);
+      ++local;
+    }
+  }
+  PetscCall(VecRestoreArray(x, &a));
+  const MPI_Comm comm = PetscObjectComm((PetscObject)x);
+  PetscCallMPI(MPIU_Allreduce(&local, count, 1, MPIU_INT, MPI_SUM, comm));
+  PetscCallMPI(MPIU_Allreduce(&removed, &total, 1, MPI_DOUBLE, MPI_SUM, comm));
+  if (*count && keep_sum) PetscCall(VecShift(x, total / n));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) const {
+  Vec u;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetSolution(ts_, &u));
+  PetscCall(VecMin(u, nullptr, lo));
+  PetscCall(VecMax(u, nullptr, hi));
+  PetscFunctionReturn(0);
+}
+
+// The BDF predictor extrapolates each particle's phi through the last order + 1 states. Where an
+// interface crossed a particle in those steps, the extrapolated value lies far outside the wells
+// (up to 3 |phi| for BDF2 at equal steps), and through the cubic V*' the first residual is then
+// 1e4-1e9 times that of the previous state's guess: at N = 1e6 Newton then diverged from it at
+// dt ~ 2-8 us. Values inside the range of the last accepted state are kept.
+PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Vec u;
+  PetscReal lo, hi;
+  PetscInt count;
+  PetscFunctionBeginUser;
+  p->newton_clipped_ = false;
+  PetscCall(TSGetSolution(p->ts_, &u));
+  if (u == x) PetscFunctionReturn(0);
+  PetscCall(p->StateRange(&lo, &hi));
+  PetscCall(ClipToRange(x, lo, hi, p->cp_.dynamics == Dynamics::CahnHilliard, &count));
+  p->clipped_ += count;
+  if (count) PetscCall(PetscInfo(p->ts_, "Newton's initial guess clipped to [%g, %g] at %" PetscInt_FMT " particles\n", (double)lo, (double)hi, count));
+  PetscFunctionReturn(0);
+}
+
+// Newton's iterates are kept within the range of the last accepted state widened by newton_bound
+// of its width (at least 1) on either side. Far outside the wells the cubic V*' makes Newton
+// crawl back by 2/3 per iteration; at N = 1e6 single particles were left at phi = -4 when the
+// RMS test stopped. A stage whose last update was clipped has not converged.
+PetscErrorCode CompositionProblem::BoundIterate(SNESLineSearch, Vec, Vec, Vec w, PetscBool *, PetscBool *changed_w, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscReal lo, hi;
+  PetscInt count;
+  PetscFunctionBeginUser;
+  PetscCall(p->StateRange(&lo, &hi));
+  // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
+  // counts as 1, so that phi can leave it as fast as the dynamics need
+  const PetscReal m = p->cp_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
+  PetscCall(ClipToRange(w, lo - m, hi + m, p->cp_.dynamics == Dynamics::CahnHilliard, &count));
+  p->newton_clipped_ = count > 0;
+  p->iterate_clipped_ += count;
+  if (count) {
+    *changed_w = PETSC_TRUE;
+    PetscCall(PetscInfo(p->ts_, "Newton iterate clipped to [%g, %g] at %" PetscInt_FMT " particles\n", (double)(lo - m), (double)(hi + m), count));
+  }
+  PetscFunctionReturn(0);
+}
+
+// The update x_k - x_{k-1} of Newton's last iteration, in the TS's weighted RMS norm (or its
+// largest weighted entry, -comp_newton_max_norm), is an estimate of the error left in the stage:
+// below newton_tol of the error tolerance it cannot spoil the step's error estimate (the
+// criterion of the BDF codes of Hindmarsh and Brown). After an iterate was clipped
+// (BoundIterate) the stage has not converged, however small the update.
 PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
                                                    SNESConvergedReason *reason, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
@@ -741,8 +839,8 @@ PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, Petsc
   if (!p->newton_prev_) PetscCall(VecDuplicate(x, &p->newton_prev_));
   if (it > 0 && *reason == SNES_CONVERGED_ITERATING) {
     PetscReal wrms, wa, wr;
-    PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_, NORM_2, &wrms, &wa, &wr));
-    if (wrms < p->cp_.newton_tol) *reason = SNES_CONVERGED_SNORM_RELATIVE;
+    PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_, p->cp_.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms, &wa, &wr));
+    if (wrms < p->cp_.newton_tol && !p->newton_clipped_) *reason = SNES_CONVERGED_SNORM_RELATIVE;
   }
   PetscCall(VecCopy(x, p->newton_prev_));
   PetscFunctionReturn(0);
@@ -1073,8 +1171,15 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     if (dt_floor_ > 0) PetscCall(TSSetPreStage(*ts, StepFloor));
   }
   PetscCall(AttachFunctions(*ts, phi0));
+  ts_ = *ts;
+  newton_clipped_ = false;
+  if (used_ != Formulation::Explicit && cp_.clip_guess) PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
+  if (used_ != Formulation::Explicit && cp_.newton_bound >= 0) {
+    SNESLineSearch ls;
+    PetscCall(SNESGetLineSearch(snes, &ls));
+    PetscCall(SNESLineSearchSetPostCheck(ls, BoundIterate, this));
+  }
   if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
-    ts_ = *ts;
     PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));
   }
   PetscCall(TSSetPostStep(*ts, PostStep));

@@ -230,6 +230,10 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(PetscPrintf(comm, "  free-energy increases between accepted steps: %" PetscInt_FMT " (largest relative %.2e)\n",
                           monitor.energy_increases(), monitor.largest_increase()));
   else PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.alpha()));
+  if (problem.guess_clips() > 0 || problem.iterate_clips() > 0)
+    PetscCall(PetscPrintf(comm, "  Newton's initial guesses clipped to the last state's phi range at %" PetscInt_FMT
+                                " particle-solves, iterates to its widened range at %" PetscInt_FMT "\n",
+                          problem.guess_clips(), problem.iterate_clips()));
   if (problem.ilu_raises() > 0)
     PetscCall(PetscPrintf(comm, "  ILU levels of the factored preconditioner raised %" PetscInt_FMT " time(s) by -comp_ilu_target, to %" PetscInt_FMT
                                 " (large root) and %" PetscInt_FMT " (small root)\n",

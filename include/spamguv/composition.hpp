@@ -41,6 +41,15 @@ struct CompositionParams {
   /// Newton stops once its last update is below this fraction of the TS error tolerance in the
   /// TS's weighted RMS norm (0: only the -snes_* tolerances)
   double newton_tol = 0.1;
+  /// Newton's initial guess (the TS's predictor, an extrapolation for BDF) is clipped to the
+  /// range [min phi, max phi] of the last accepted state
+  bool clip_guess = true;
+  /// Norm of that test: false: weighted RMS (the TS's -ts_adapt_wnormtype 2), true: the largest
+  /// weighted entry, so that no particle's phi is left unconverged
+  bool newton_max_norm = false;
+  /// Newton's iterates are clipped to the range of the last accepted state widened by this
+  /// fraction of its width (at least 1) on either side (negative: unbounded)
+  double newton_bound = 0.1;
   double fault_nan_time = INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
@@ -60,6 +69,11 @@ struct CompositionParams {
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
 };
+
+/// Clips x to [lo, hi]. With keep_sum the clipped-off amount is added back to every entry as
+/// one constant, so that sum x is unchanged (the entries may then lie that constant outside the
+/// range). *count: entries clipped, summed over the ranks.
+PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count);
 
 class CompositionProblem {
 public:
@@ -87,6 +101,10 @@ public:
   PetscErrorCode IluNonzeros(int k, PetscInt *nz) const;
   /// How many times -comp_ilu_target raised them
   PetscInt ilu_raises() const { return ilu_raise_; }
+  /// Particles whose value in Newton's initial guess was clipped (-comp_clip_guess), summed
+  /// over the solves, and likewise for the iterates (-comp_newton_bound)
+  PetscInt guess_clips() const { return clipped_; }
+  PetscInt iterate_clips() const { return iterate_clipped_; }
 
   PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
   /// Full right-hand side R(phi) with the current alpha.
@@ -131,6 +149,10 @@ public:
   static PetscErrorCode ChPcApply(PC, Vec, Vec);
   // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L
   static PetscErrorCode ChJacobianMult(Mat, Vec, Vec);
+  static PetscErrorCode ClipGuess(SNES, Vec, void *);
+  static PetscErrorCode BoundIterate(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *, void *);
+  /// [min phi, max phi] of the TS's last accepted state
+  PetscErrorCode StateRange(PetscReal *lo, PetscReal *hi) const;
   static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal, SNESConvergedReason *, void *);
 
 private:
@@ -151,7 +173,9 @@ private:
   PetscErrorCode RefreshProducts();
   Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr, res2_ = nullptr;
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
-  TS ts_ = nullptr;      // the TS of NewtonConverged (not owned)
+  TS ts_ = nullptr;      // the TS of NewtonConverged and ClipGuess (not owned)
+  bool newton_clipped_ = false; // BoundIterate clipped Newton's last iterate
+  PetscInt clipped_ = 0, iterate_clipped_ = 0; // guess entries ClipGuess clipped over the run (summed over the ranks)
   Vec newton_prev_ = nullptr;
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved

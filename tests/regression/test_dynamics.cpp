@@ -323,3 +323,45 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
     EXPECT_GT(nz[1][k], nz[0][k]) << "factor " << k;
   }
 }
+
+// Newton's initial guess is clipped to the last state's phi range (-comp_clip_guess) and its
+// iterates to that range widened by 0.1 of its width (-comp_newton_bound). Both change Newton's
+// path, not the equations of the step: the clipped and the unclipped runs keep sum phi to
+// round-off and end within the TS tolerance of each other (the printed figure). The BDF2
+// extrapolation does overshoot the range here, so the guess clip is exercised; the iterate bound
+// is not reached at this N (it is at N = 1e6: docs/performance.md).
+TEST(CahnHilliard, ClippedNewtonSolvesTheSameSteps) {
+  Vec phi[2];
+  PetscInt clips[2][2];
+  for (int clip = 0; clip < 2; ++clip) {
+    DynRun r;
+    r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
+    r.sp.sigma = test::SigmaFor(r.g);
+    r.comp.clip_guess = clip;
+    r.comp.newton_bound = clip ? 0.1 : -1.0;
+    ASSERT_EQ(r.Build(), 0);
+    InitialParams ip;
+    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+    Outcome o;
+    ASSERT_EQ(Evolve(r, {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"}, {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"},
+                         {"-ts_max_time", "100"}},
+                     &o),
+              0);
+    EXPECT_EQ(o.reason, TS_CONVERGED_TIME);
+    EXPECT_LT(o.drift, 1e-12) << "clip " << clip;
+    clips[clip][0] = r.problem.guess_clips();
+    clips[clip][1] = r.problem.iterate_clips();
+    ASSERT_EQ(VecDuplicate(r.phi, &phi[clip]), 0);
+    ASSERT_EQ(VecCopy(r.phi, phi[clip]), 0);
+  }
+  EXPECT_EQ(clips[0][0] + clips[0][1], 0);
+  EXPECT_GT(clips[1][0], 0);
+  PetscReal diff, size;
+  ASSERT_EQ(VecNorm(phi[0], NORM_INFINITY, &size), 0);
+  ASSERT_EQ(VecAXPY(phi[1], -1.0, phi[0]), 0);
+  ASSERT_EQ(VecNorm(phi[1], NORM_INFINITY, &diff), 0);
+  std::printf("  guesses clipped at %d particle-solves, iterates at %d; largest difference of phi at 100 us %.2e\n", (int)clips[1][0],
+              (int)clips[1][1], (double)diff);
+  EXPECT_LT(diff, 1e-3 * size); // the TS tolerance (rtol = atol = 1e-3); measured 3.6e-5
+  for (Vec &v : phi) VecDestroy(&v);
+}

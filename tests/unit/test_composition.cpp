@@ -177,6 +177,35 @@ TEST(Composition, BadInput) {
   EXPECT_NE(test::Quietly([&] { return cp.Check(PETSC_COMM_SELF); }), 0);
 }
 
+// ClipToRange against a worked example: [-3, 0, 0.5, 2] clipped to [-1, 1] is [-1, 0, 0.5, 1];
+// the clipped-off amount (-2 + 1 = -1) goes back as -1/4 on every entry, so the sum -0.5 stays;
+// without keep_sum the clip is plain. Entries inside the range are untouched by the clip itself.
+TEST(Composition, ClipToRangeKeepsTheSum) {
+  const PetscScalar in[4] = {-3.0, 0.0, 0.5, 2.0};
+  const double kept[4] = {-1.25, -0.25, 0.25, 0.75}, plain[4] = {-1.0, 0.0, 0.5, 1.0};
+  for (int keep = 0; keep < 2; ++keep) {
+    Vec x;
+    ASSERT_EQ(VecCreateSeq(PETSC_COMM_SELF, 4, &x), 0);
+    const PetscInt idx[4] = {0, 1, 2, 3};
+    ASSERT_EQ(VecSetValues(x, 4, idx, in, INSERT_VALUES), 0);
+    ASSERT_EQ(VecAssemblyBegin(x), 0);
+    ASSERT_EQ(VecAssemblyEnd(x), 0);
+    PetscInt count = -1;
+    ASSERT_EQ(ClipToRange(x, -1.0, 1.0, keep, &count), 0);
+    EXPECT_EQ(count, 2);
+    const PetscScalar *a;
+    ASSERT_EQ(VecGetArrayRead(x, &a), 0);
+    for (int i = 0; i < 4; ++i) EXPECT_NEAR(PetscRealPart(a[i]), keep ? kept[i] : plain[i], 1e-15) << i;
+    ASSERT_EQ(VecRestoreArrayRead(x, &a), 0);
+    // a second clip of the plain result has nothing to do
+    if (!keep) {
+      ASSERT_EQ(ClipToRange(x, -1.0, 1.0, true, &count), 0);
+      EXPECT_EQ(count, 0);
+    }
+    VecDestroy(&x);
+  }
+}
+
 TEST(InitialComposition, RandomHasZeroMeanAndExpressionsEvaluate) {
   ParticleSet ps;
   ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, test::Sphere(500, 2.0, Surface::Raw), 1.0, ps, nullptr), 0);
