@@ -801,25 +801,43 @@ PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
   PetscFunctionReturn(0);
 }
 
-// Newton's iterates are kept within the range of the last accepted state widened by newton_bound
-// of its width (at least 1) on either side. Far outside the wells the cubic V*' makes Newton
-// crawl back by 2/3 per iteration; at N = 1e6 single particles were left at phi = -4 when the
-// RMS test stopped. A stage whose last update was clipped has not converged.
-PetscErrorCode CompositionProblem::BoundIterate(SNESLineSearch, Vec, Vec, Vec w, PetscBool *, PetscBool *changed_w, void *ctx) {
+// After each Newton update: for CH the iterate's sum is set to that of the last accepted state,
+// which every stage must keep. GMRES keeps the mean of its right-hand side only as well as its
+// residual polynomial treats the mean mode, and a sum error of round-off size can then grow from
+// one Newton iteration to the next: on the shortened last step of smooth-static-ch it grew
+// twelvefold per iteration, to 5.7e-8 (2.9e-11 of sum |phi0|).
+// With newton_bound >= 0 the iterate is also kept within the range of the last accepted state
+// widened by newton_bound of its width (at least 1) on either side. Far outside the wells the
+// cubic V*' makes Newton crawl back by 2/3 per iteration; at N = 1e6 single particles were left
+// at phi = -4 when the RMS test stopped. A stage whose last iterate was clipped has not converged.
+PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec w, PetscBool *, PetscBool *changed_w, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
-  PetscReal lo, hi;
-  PetscInt count;
   PetscFunctionBeginUser;
-  PetscCall(p->StateRange(&lo, &hi));
-  // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
-  // counts as 1, so that phi can leave it as fast as the dynamics need
-  const PetscReal m = p->cp_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
-  PetscCall(ClipToRange(w, lo - m, hi + m, p->cp_.dynamics == Dynamics::CahnHilliard, &count));
-  p->newton_clipped_ = count > 0;
-  p->iterate_clipped_ += count;
-  if (count) {
+  p->newton_clipped_ = false;
+  const bool ch = p->cp_.dynamics == Dynamics::CahnHilliard;
+  if (p->cp_.newton_bound >= 0) {
+    PetscReal lo, hi;
+    PetscInt count;
+    PetscCall(p->StateRange(&lo, &hi));
+    // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
+    // counts as 1, so that phi can leave it as fast as the dynamics need
+    const PetscReal m = p->cp_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
+    PetscCall(ClipToRange(w, lo - m, hi + m, ch, &count));
+    p->newton_clipped_ = count > 0;
+    p->iterate_clipped_ += count;
+    if (count) {
+      *changed_w = PETSC_TRUE;
+      PetscCall(PetscInfo(p->ts_, "Newton iterate clipped to [%g, %g] at %" PetscInt_FMT " particles\n", (double)(lo - m), (double)(hi + m), count));
+    }
+  }
+  if (ch) {
+    Vec u;
+    PetscScalar su, sw;
+    PetscCall(TSGetSolution(p->ts_, &u));
+    PetscCall(VecSum(u, &su));
+    PetscCall(VecSum(w, &sw));
+    PetscCall(VecShift(w, (su - sw) / p->n_));
     *changed_w = PETSC_TRUE;
-    PetscCall(PetscInfo(p->ts_, "Newton iterate clipped to [%g, %g] at %" PetscInt_FMT " particles\n", (double)(lo - m), (double)(hi + m), count));
   }
   PetscFunctionReturn(0);
 }
@@ -828,7 +846,7 @@ PetscErrorCode CompositionProblem::BoundIterate(SNESLineSearch, Vec, Vec, Vec w,
 // largest weighted entry, -comp_newton_max_norm), is an estimate of the error left in the stage:
 // below newton_tol of the error tolerance it cannot spoil the step's error estimate (the
 // criterion of the BDF codes of Hindmarsh and Brown). After an iterate was clipped
-// (BoundIterate) the stage has not converged, however small the update.
+// (NewtonPostCheck) the stage has not converged, however small the update.
 PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
                                                    SNESConvergedReason *reason, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
@@ -974,6 +992,14 @@ PetscErrorCode CompositionProblem::Energy(Vec phi, FreeEnergy *e) const {
 
 static bool IsExplicitType(TSType t) {
   for (const char *e : {TSEULER, TSRK, TSSSP, TSMPRK})
+    if (!std::strcmp(t, e)) return true;
+  return false;
+}
+
+// Types whose Newton unknown is a state of phi (a step or stage value): ClipGuess and
+// NewtonPostCheck apply there. Not to rosw (stage increments) or irk (all stages in one vector).
+static bool SolvesForStates(TSType t) {
+  for (const char *e : {TSBDF, TSBEULER, TSCN, TSTHETA, TSARKIMEX})
     if (!std::strcmp(t, e)) return true;
   return false;
 }
@@ -1173,11 +1199,12 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCall(AttachFunctions(*ts, phi0));
   ts_ = *ts;
   newton_clipped_ = false;
-  if (used_ != Formulation::Explicit && cp_.clip_guess) PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
-  if (used_ != Formulation::Explicit && cp_.newton_bound >= 0) {
+  const bool states = used_ != Formulation::Explicit && SolvesForStates(type);
+  if (states && cp_.clip_guess) PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
+  if (states && (cp_.newton_bound >= 0 || cp_.dynamics == Dynamics::CahnHilliard)) {
     SNESLineSearch ls;
     PetscCall(SNESGetLineSearch(snes, &ls));
-    PetscCall(SNESLineSearchSetPostCheck(ls, BoundIterate, this));
+    PetscCall(SNESLineSearchSetPostCheck(ls, NewtonPostCheck, this));
   }
   if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
     PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));

@@ -150,7 +150,7 @@ public:
   // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L
   static PetscErrorCode ChJacobianMult(Mat, Vec, Vec);
   static PetscErrorCode ClipGuess(SNES, Vec, void *);
-  static PetscErrorCode BoundIterate(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *, void *);
+  static PetscErrorCode NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *, void *);
   /// [min phi, max phi] of the TS's last accepted state
   PetscErrorCode StateRange(PetscReal *lo, PetscReal *hi) const;
   static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal, SNESConvergedReason *, void *);
@@ -174,7 +174,7 @@ private:
   Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr, res2_ = nullptr;
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
   TS ts_ = nullptr;      // the TS of NewtonConverged and ClipGuess (not owned)
-  bool newton_clipped_ = false; // BoundIterate clipped Newton's last iterate
+  bool newton_clipped_ = false; // NewtonPostCheck clipped Newton's last iterate
   PetscInt clipped_ = 0, iterate_clipped_ = 0; // guess entries ClipGuess clipped over the run (summed over the ranks)
   Vec newton_prev_ = nullptr;
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
