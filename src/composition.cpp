@@ -96,6 +96,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
+  PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false, "(negative: unbounded)"));
   if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU
     PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
   PetscCall(CheckIntRange(comm, "-comp_ilu_target", ilu_target, 0, 500));
@@ -791,7 +792,6 @@ PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
   PetscReal lo, hi;
   PetscInt count;
   PetscFunctionBeginUser;
-  p->newton_clipped_ = false;
   PetscCall(TSGetSolution(p->ts_, &u));
   if (u == x) PetscFunctionReturn(0);
   PetscCall(p->StateRange(&lo, &hi));
@@ -822,7 +822,7 @@ PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec
     // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
     // counts as 1, so that phi can leave it as fast as the dynamics need
     const PetscReal m = p->cp_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
-    PetscCall(ClipToRange(w, lo - m, hi + m, ch, &count));
+    PetscCall(ClipToRange(w, lo - m, hi + m, false, &count)); // for CH the sum is set below
     p->newton_clipped_ = count > 0;
     p->iterate_clipped_ += count;
     if (count) {

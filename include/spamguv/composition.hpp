@@ -41,12 +41,12 @@ struct CompositionParams {
   /// Newton stops once its last update is below this fraction of the TS error tolerance in the
   /// TS's weighted RMS norm (0: only the -snes_* tolerances)
   double newton_tol = 0.1;
-  /// Newton's initial guess (the TS's predictor, an extrapolation for BDF) is clipped to the
-  /// range [min phi, max phi] of the last accepted state
-  bool clip_guess = true;
   /// Norm of that test: false: weighted RMS (the TS's -ts_adapt_wnormtype 2), true: the largest
   /// weighted entry, so that no particle's phi is left unconverged
   bool newton_max_norm = false;
+  /// Newton's initial guess (the TS's predictor, an extrapolation for BDF) is clipped to the
+  /// range [min phi, max phi] of the last accepted state
+  bool clip_guess = true;
   /// Newton's iterates are clipped to the range of the last accepted state widened by this
   /// fraction of its width (at least 1) on either side (negative: unbounded)
   double newton_bound = 0.1;
@@ -175,7 +175,7 @@ private:
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
   TS ts_ = nullptr;      // the TS of NewtonConverged and ClipGuess (not owned)
   bool newton_clipped_ = false; // NewtonPostCheck clipped Newton's last iterate
-  PetscInt clipped_ = 0, iterate_clipped_ = 0; // guess entries ClipGuess clipped over the run (summed over the ranks)
+  PetscInt clipped_ = 0, iterate_clipped_ = 0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
   Vec newton_prev_ = nullptr;
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
