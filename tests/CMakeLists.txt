@@ -241,3 +241,19 @@ if(SPAMGUV_SANITIZE)
   set_property(TEST ${SPAMGUV_ALL_TESTS} APPEND PROPERTY FAIL_REGULAR_EXPRESSION
     "ERROR: AddressSanitizer" "ERROR: LeakSanitizer" "runtime error: ")
 endif()
+
+# Every test has a time limit, so that a process that hangs fails its own test (the output driver
+# first prints the hung run's backtrace) instead of stalling the whole suite. The sanitizer
+# build runs some ten times slower; the expensive label holds the long whole-scene runs.
+if(SPAMGUV_SANITIZE)
+  set(SPAMGUV_TEST_TIMEOUT 1800 CACHE STRING "Time limit of each test [s]")
+else()
+  set(SPAMGUV_TEST_TIMEOUT 600 CACHE STRING "Time limit of each test [s]")
+endif()
+get_property(SPAMGUV_EVERY_TEST DIRECTORY PROPERTY TESTS)
+set_tests_properties(${SPAMGUV_EVERY_TEST} PROPERTIES TIMEOUT ${SPAMGUV_TEST_TIMEOUT})
+# Open MPI: a process started without mpiexec (a singleton) runs isolated, without forking the
+# orted daemon it would otherwise start, and which then holds the process's output pipes open
+# until it exits itself; no test spawns processes through MPI.
+set_property(TEST ${SPAMGUV_EVERY_TEST} APPEND PROPERTY ENVIRONMENT "OMPI_MCA_ess_singleton_isolated=1")
+set_tests_properties(scene_smooth-dent-ch_full PROPERTIES TIMEOUT 7200)

@@ -42,8 +42,70 @@ def fail(msg):
     sys.exit(1)
 
 
-def run(cmd, expect_ok=True):
-    p = subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+# Each run here takes seconds. One still going after this long has hung: its threads' stacks
+# (and those of its child processes) are printed before it is killed, and the case fails.
+RUN_LIMIT = float(os.environ.get("SPAMGUV_RUN_LIMIT", "300"))  # [s]
+
+
+def descendants(pid):
+    """The processes below pid (an mpiexec's ranks, a singleton's orted), from /proc."""
+    parent = {}
+    for d in os.listdir("/proc"):
+        try:
+            with open(f"/proc/{d}/stat") as f:
+                parent[int(d)] = int(f.read().rsplit(")", 1)[1].split()[1])
+        except (ValueError, OSError, IndexError):
+            pass
+    out, todo = [], [pid]
+    while todo:
+        kids = [c for c, q in parent.items() if q == todo[0]]
+        out += kids
+        todo = todo[1:] + kids
+    return out
+
+
+def report_hang(p, cmd, waited):
+    state = "running" if p.poll() is None else f"exited with {p.returncode}, its output pipe still open"
+    print(f"HUNG: no end after {waited:.0f} s ({state}): {' '.join(cmd)}")
+    gdb = shutil.which("gdb")
+    for pid in [p.pid] + descendants(p.pid):
+        try:
+            with open(f"/proc/{pid}/cmdline") as f:
+                print(f"--- process {pid}: {f.read().replace(chr(0), ' ')}")
+        except OSError:
+            continue
+        if gdb:
+            bt = subprocess.run([gdb, "-batch", "-nx", "-p", str(pid), "-ex", "thread apply all bt 40"],
+                                stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, timeout=120).stdout
+            print("\n".join(l for l in bt.splitlines() if l.startswith(("#", "Thread"))))
+        else:
+            print("(gdb is not installed: no backtrace)")
+    for pid in descendants(p.pid) + [p.pid]:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except OSError:
+            pass
+
+
+def finish(p, cmd):
+    """Waits for p (started with its output piped) and returns its output; a hang fails the case."""
+    try:
+        out, _ = p.communicate(timeout=RUN_LIMIT)
+    except subprocess.TimeoutExpired:
+        report_hang(p, cmd, RUN_LIMIT)
+        try:
+            out, _ = p.communicate(timeout=10)
+            print(out)
+        except subprocess.TimeoutExpired:
+            pass
+        fail("a run hung")
+    return out
+
+
+def run(cmd, expect_ok=True, **kw):
+    q = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, **kw)
+    out = finish(q, cmd)
+    p = subprocess.CompletedProcess(cmd, q.returncode, out)
     if any(s in p.stdout for s in ("ERROR: AddressSanitizer", "ERROR: LeakSanitizer", "runtime error: ")):
         print(p.stdout)
         fail(f"sanitizer report: {' '.join(cmd)}")
@@ -194,9 +256,13 @@ def interrupted(exe, wd, opts, stop_at, mode):
     base = [exe] + opts + ["-checkpoint_file", ck, "-checkpoint_interval", "0.5", "-out_file", series]
     if mode == "kill":
         p = subprocess.Popen(base, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+        start = time.time()
         while checkpoint_time(ck) < stop_at:
             if p.poll() is not None:
                 fail("the run ended before it could be killed")
+            if time.time() - start > RUN_LIMIT:
+                report_hang(p, base, RUN_LIMIT)
+                fail("a run hung")
             time.sleep(0.02)
         os.kill(p.pid, signal.SIGKILL)
         p.wait()
@@ -251,9 +317,13 @@ def case_failed_write(exe, wd, mpiexec):
             os.remove(f)
     cmd = [exe] + SMALL + FIXED + ["-ts_max_time", "4", "-checkpoint_file", ck, "-checkpoint_interval", "0.5"]
     p = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    start = time.time()
     while checkpoint_time(ck) < 0:
         if p.poll() is not None:
             fail("the run ended before its first checkpoint was seen")
+        if time.time() - start > RUN_LIMIT:
+            report_hang(p, cmd, RUN_LIMIT)
+            fail("a run hung")
         time.sleep(0.02)
     while True:  # a directory in the way of the next FILE.tmp
         try:
@@ -262,7 +332,7 @@ def case_failed_write(exe, wd, mpiexec):
         except FileExistsError:
             time.sleep(0.001)
     before = checkpoint_time(ck)
-    out, _ = p.communicate()
+    out = finish(p, cmd)
     os.rmdir(ck + ".tmp")
     if p.returncode == 0:
         fail("the run went on although its checkpoint could not be written")
@@ -304,7 +374,7 @@ def limited(cmd, limit_bytes):
         resource.setrlimit(resource.RLIMIT_FSIZE, (limit_bytes, limit_bytes))
 
     env = dict(os.environ, OMPI_MCA_ess_singleton_isolated="1")
-    return subprocess.run(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, preexec_fn=limit, env=env)
+    return run(cmd, expect_ok=False, preexec_fn=limit, env=env)
 
 
 def series_times(path):
