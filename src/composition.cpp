@@ -385,20 +385,28 @@ PetscErrorCode CompositionProblem::IluNonzeros(int k, PetscInt *nz) const {
 // GMRES iterations on average, both ILU levels rise by one (up to -comp_ilu_levels_max) and the
 // factors are made again, with a new symbolic factorisation. Levels given on the command line
 // stay as given; the rule never lowers a level.
+// Within the first kIluWindow Newton steps at new levels the rule decides as soon as the
+// outcome is certain: once those steps' iterations exceed target x kIluWindow, the window's
+// mean will exceed the target whatever the remaining steps need. Where GMRES needs many times
+// the target (the onset of coarsening at N = 1e6) the levels thus rise after a few Newton
+// steps instead of after kIluWindow of them.
 PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
   PetscFunctionBeginUser;
   if (!outer_ksp_ || cp_.ilu_target <= 0 || (!inner_ilu_ && !inner_[1])) PetscFunctionReturn(0);
   PetscInt its;
   PetscCall(KSPGetIterationNumber(outer_ksp_, &its)); // the last solve's, with these levels
   its_window_[its_count_++ % kIluWindow] = its;
-  if (its_count_ < kIluWindow) PetscFunctionReturn(0);
+  ++newton_seen_;
+  // the entries since the last raise (its_count_ restarts there), or the whole window
+  const PetscInt filled = std::min<PetscInt>(its_count_, kIluWindow);
   PetscInt sum = 0;
-  for (PetscInt v : its_window_) sum += v;
+  for (PetscInt i = 0; i < filled; ++i) sum += its_window_[i];
   if (sum <= cp_.ilu_target * kIluWindow || IluLevel(0) >= cp_.ilu_levels_max || (user_levels_[0] && user_levels_[1])) PetscFunctionReturn(0);
   ++ilu_raise_;
   its_count_ = 0;
-  PetscCall(PetscInfo(pc, "GMRES needed %g iterations per Newton step: ILU levels raised to %" PetscInt_FMT " and %" PetscInt_FMT "\n",
-                      (double)sum / kIluWindow, IluLevel(0), IluLevel(1)));
+  raise_steps_.push_back(newton_seen_);
+  PetscCall(PetscInfo(pc, "GMRES needed %g iterations per Newton step over %" PetscInt_FMT " steps: ILU levels raised to %" PetscInt_FMT " and %" PetscInt_FMT "\n",
+                      (double)sum / filled, filled, IluLevel(0), IluLevel(1)));
   if (!user_levels_[0]) PetscCall(KSPDestroy(&inner_ilu_));
   if (!user_levels_[1]) PetscCall(KSPDestroy(&inner_[1]));
   refactor_ = true;

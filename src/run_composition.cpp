@@ -234,10 +234,13 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(PetscPrintf(comm, "  Newton's initial guesses clipped to the last state's phi range at %" PetscInt_FMT
                                 " particle-solves, iterates to its widened range at %" PetscInt_FMT "\n",
                           problem.guess_clips(), problem.iterate_clips()));
-  if (problem.ilu_raises() > 0)
+  if (problem.ilu_raises() > 0) {
+    std::string at;
+    for (PetscInt k : problem.ilu_raise_steps()) at += (at.empty() ? "" : ", ") + std::to_string(k);
     PetscCall(PetscPrintf(comm, "  ILU levels of the factored preconditioner raised %" PetscInt_FMT " time(s) by -comp_ilu_target, to %" PetscInt_FMT
-                                " (large root) and %" PetscInt_FMT " (small root)\n",
-                          problem.ilu_raises(), problem.IluLevel(0), problem.IluLevel(1)));
+                                " (large root) and %" PetscInt_FMT " (small root), at Newton steps %s\n",
+                          problem.ilu_raises(), problem.IluLevel(0), problem.IluLevel(1), at.c_str()));
+  }
   if (curved) {
     double r = 0.0;
     PetscCall(Correlation(phi, surf.curvature(), &r));

@@ -7,6 +7,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "spamguv/free_energy.hpp"
 #include "spamguv/operators.hpp"
@@ -101,6 +102,10 @@ public:
   PetscErrorCode IluNonzeros(int k, PetscInt *nz) const;
   /// How many times -comp_ilu_target raised them
   PetscInt ilu_raises() const { return ilu_raise_; }
+  /// Newton steps averaged by that rule
+  static constexpr int kIluWindow = 16;
+  /// For each raise, the Newton steps (counted over all solves) the rule had seen when it raised
+  const std::vector<PetscInt> &ilu_raise_steps() const { return raise_steps_; }
   /// Particles whose value in Newton's initial guess was clipped (-comp_clip_guess), summed
   /// over the solves, and likewise for the iterates (-comp_newton_bound)
   PetscInt guess_clips() const { return clipped_; }
@@ -194,13 +199,14 @@ private:
   PetscErrorCode SetUpLargeRootSolver(PC pc, double s0);
   KSP LargeRootSolver() const { return large_ilu_ ? inner_ilu_ : inner_[0]; }
   // adaptive ILU fill: the levels in use are IluLevel(0) (large root) and IluLevel(1) (small root)
-  static constexpr int kIluWindow = 16;   // Newton steps averaged by the rule
   KSP outer_ksp_ = nullptr;               // the SNES's KSP (owned by the TS)
   PetscInt ilu_raise_ = 0;                // levels added to both factors' defaults
   bool user_levels_[2] = {false, false};  // -fact_ilu_ / -fact_small_ levels given: kept as given
   bool set_sub_levels_[2] = {false, false}; // -fact_*_sub_pc_factor_levels set here (parallel)
   PetscInt its_window_[kIluWindow] = {};  // the last GMRES counts per Newton step
   int its_count_ = 0;                     // entries of its_window_ filled since the last raise
+  PetscInt newton_seen_ = 0;              // Newton steps the rule has seen
+  std::vector<PetscInt> raise_steps_;     // newton_seen_ at each raise
   PetscErrorCode AdaptIluFill(PC pc);
   PetscErrorCode InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const;
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;

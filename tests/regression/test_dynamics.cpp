@@ -280,7 +280,8 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
 // levels rise by one (here to the cap, with a target of 1), the factors are made again with the
 // new fill (more nonzeros in both incomplete factors) and the total composition is kept as
 // before. With a target of 0 the levels stay at their defaults (2 and 0). (At this N both fills
-// are close to exact: GMRES needs about 4 iterations per Newton step either way.)
+// are close to exact: GMRES needs about 4 iterations per Newton step either way.) Each raise
+// comes as soon as the window's mean must exceed the target.
 TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
   PetscInt nz[2][2];
   for (int adapt = 0; adapt < 2; ++adapt) {
@@ -316,6 +317,16 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
     EXPECT_EQ(r.problem.IluLevel(0), adapt ? 5 : 2);
     EXPECT_EQ(r.problem.IluLevel(1), adapt ? 3 : 0);
     EXPECT_EQ(r.problem.ilu_raises(), adapt ? 3 : 0);
+    // GMRES needs several times the target of 1 here, so each raise comes within a few Newton
+    // steps of the one before: the rule decides once the window's sum must exceed 16 x 1,
+    // not after all 16 steps have been seen
+    const auto &at = r.problem.ilu_raise_steps();
+    ASSERT_EQ((PetscInt)at.size(), r.problem.ilu_raises());
+    for (size_t k = 0; k < at.size(); ++k) {
+      const PetscInt gap = at[k] - (k ? at[k - 1] : 0);
+      std::printf("  raise %zu after %d Newton steps at the previous levels\n", k + 1, (int)gap);
+      EXPECT_LT(gap, CompositionProblem::kIluWindow) << "raise " << k + 1;
+    }
     EXPECT_LT(std::abs(total - total0), 1e-10 * 1200);
   }
   for (int k = 0; k < 2; ++k) {
