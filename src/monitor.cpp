@@ -112,6 +112,7 @@ PetscErrorCode CompositionMonitor::Attach(TS ts, Vec phi0, const MonitorState *r
     worst_increase_ = resume->worst_increase;
   }
   PetscCall(TSGetMaxTime(ts, &tmax_));
+  PetscCall(TSGetTime(ts, &t0_)); // a restarted run's ETA counts from here
   PetscCallMPI(MPI_Comm_rank(PetscObjectComm((PetscObject)ts), &rank));
   if (!rank && !mp_.file.empty()) {
     const std::vector<std::string> rows = resume ? RowsBefore(mp_.file, step) : std::vector<std::string>();
@@ -158,7 +159,8 @@ PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, V
             e.mixing, e.demixing, e.coupling, e.seed_eq46, total, drift, pmin, pmax, m->problem_.alpha(), (int)s.rejections,
             (int)s.newton_its, (int)s.krylov_its, s.wall);
   if (m->mp_.progress_interval > 0 && now - m->last_progress_ >= m->mp_.progress_interval) {
-    const double frac = m->tmax_ > 0 ? t / m->tmax_ : 0.0, eta = frac > 0 ? (now - m->wall0_) * (1 - frac) / frac : 0.0;
+    const double frac = m->tmax_ > 0 ? t / m->tmax_ : 0.0, done = m->tmax_ > m->t0_ ? (t - m->t0_) / (m->tmax_ - m->t0_) : 0.0,
+                 eta = done > 0 ? (now - m->wall0_) * (1 - done) / done : 0.0;
     PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts), "  t = %10.4f us (%5.1f%%) step %6d dt %.3e E %.6g drift %.1e ETA %.0f s\n", t,
                           100 * frac, (int)step, dt, e.total(), drift, eta));
     m->last_progress_ = now;

@@ -67,7 +67,7 @@ private:
   CompositionProblem &problem_;
   MonitorParams mp_;
   FILE *fp_ = nullptr;
-  double total0_ = 0.0, scale_ = 1.0, wall0_ = 0.0, last_progress_ = 0.0, tmax_ = 0.0;
+  double total0_ = 0.0, scale_ = 1.0, wall0_ = 0.0, last_progress_ = 0.0, tmax_ = 0.0, t0_ = 0.0;
   FreeEnergy last_{};
   bool have_last_ = false, blown_ = false;
   PetscInt increases_ = 0;
