@@ -62,6 +62,10 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                                "of its width (at least 1) on either side; a stage whose last iterate was clipped has not "
                                "converged (negative: unbounded) [1]",
                                nullptr, newton_bound, &newton_bound, nullptr));
+    PetscCall(PetscOptionsInt("-comp_newton_bound_its",
+                              "A stage fails (and is retried with a smaller step) once this many of its Newton iterates were "
+                              "clipped by -comp_newton_bound (0: only at -snes_max_it) [-]",
+                              nullptr, newton_bound_its, &newton_bound_its, nullptr));
   }
   PetscCall(PetscOptionsReal("-comp_dt_min",
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
@@ -97,6 +101,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
   PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false, "(negative: unbounded)"));
+  PetscCall(CheckIntRange(comm, "-comp_newton_bound_its", newton_bound_its, 0, 1000));
   if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU
     PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
   PetscCall(CheckIntRange(comm, "-comp_ilu_target", ilu_target, 0, 500));
@@ -863,10 +868,19 @@ PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, Petsc
   PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, nullptr));
   PetscCall(SNESGetSolution(snes, &x));
   if (!p->newton_prev_) PetscCall(VecDuplicate(x, &p->newton_prev_));
+  if (it == 0) p->clipped_its_ = 0;
+  else if (p->newton_clipped_) ++p->clipped_its_;
   if (it > 0 && *reason == SNES_CONVERGED_ITERATING) {
     PetscReal wrms, wa, wr;
     PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_, p->cp_.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms, &wa, &wr));
     if (wrms < p->cp_.newton_tol && !p->newton_clipped_) *reason = SNES_CONVERGED_SNORM_RELATIVE;
+    else if (p->cp_.newton_bound_its > 0 && p->clipped_its_ >= p->cp_.newton_bound_its) {
+      // Newton came back to the bound: at N = 1e6 such stages cycled, the same few particles
+      // clipped every sixth iteration, ||F|| jumping 600-fold each time, until -snes_max_it
+      *reason = SNES_DIVERGED_FUNCTION_DOMAIN;
+      ++p->bound_failures_;
+      PetscCall(PetscInfo(snes, "%d Newton iterates clipped by -comp_newton_bound: the stage fails\n", p->clipped_its_));
+    }
   }
   PetscCall(VecCopy(x, p->newton_prev_));
   PetscFunctionReturn(0);

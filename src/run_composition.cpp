@@ -234,6 +234,9 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(PetscPrintf(comm, "  Newton's initial guesses clipped to the last state's phi range at %" PetscInt_FMT
                                 " particle-solves, iterates to its widened range at %" PetscInt_FMT "\n",
                           problem.guess_clips(), problem.iterate_clips()));
+  if (problem.bound_failures() > 0)
+    PetscCall(PetscPrintf(comm, "  stages failed by -comp_newton_bound_its (retried with smaller steps): %" PetscInt_FMT "\n",
+                          problem.bound_failures()));
   if (problem.ilu_raises() > 0) {
     std::string at;
     for (PetscInt k : problem.ilu_raise_steps()) at += (at.empty() ? "" : ", ") + std::to_string(k);

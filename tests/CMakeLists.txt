@@ -155,6 +155,7 @@ spamguv_bad_input(dt_above_max_time "Option -ts_dt = 800 is out of range: allowe
 spamguv_bad_input(rtol_negative "Option -ts_rtol = -0.1 is out of range" -scene smooth-static-ch -ts_rtol -0.1)
 spamguv_bad_input(newton_tol_range "Option -comp_newton_tol = 2 is out of range: allowed \\[0, 1\\]" -scene smooth-static-ch -comp_newton_tol 2)
 spamguv_bad_input(newton_bound_nan "Option -comp_newton_bound = nan is out of range" -scene smooth-static-ch -comp_newton_bound nan)
+spamguv_bad_input(newton_bound_its_negative "Option -comp_newton_bound_its = -1 is out of range: allowed \\[0, 1000\\]" -scene smooth-static-ch -comp_newton_bound_its -1)
 spamguv_bad_input(gamma_zero "Option -comp_gamma = 0 is out of range: allowed \\(0, inf\\) um\\^2/us" -scene smooth-static-lg -comp_gamma 0)
 spamguv_bad_input(stat_gain_negative "Option -comp_stat_gain = -1 is out of range" -scene smooth-static-lg -comp_stat_gain -1)
 spamguv_bad_input(well_depth_negative "Option -fe_a = -1 is out of range" -scene smooth-static-ch -fe_a -1)

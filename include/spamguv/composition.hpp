@@ -51,6 +51,10 @@ struct CompositionParams {
   /// Newton's iterates are clipped to the range of the last accepted state widened by this
   /// fraction of its width (at least 1) on either side (negative: unbounded)
   double newton_bound = 0.1;
+  /// A stage fails (SNES_DIVERGED_FUNCTION_DOMAIN, so the TS retries it with a smaller step) at
+  /// the Newton iteration whose iterate is the newton_bound_its-th one that newton_bound clipped
+  /// in the stage (0, the default: the stage fails only at -snes_max_it)
+  int newton_bound_its = 0;
   double fault_nan_time = INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
@@ -110,6 +114,8 @@ public:
   /// over the solves, and likewise for the iterates (-comp_newton_bound)
   PetscInt guess_clips() const { return clipped_; }
   PetscInt iterate_clips() const { return iterate_clipped_; }
+  /// Stages failed by -comp_newton_bound_its
+  PetscInt bound_failures() const { return bound_failures_; }
 
   PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
   /// Full right-hand side R(phi) with the current alpha.
@@ -180,6 +186,8 @@ private:
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
   TS ts_ = nullptr;      // the TS of NewtonConverged and ClipGuess (not owned)
   bool newton_clipped_ = false; // NewtonPostCheck clipped Newton's last iterate
+  int clipped_its_ = 0;         // iterates of this Newton solve that NewtonPostCheck clipped
+  PetscInt bound_failures_ = 0; // stages failed by -comp_newton_bound_its
   PetscInt clipped_ = 0, iterate_clipped_ = 0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
   Vec newton_prev_ = nullptr;
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)

@@ -376,3 +376,41 @@ TEST(CahnHilliard, ClippedNewtonSolvesTheSameSteps) {
   EXPECT_LT(diff, 1e-3 * size); // the TS tolerance (rtol = atol = 1e-3); measured 3.6e-5
   for (Vec &v : phi) VecDestroy(&v);
 }
+
+// -comp_newton_bound_its: a stage fails (SNES_DIVERGED_FUNCTION_DOMAIN, so that the TS retries
+// it with a smaller step) at its k-th clipped iterate, instead of iterating on to -snes_max_it.
+// With a bound of 0 the iterates may not leave the range of the noisy initial state, which one
+// long step of spinodal growth must: every iterate is clipped, and the stage fails at iterate
+// k. With 0 for the count the stage runs to -snes_max_it.
+TEST(CahnHilliard, ClippedIteratesFailTheStage) {
+  for (int k : {2, 5, 0}) {
+    DynRun r;
+    r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
+    r.sp.sigma = test::SigmaFor(r.g);
+    r.comp.newton_bound = 0.0;
+    r.comp.newton_bound_its = k;
+    ASSERT_EQ(r.Build(), 0);
+    InitialParams ip;
+    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+    std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "beuler"}, {"-ts_adapt_type", "none"}, {"-ts_dt", "5"},
+                                                               {"-ts_max_steps", "1"},     {"-ts_max_snes_failures", "1"}, {"-snes_max_it", "12"}};
+    SetOptions(opts);
+    TS ts;
+    ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
+    ASSERT_EQ(TSSetErrorIfStepFails(ts, PETSC_FALSE), 0); // the failed stage ends the solve
+    ASSERT_EQ(TSSolve(ts, r.phi), 0);
+    SNES snes;
+    SNESConvergedReason reason;
+    PetscInt its;
+    TSGetSNES(ts, &snes);
+    SNESGetConvergedReason(snes, &reason);
+    SNESGetIterationNumber(snes, &its);
+    TSDestroy(&ts);
+    ClearOptions(opts);
+    std::printf("  -comp_newton_bound_its %d: %s after %d Newton iterations, %d particle-iterates clipped\n", k, SNESConvergedReasons[reason],
+                (int)its, (int)r.problem.iterate_clips());
+    EXPECT_EQ(reason, k ? SNES_DIVERGED_FUNCTION_DOMAIN : SNES_DIVERGED_MAX_IT);
+    EXPECT_EQ(its, k ? k : 12);
+    EXPECT_EQ(r.problem.bound_failures(), k ? 1 : 0);
+  }
+}
