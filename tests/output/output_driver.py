@@ -87,6 +87,13 @@ def report_hang(p, cmd, waited):
             pass
 
 
+def fail_if_overdue(p, cmd, start):
+    """For a loop that polls a running p: past RUN_LIMIT since start, reports the hang and fails."""
+    if time.time() - start > RUN_LIMIT:
+        report_hang(p, cmd, RUN_LIMIT)
+        fail("a run hung")
+
+
 def finish(p, cmd):
     """Waits for p (started with its output piped) and returns its output; a hang fails the case."""
     try:
@@ -260,9 +267,7 @@ def interrupted(exe, wd, opts, stop_at, mode):
         while checkpoint_time(ck) < stop_at:
             if p.poll() is not None:
                 fail("the run ended before it could be killed")
-            if time.time() - start > RUN_LIMIT:
-                report_hang(p, base, RUN_LIMIT)
-                fail("a run hung")
+            fail_if_overdue(p, base, start)
             time.sleep(0.02)
         os.kill(p.pid, signal.SIGKILL)
         p.wait()
@@ -321,9 +326,7 @@ def case_failed_write(exe, wd, mpiexec):
     while checkpoint_time(ck) < 0:
         if p.poll() is not None:
             fail("the run ended before its first checkpoint was seen")
-        if time.time() - start > RUN_LIMIT:
-            report_hang(p, cmd, RUN_LIMIT)
-            fail("a run hung")
+        fail_if_overdue(p, cmd, start)
         time.sleep(0.02)
     while True:  # a directory in the way of the next FILE.tmp
         try:

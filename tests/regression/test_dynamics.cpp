@@ -22,9 +22,13 @@ struct Outcome {
   double drift = 1, tf = 0;
   PetscInt increases = -1, steps = 0;
   TSConvergedReason reason = TS_CONVERGED_ITERATING;
+  SNESConvergedReason snes_reason = SNES_CONVERGED_ITERATING; // of the last nonlinear solve
+  PetscInt snes_its = 0;                                      // its iterations
 };
 
-static PetscErrorCode Evolve(DynRun &r, const std::vector<std::pair<const char *, const char *>> &opts, Outcome *o) {
+// stop_on_failure: a failed step ends the solve with its reason instead of an error
+static PetscErrorCode Evolve(DynRun &r, const std::vector<std::pair<const char *, const char *>> &opts, Outcome *o,
+                             bool stop_on_failure = false) {
   TS ts;
   MonitorParams mp;
   mp.file = "";
@@ -34,6 +38,7 @@ static PetscErrorCode Evolve(DynRun &r, const std::vector<std::pair<const char *
   PetscCall(r.problem.CreateTS(r.phi, &ts));
   CompositionMonitor mon(r.problem, mp);
   PetscCall(mon.Attach(ts, r.phi));
+  if (stop_on_failure) PetscCall(TSSetErrorIfStepFails(ts, PETSC_FALSE));
   PetscCall(TSSolve(ts, r.phi));
   double total;
   PetscCall(r.problem.TotalComposition(r.phi, &total));
@@ -42,6 +47,10 @@ static PetscErrorCode Evolve(DynRun &r, const std::vector<std::pair<const char *
   PetscCall(TSGetTime(ts, &o->tf));
   PetscCall(TSGetStepNumber(ts, &o->steps));
   PetscCall(TSGetConvergedReason(ts, &o->reason));
+  SNES snes;
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetConvergedReason(snes, &o->snes_reason));
+  PetscCall(SNESGetIterationNumber(snes, &o->snes_its));
   PetscCall(TSDestroy(&ts));
   ClearOptions(opts);
   PetscFunctionReturn(0);
@@ -392,25 +401,15 @@ TEST(CahnHilliard, ClippedIteratesFailTheStage) {
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
-    std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "beuler"}, {"-ts_adapt_type", "none"}, {"-ts_dt", "5"},
-                                                               {"-ts_max_steps", "1"},     {"-ts_max_snes_failures", "1"}, {"-snes_max_it", "12"}};
-    SetOptions(opts);
-    TS ts;
-    ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
-    ASSERT_EQ(TSSetErrorIfStepFails(ts, PETSC_FALSE), 0); // the failed stage ends the solve
-    ASSERT_EQ(TSSolve(ts, r.phi), 0);
-    SNES snes;
-    SNESConvergedReason reason;
-    PetscInt its;
-    TSGetSNES(ts, &snes);
-    SNESGetConvergedReason(snes, &reason);
-    SNESGetIterationNumber(snes, &its);
-    TSDestroy(&ts);
-    ClearOptions(opts);
-    std::printf("  -comp_newton_bound_its %d: %s after %d Newton iterations, %d particle-iterates clipped\n", k, SNESConvergedReasons[reason],
-                (int)its, (int)r.problem.iterate_clips());
-    EXPECT_EQ(reason, k ? SNES_DIVERGED_FUNCTION_DOMAIN : SNES_DIVERGED_MAX_IT);
-    EXPECT_EQ(its, k ? k : 12);
+    Outcome o;
+    ASSERT_EQ(Evolve(r, {{"-ts_type", "beuler"}, {"-ts_adapt_type", "none"}, {"-ts_dt", "5"}, {"-ts_max_steps", "1"},
+                         {"-ts_max_snes_failures", "1"}, {"-snes_max_it", "12"}},
+                     &o, true), // the failed stage ends the solve
+              0);
+    std::printf("  -comp_newton_bound_its %d: %s after %d Newton iterations, %d particle-iterates clipped\n", k,
+                SNESConvergedReasons[o.snes_reason], (int)o.snes_its, (int)r.problem.iterate_clips());
+    EXPECT_EQ(o.snes_reason, k ? SNES_DIVERGED_FUNCTION_DOMAIN : SNES_DIVERGED_MAX_IT);
+    EXPECT_EQ(o.snes_its, k ? k : 12);
     EXPECT_EQ(r.problem.bound_failures(), k ? 1 : 0);
   }
 }
