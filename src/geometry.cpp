@@ -10,10 +10,11 @@ namespace spamguv {
 
 static const std::vector<std::string> kShapeNames = {"sphere", "ellipsoid", "patch"};
 static const std::vector<std::string> kSurfaceNames = {"smooth", "rough", "raw"};
+static const std::vector<std::string> kOrderNames = {"lattice", "bands"};
 
 PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
   PetscBool set;
-  int shape_i = (int)shape, surface_i = (int)surface;
+  int shape_i = (int)shape, surface_i = (int)surface, order_i = (int)order;
   PetscInt naxes = 3;
   PetscReal ax[3] = {axes[0], axes[1], axes[2]};
   PetscFunctionBeginUser;
@@ -32,6 +33,13 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
   case Surface::Raw: anneal_steps = 0; constraint_tol = 1e-9; bumps = 0; break;
   default: SETERRQ(comm, PETSC_ERR_SUP, "Unknown surface preset");
   }
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-geom_order",
+                              "Global order of the particles: lattice (the Fibonacci lattice's index) or bands "
+                              "(latitude bands of the lattice, each by azimuth, so that neighbours lie close in index)",
+                              kOrderNames, &order_i, &set));
+  order = (ParticleOrder)order_i;
+  PetscCall(PetscOptionsReal("-geom_band_rows", "Height of a band of -geom_order bands [rows of particles at the equator]", nullptr,
+                             band_rows, &band_rows, nullptr));
   PetscCall(PetscOptionsReal("-geom_radius", "Sphere radius R [um]", nullptr, radius, &radius, nullptr));
   PetscCall(PetscOptionsRealArray("-geom_axes", "Ellipsoid semi-axes a,b,c [um]", nullptr, ax, &naxes, &set));
   PetscCheck(!set || naxes == 3, comm, PETSC_ERR_USER_INPUT,
@@ -70,6 +78,7 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
   PetscCheck(n >= 10, comm, PETSC_ERR_USER_INPUT,
              "The vesicle would have %" PetscInt_FMT " particles (-geom_rho_star %g, -spam_sigma %g): at least 10 are needed",
              n, rho_star, sigma);
+  PetscCall(CheckRange(comm, "-geom_band_rows", band_rows, 0.25, 1000.0, true, true, "rows of particles"));
   PetscCall(CheckRange(comm, "-geom_jitter", jitter, 0.0, 10.0, true, true, "lattice spacings"));
   PetscCall(CheckRange(comm, "-geom_anneal_a", anneal_a, 0.0, INFINITY, false, false, "um^4/(m_u us^2)"));
   PetscCall(CheckIntRange(comm, "-geom_anneal_steps", anneal_steps, 0, 100000000));
@@ -159,6 +168,32 @@ static Vec3 InitialSite(const GeometryParams &g, PetscInt n, PetscInt i) {
   return ProjectToSurface(g, p + g.jitter * spacing * (u1 * e1 + u2 * e2));
 }
 
+PetscInt BandSize(PetscInt n, double rows) {
+  // sqrt(pi N) sites go round the equator of a sphere with N sites
+  return std::max<PetscInt>(8, (PetscInt)std::llround(rows * std::sqrt(M_PI * (double)n)));
+}
+
+// Lattice sites of the owned particles [begin, end) in the band order: band b holds the sites
+// b B .. b B + B - 1 (a latitude band of the Fibonacci lattice) in the order of their azimuth,
+// so the order is the same on any number of ranks. Each rank computes only the bands it overlaps.
+static std::vector<PetscInt> BandOrderSites(const GeometryParams &g, PetscInt n, PetscInt begin, PetscInt end) {
+  std::vector<PetscInt> sites(end - begin);
+  if (end <= begin) return sites;
+  const PetscInt band = BandSize(n, g.band_rows);
+  std::vector<std::pair<double, PetscInt>> az;
+  for (PetscInt b = begin / band; b <= (end - 1) / band; ++b) {
+    const PetscInt lo = b * band, hi = std::min(n, lo + band);
+    az.clear();
+    for (PetscInt i = lo; i < hi; ++i) {
+      const Vec3 p = InitialSite(g, n, i);
+      az.emplace_back(std::atan2(p.y(), p.x()), i);
+    }
+    std::sort(az.begin(), az.end());
+    for (PetscInt k = std::max(lo, begin); k < std::min(hi, end); ++k) sites[k - begin] = az[k - lo].second;
+  }
+  return sites;
+}
+
 double SurfaceBumps(const GeometryParams &g, const Vec3 &x) {
   // bump k: centre on the unit sphere (or in the patch) and amplitude in [-A, A], from the seed
   double h = 0.0;
@@ -209,7 +244,8 @@ PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma
   Periodicity per;
   if (g.shape == Shape::Patch) per = {true, g.patch_side, g.patch_side};
   PetscCall(ps.Create(comm, n, 1.0, per));
-  for (PetscInt i = 0; i < ps.owned(); ++i) ps.pos()[i] = InitialSite(g, n, ps.begin() + i);
+  if (g.order == ParticleOrder::Bands && g.shape != Shape::Patch) ps.SetSites(BandOrderSites(g, n, ps.begin(), ps.end()));
+  for (PetscInt i = 0; i < ps.owned(); ++i) ps.pos()[i] = InitialSite(g, n, ps.site(i));
   ps.WrapOwned();
   PetscCall(PetscLogEventEnd(kEvents.geometry, 0, 0, 0, 0));
 

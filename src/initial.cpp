@@ -75,7 +75,7 @@ PetscErrorCode SetInitialComposition(const ParticleSet &ps, const InitialParams 
       const RandomField f(ip.seed, ip.correlation_length);
       for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = mean + amp / std::sqrt(3.0) * f(ps.pos()[i]);
     } else
-      for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = mean + amp * (2.0 * Uniform01(ip.seed, 20, ps.begin() + i) - 1.0);
+      for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = mean + amp * (2.0 * Uniform01(ip.seed, 20, ps.site(i)) - 1.0);
     break;
   }
   case InitialType::Expression: {

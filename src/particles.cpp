@@ -37,6 +37,7 @@ PetscErrorCode ParticleSet::Create(MPI_Comm comm, PetscInt n_global, double mass
   PetscCall(VecSetBlockSize(template3_, 3));
   PetscCall(VecSetType(template3_, VECMPI));
   pos_.assign(owned(), Vec3::Zero());
+  site_.clear();
   ghost_gid_.clear();
   halo_ = -1.0;
   ++epoch_;

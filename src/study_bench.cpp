@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <string>
 #include <vector>
 
 namespace spamguv {
@@ -17,66 +18,97 @@ static double PeakMemoryMiB() {
 }
 
 // STREAM triad a = b + s c on every rank at once over arrays of n doubles (well beyond the
-// caches): the aggregate memory bandwidth [GB/s], counting 24 bytes per element as STREAM does.
-static PetscErrorCode StreamTriad(MPI_Comm comm, PetscInt n, PetscInt reps, double *gbs) {
-  std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
-  double best = 1e300;
-  PetscFunctionBeginUser;
-  for (PetscInt r = 0; r < reps; ++r) {
-    PetscCallMPI(MPI_Barrier(comm));
-    const double t0 = MPI_Wtime();
-    const double q = 3.0 + r;
-    double *pa = a.data();
-    const double *pb = b.data(), *pc = c.data();
-    for (PetscInt i = 0; i < n; ++i) pa[i] = pb[i] + q * pc[i];
-    PetscCallMPI(MPI_Barrier(comm));
-    best = std::min(best, MPI_Wtime() - t0);
+// caches): the aggregate memory bandwidth [GB/s] of the best of reps passes, counting 24 bytes per
+// element as STREAM does.
+class StreamTriad {
+public:
+  StreamTriad(MPI_Comm comm, PetscInt n) : comm_(comm), a_(n, 0.0), b_(n, 1.0), c_(n, 2.0) {}
+  PetscErrorCode Measure(PetscInt reps, double *gbs) {
+    double best = 1e300;
+    const PetscInt n = (PetscInt)a_.size();
+    PetscFunctionBeginUser;
+    for (PetscInt r = 0; r < reps; ++r) {
+      PetscCallMPI(MPI_Barrier(comm_));
+      const double t0 = MPI_Wtime();
+      const double q = 3.0 + r;
+      double *pa = a_.data();
+      const double *pb = b_.data(), *pc = c_.data();
+      for (PetscInt i = 0; i < n; ++i) pa[i] = pb[i] + q * pc[i];
+      PetscCallMPI(MPI_Barrier(comm_));
+      best = std::min(best, MPI_Wtime() - t0);
+    }
+    volatile double sink = a_[n / 2]; // keep the loop
+    (void)sink;
+    PetscMPIInt size;
+    PetscCallMPI(MPI_Comm_size(comm_, &size));
+    *gbs = 24.0 * n * size / best / 1e9;
+    PetscFunctionReturn(0);
   }
-  volatile double sink = a[n / 2]; // keep the loop
-  (void)sink;
-  PetscMPIInt size;
-  PetscCallMPI(MPI_Comm_size(comm, &size));
-  *gbs = 24.0 * n * size / best / 1e9;
-  PetscFunctionReturn(0);
-}
 
-// y = A x on a copy of the assembled matrix in the given format (AIJ: CSR; SELL: sliced
-// ELLPACK), repeated: the best time and the bandwidth it achieves against the minimum traffic of
-// a CSR product, 12 bytes per nonzero (value and column index) plus 20 per row (row pointer, x
-// and y once each) [GB/s]; SELL's padding is not counted as traffic.
-static PetscErrorCode MatMultBandwidth(Mat a0, MatType type, PetscInt reps, double *seconds, double *gbs) {
+private:
+  MPI_Comm comm_;
+  std::vector<double> a_, b_, c_;
+};
+
+// The formats the operator applies are timed in: aij (CSR, as assembled) and sell (sliced ELLPACK,
+// as the CH products use by default).
+static const std::vector<std::string> kApplyFormats = {"aij", "sell"};
+constexpr int kApplyRounds = 5;
+
+// y = A x on a copy of the assembled matrix in each format. The applies are timed in rounds that
+// take turns between the formats and a STREAM triad, so that all of them meet the same state of
+// the machine (whose memory bandwidth drifts by tens of percent within minutes); each keeps its
+// best over the rounds. Bandwidth counts the minimum traffic of a CSR product, 12 bytes per
+// nonzero (value and column index) plus 20 per row (row pointer, x and y once each) [GB/s];
+// padding is not counted as traffic.
+static PetscErrorCode TimeApplies(Mat a0, const std::vector<int> &formats, PetscInt per_round, StreamTriad &triad,
+                                  double seconds[], double gbs[], double *triad_gbs) {
+  const std::size_t nf = formats.size();
+  std::vector<Mat> a(nf, nullptr);
+  std::vector<double> best(nf, 1e300);
   Vec x, y;
-  Mat a;
   MatInfo info;
   PetscInt m, n;
-  double best = 1e300;
   MPI_Comm comm = PetscObjectComm((PetscObject)a0);
   PetscFunctionBeginUser;
-  PetscCall(MatConvert(a0, type, MAT_INITIAL_MATRIX, &a)); // a copy in the format timed
-  PetscCall(MatCreateVecs(a, &x, &y));
-  PetscCall(VecSet(x, 1.0));
-  PetscCall(MatMult(a, x, y)); // ghost scatter set up
-  for (PetscInt r = 0; r < reps; ++r) {
-    PetscCallMPI(MPI_Barrier(comm));
-    const double t0 = MPI_Wtime();
-    PetscCall(MatMult(a, x, y));
-    PetscCallMPI(MPI_Barrier(comm));
-    best = std::min(best, MPI_Wtime() - t0);
+  for (std::size_t k = 0; k < nf; ++k) {
+    PetscCall(MatConvert(a0, formats[k] == 1 ? MATSELL : MATAIJ, MAT_INITIAL_MATRIX, &a[k]));
   }
-  PetscCall(MatGetInfo(a, MAT_GLOBAL_SUM, &info));
-  PetscCall(MatGetSize(a, &m, &n));
-  *seconds = best;
-  *gbs = (12.0 * info.nz_used + 20.0 * m) / best / 1e9;
+  PetscCall(MatCreateVecs(a0, &x, &y));
+  PetscCall(VecSet(x, 1.0));
+  for (std::size_t k = 0; k < nf; ++k) PetscCall(MatMult(a[k], x, y)); // ghost scatters set up
+  *triad_gbs = 0.0;
+  for (int round = 0; round < kApplyRounds; ++round) {
+    double t = 0.0;
+    PetscCall(triad.Measure(2, &t));
+    *triad_gbs = std::max(*triad_gbs, t);
+    for (std::size_t k = 0; k < nf; ++k)
+      for (PetscInt r = 0; r < per_round; ++r) {
+        PetscCallMPI(MPI_Barrier(comm));
+        const double t0 = MPI_Wtime();
+        PetscCall(MatMult(a[k], x, y));
+        PetscCallMPI(MPI_Barrier(comm));
+        best[k] = std::min(best[k], MPI_Wtime() - t0);
+      }
+  }
+  PetscCall(MatGetInfo(a0, MAT_GLOBAL_SUM, &info));
+  PetscCall(MatGetSize(a0, &m, &n));
+  for (std::size_t k = 0; k < nf; ++k) {
+    seconds[k] = best[k];
+    gbs[k] = (12.0 * info.nz_used + 20.0 * m) / best[k] / 1e9;
+    PetscCall(MatDestroy(&a[k]));
+  }
   PetscCall(VecDestroy(&x));
   PetscCall(VecDestroy(&y));
-  PetscCall(MatDestroy(&a));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscInt nn = 16, reps = 3, products = 50, triad_n = 20000000;
   PetscInt nlist[16] = {10000, 100000, 1000000};
-  char mat_type[64] = "aij";
+  char *types[2] = {nullptr, nullptr};
+  PetscInt ntypes = 2;
+  std::vector<int> formats;
   PetscMPIInt size;
   GeometryParams g;
   PetscBool set;
@@ -86,24 +118,35 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscCall(PetscOptionsIntArray("-bench_n", "Particle counts of the benchmark [-]", nullptr, nlist, &nn, &set));
   if (!set) nn = 3;
   PetscCall(PetscOptionsInt("-bench_repeat", "Repetitions of each timing (the best is kept) [-]", nullptr, reps, &reps, nullptr));
-  PetscCall(PetscOptionsInt("-bench_products", "Operator applies y = L x timed per operator, against a STREAM triad (0: none) [-]", nullptr,
+  PetscCall(PetscOptionsInt("-bench_products", "Operator applies y = L x timed per operator and format, against a STREAM triad (0: none) [-]", nullptr,
                             products, &products, nullptr));
-  PetscCall(PetscOptionsString("-bench_mat_type", "Matrix format of the timed operator applies: aij (CSR, as assembled) or sell (sliced ELLPACK, the CH products' default)", nullptr,
-                               mat_type, mat_type, sizeof(mat_type), nullptr));
+  PetscCall(PetscOptionsStringArray("-bench_mat_type",
+                                    "Matrix formats of the timed operator applies, a list of: aij (CSR, as assembled), sell (sliced "
+                                    "ELLPACK, the CH products' default)",
+                                    nullptr, types, &ntypes, &set));
+  if (!set) ntypes = 0;
   PetscCall(PetscOptionsInt("-bench_triad_n", "Doubles per array and rank of the STREAM triad [-]", nullptr, triad_n, &triad_n, nullptr));
   PetscOptionsEnd();
-  PetscCheck(!std::strcmp(mat_type, "aij") || !std::strcmp(mat_type, "sell"), comm, PETSC_ERR_USER_INPUT,
-             "Unknown value '%s' for option -bench_mat_type; known values: aij, sell", mat_type);
+  for (PetscInt k = 0; k < ntypes; ++k) {
+    const auto it = std::find(kApplyFormats.begin(), kApplyFormats.end(), std::string(types[k]));
+    const bool known = it != kApplyFormats.end();
+    if (known) formats.push_back((int)(it - kApplyFormats.begin()));
+    PetscCheck(known, comm, PETSC_ERR_USER_INPUT,
+               "Unknown value '%s' for option -bench_mat_type; known values: aij, sell (a list)", types[k]);
+    PetscCall(PetscFree(types[k]));
+  }
+  if (formats.empty()) formats = {0, 1};
   PetscCall(CheckIntRange(comm, "-bench_repeat", reps, 1, 100));
   PetscCall(CheckIntRange(comm, "-bench_products", products, 0, 100000));
   PetscCall(CheckIntRange(comm, "-bench_triad_n", triad_n, 1000, 1000000000));
   struct Apply {
     PetscInt n;
     LaplacianType op;
-    double seconds, gbs;
+    double seconds[2], gbs[2], triad;
   };
   std::vector<Apply> rows;
   PetscCallMPI(MPI_Comm_size(comm, &size));
+  StreamTriad triad(comm, products > 0 ? triad_n : 1);
   PetscCall(PetscPrintf(comm, "SPAM core benchmark on %d rank(s): sphere R = %g um, rho* = %g, jittered lattice (no anneal)\n",
                         size, g.radius, g.rho_star));
   PetscCall(PetscPrintf(comm, "%10s %8s %8s %12s %14s %10s %10s %10s %10s %9s\n", "N", "sigma", "nbrs", "search [s]",
@@ -134,7 +177,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
     double nbr;
     PetscInt nmin, nmax;
     PetscCall(s.NeighbourStats(&nbr, &nmin, &nmax));
-    double mult_s[3] = {0, 0, 0}, mult_gbs[3] = {0, 0, 0};
+    double mult_s[3][2] = {}, mult_gbs[3][2] = {}, triad_gbs[3] = {};
     for (int t = 0; t < 3; ++t)
       for (PetscInt r = 0; r < reps; ++r) {
         Mat lap;
@@ -143,7 +186,8 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
         PetscCall(s.AssembleLaplacian((LaplacianType)t, &lap));
         PetscCallMPI(MPI_Barrier(comm));
         t_op[t] = std::min(t_op[t], MPI_Wtime() - t0);
-        if (r == 0 && products > 0) PetscCall(MatMultBandwidth(lap, mat_type, products, &mult_s[t], &mult_gbs[t]));
+        if (r == 0 && products > 0)
+          PetscCall(TimeApplies(lap, formats, std::max<PetscInt>(1, products / kApplyRounds), triad, mult_s[t], mult_gbs[t], &triad_gbs[t]));
         PetscCall(MatDestroy(&lap));
       }
     double mem = PeakMemoryMiB(), mem_max;
@@ -151,19 +195,24 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
     PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %8.4f %8.2f %12.4f %14.3e %10.3f %10.3f %10.3f %10" PetscInt_FMT " %9.1f\n",
                           ps.size(), sp.sigma, nbr, best_search, ps.size() / best_search / size, t_op[0], t_op[1], t_op[2],
                           nl.builds(), mem_max));
-    for (int t = 0; t < 3 && products > 0; ++t) rows.push_back({ps.size(), (LaplacianType)t, mult_s[t], mult_gbs[t]});
+    for (int t = 0; t < 3 && products > 0; ++t)
+      rows.push_back({ps.size(), (LaplacianType)t, {mult_s[t][0], mult_s[t][1]}, {mult_gbs[t][0], mult_gbs[t][1]}, triad_gbs[t]});
   }
   if (products > 0) {
-    double triad = 0;
-    PetscCall(StreamTriad(comm, triad_n, 10, &triad));
-    PetscCall(PetscPrintf(comm, "\nOperator apply y = L x, %s format (best of %" PetscInt_FMT ") against the STREAM triad (%" PetscInt_FMT
-                                " doubles per rank, best of 10) in this run: %.2f GB/s on %d rank(s)\n",
-                          mat_type, products, triad_n, triad, size));
-    PetscCall(PetscPrintf(comm, "%10s %10s %12s %12s %10s\n", "N", "operator", "apply [ms]", "GB/s", "of triad"));
-    for (const auto &row : rows)
-      PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.3f %12.2f %9.0f%%\n", row.n, LaplacianNames()[(int)row.op].c_str(), 1e3 * row.seconds,
-                            row.gbs, 100 * row.gbs / triad));
+    PetscCall(PetscPrintf(comm, "\nOperator apply y = L x (best of %" PetscInt_FMT " in %d rounds) against the STREAM triad (%" PetscInt_FMT
+                                " doubles per rank, best of 2 at the start of each round) on %d rank(s)\n",
+                          kApplyRounds * std::max<PetscInt>(1, products / kApplyRounds), kApplyRounds, triad_n, size));
+    PetscCall(PetscPrintf(comm, "%10s %10s %12s", "N", "operator", "triad GB/s"));
+    for (int f : formats) PetscCall(PetscPrintf(comm, " %7s [ms] %7s GB/s %8s", kApplyFormats[f].c_str(), kApplyFormats[f].c_str(), "of triad"));
+    PetscCall(PetscPrintf(comm, "\n"));
+    for (const auto &row : rows) {
+      PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.2f", row.n, LaplacianNames()[(int)row.op].c_str(), row.triad));
+      for (std::size_t k = 0; k < formats.size(); ++k)
+        PetscCall(PetscPrintf(comm, " %12.3f %12.2f %7.0f%%", 1e3 * row.seconds[k], row.gbs[k], 100 * row.gbs[k] / row.triad));
+      PetscCall(PetscPrintf(comm, "\n"));
+    }
     PetscCall(PetscPrintf(comm, "traffic model: 12 bytes per nonzero + 20 per row (CSR values, column indices, row pointers, x and y once)\n"));
+    PetscCall(PetscPrintf(comm, "mem includes the triad's arrays (3 x %" PetscInt_FMT " doubles; -bench_products 0 leaves them out)\n", triad_n));
   }
   PetscCall(PetscPrintf(comm, "search: cell list + sorted rows within sigma + skin; seed = G, D and D*G; corr = degree-%d least squares\n",
                         (int)SpamParams{}.corrected_degree));

@@ -113,6 +113,9 @@ spamguv_bad_input(unknown_scene "Unknown scene 'nowhere' \\(option -scene\\); kn
 spamguv_bad_input(unknown_shape "Unknown value 'torus' for option -geom_shape" -geom_shape torus)
 spamguv_bad_input(unknown_study "Unknown study 'fourier' \\(option -study\\)" -study fourier)
 spamguv_bad_input(unknown_estimator "Unknown value 'magic' for option -curv_estimator" -curv_estimator magic)
+spamguv_bad_input(unknown_order "Unknown value 'hilbert' for option -geom_order; known values: lattice, bands" -geom_order hilbert)
+spamguv_bad_input(band_rows_zero "Option -geom_band_rows = 0 is out of range: allowed \\[0.25, 1000\\]" -geom_order bands -geom_band_rows 0)
+spamguv_bad_input(bench_mat_type "Unknown value 'csr' for option -bench_mat_type; known values: aij, sell" -study bench -bench_mat_type sell,csr)
 spamguv_bad_input(axes_count "Option -geom_axes needs exactly 3 values" -geom_shape ellipsoid -geom_axes 1,2)
 spamguv_bad_input(degree_range "Option -spam_corrected_degree = 7 is out of range" -spam_corrected_degree 7)
 spamguv_bad_input(corrected_too_few "The corrected operator of degree 4 needs at least 16 neighbours" -spam_laplacian corrected -spam_corrected_neighbours 8)
@@ -225,7 +228,10 @@ set_tests_properties(study_stiffness PROPERTIES PASS_REGULAR_EXPRESSION "CH +-[0
 add_test(NAME study_spatial COMMAND $<TARGET_FILE:spamguv> -study spatial -sp_n 500,1000 -sp_laplacians brookshaw -sp_scene_time 1
   -sp_file ${CMAKE_CURRENT_BINARY_DIR}/spatial.csv -options_left)
 set_tests_properties(study_spatial PROPERTIES PASS_REGULAR_EXPRESSION "brookshaw +1000 .*Table written")
-set_tests_properties(study_workprecision study_temporal study_stiffness study_spatial PROPERTIES LABELS "regression"
+add_test(NAME study_bench COMMAND $<TARGET_FILE:spamguv> -study bench -bench_n 3000 -bench_products 10 -bench_triad_n 100000
+  -geom_order bands -options_left)
+set_tests_properties(study_bench PROPERTIES PASS_REGULAR_EXPRESSION "3000 +corrected +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9]+% +[0-9.]+ +[0-9.]+ +[0-9]+%")
+set_tests_properties(study_workprecision study_temporal study_stiffness study_spatial study_bench PROPERTIES LABELS "regression"
   ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
 
 # the sanitizer build (-DSPAMGUV_SANITIZE=ON): every test runs with these options, and any report

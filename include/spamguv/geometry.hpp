@@ -9,6 +9,11 @@ namespace spamguv {
 
 enum class Shape { Sphere, Ellipsoid, Patch };
 enum class Surface { Smooth, Rough, Raw };
+/// Global order of the particles on closed shapes: lattice (the Fibonacci lattice's index, which
+/// runs from pole to pole at the golden angle, so that successive particles lie far apart) or
+/// bands (the lattice cut into latitude bands of BandSize(N, band_rows) consecutive sites, each ordered by
+/// azimuth, so that neighbours lie close in index). The patch's lattice is row by row in both.
+enum class ParticleOrder { Lattice, Bands };
 
 struct GeometryParams {
   Shape shape = Shape::Sphere;
@@ -20,6 +25,8 @@ struct GeometryParams {
   PetscInt seed = 1;                       ///< seed of the initial random placement [-]
   double jitter = 1.0;                     ///< random displacement of the initial lattice [spacing]
   Surface surface = Surface::Smooth;       ///< annealing preset
+  ParticleOrder order = ParticleOrder::Lattice; ///< global order of the particles
+  double band_rows = 4.0;                  ///< height of a band of the band order [rows of particles at the equator]
   double anneal_a = 5.0;                   ///< pressure constant a of Eq 43 [um^4/(m_u us^2)]
   PetscInt anneal_steps = 3000;            ///< annealing steps [-]
   double anneal_cfl = 0.05;                ///< step as a fraction of sigma^2/sqrt(a m) [-]
@@ -39,6 +46,9 @@ struct GeometryParams {
   /// Radius of the sphere of equal area [um].
   double EquivalentRadius() const;
 };
+
+/// Sites per latitude band of the band order: about `rows` rows of particles at the equator.
+PetscInt BandSize(PetscInt n, double rows);
 
 /// Exact outward unit normal of the ideal surface nearest to x.
 Vec3 SurfaceNormal(const GeometryParams &g, const Vec3 &x);

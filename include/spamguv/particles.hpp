@@ -40,6 +40,11 @@ public:
   PetscInt gid(PetscInt local_index) const {
     return local_index < owned() ? rstart_ + local_index : ghost_gid_[local_index - owned()];
   }
+  /// Initial lattice site of owned particle i: its global index, unless the vesicle was built
+  /// in another order (-geom_order). Seeded per-particle random values use it, so that they do not
+  /// depend on the order.
+  PetscInt site(PetscInt i) const { return site_.empty() ? rstart_ + i : site_[i]; }
+  void SetSites(std::vector<PetscInt> sites) { site_ = std::move(sites); }
   /// Separation r_j - r_i with the minimum-image convention where the space is periodic.
   Vec3 Separation(const Vec3 &ri, const Vec3 &rj) const;
   /// Wraps owned positions back into the periodic box.
@@ -78,6 +83,7 @@ private:
   PetscInt epoch_ = 0;
   Periodicity periodic_;
   std::vector<Vec3> pos_;
+  std::vector<PetscInt> site_; // empty: the global index
   std::vector<PetscInt> ghost_gid_;
   Vec template1_ = nullptr, template3_ = nullptr; // layouts of scalar and vector fields
   Vec ghost1_ = nullptr, ghost3_ = nullptr;       // sequential ghost buffers

@@ -136,6 +136,13 @@ TEST(Parallel, SphereMatchesSerial) {
   CheckScene(p);
 }
 
+TEST(Parallel, BandOrderMatchesSerial) {
+  Pair p; // 3990 particles in bands of 448: the ranks' split at 1995 falls inside a band
+  p.g = test::Sphere(0, 2.0, Surface::Smooth, 300);
+  p.g.order = ParticleOrder::Bands;
+  CheckScene(p);
+}
+
 TEST(Parallel, RoughSphereMatchesSerial) {
   Pair p;
   p.g = test::Sphere(0, 2.0, Surface::Rough, 300);

@@ -1,4 +1,6 @@
 #include "spamguv/geometry.hpp"
+#include "spamguv/initial.hpp"
+#include "spamguv/neighbours.hpp"
 #include "test_util.hpp"
 
 #include <algorithm>
@@ -93,6 +95,101 @@ TEST(Vesicle, DeterministicFromTheSeed) {
   }
   EXPECT_TRUE(same);
   EXPECT_TRUE(differs);
+}
+
+static double Azimuth(const Vec3 &x) { return std::atan2(x.y(), x.x()); }
+
+// The band order permutes the lattice: particle k sits exactly at lattice site site(k), each band
+// of BandSize(N) sites keeps its own sites, ordered by azimuth, and the seeded random composition
+// follows the site, not the index.
+TEST(Vesicle, BandOrderPermutesTheLattice) {
+  GeometryParams g = test::Sphere(3000, 2.0, Surface::Raw);
+  const double sigma = test::SigmaFor(g);
+  ParticleSet lat, band;
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, g, sigma, lat, nullptr), 0);
+  g.order = ParticleOrder::Bands;
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, g, sigma, band, nullptr), 0);
+  const PetscInt n = band.size(), b = BandSize(n, g.band_rows);
+  ASSERT_EQ(n, 3000);
+  EXPECT_EQ(b, 388); // 4 sqrt(3000 pi)
+  std::vector<int> seen(n, 0);
+  PetscInt moved = 0, out_of_band = 0, unsorted = 0, misplaced = 0;
+  for (PetscInt k = 0; k < n; ++k) {
+    const PetscInt s = band.site(k);
+    ASSERT_GE(s, 0);
+    ASSERT_LT(s, n);
+    ++seen[s];
+    moved += s != k;
+    out_of_band += s / b != k / b;
+    misplaced += band.pos()[k] != lat.pos()[s];
+    if (k % b != 0) unsorted += Azimuth(band.pos()[k]) < Azimuth(band.pos()[k - 1]);
+  }
+  EXPECT_EQ(std::count(seen.begin(), seen.end(), 1), n) << "not a permutation";
+  EXPECT_GT(moved, n / 2);
+  EXPECT_EQ(out_of_band, 0);
+  EXPECT_EQ(misplaced, 0);
+  EXPECT_EQ(unsorted, 0);
+  InitialParams ip; // random: uniform in [-1, 1] per site, mean removed
+  Vec pl, pb;
+  ASSERT_EQ(lat.CreateField("phi", &pl), 0);
+  ASSERT_EQ(band.CreateField("phi", &pb), 0);
+  ASSERT_EQ(SetInitialComposition(lat, ip, pl), 0);
+  ASSERT_EQ(SetInitialComposition(band, ip, pb), 0);
+  const PetscScalar *a, *c;
+  VecGetArrayRead(pl, &a);
+  VecGetArrayRead(pb, &c);
+  double diff = 0;
+  for (PetscInt k = 0; k < n; ++k) diff = std::max(diff, std::abs(c[k] - a[band.site(k)]));
+  EXPECT_LT(diff, 1e-15); // the removed mean is summed in another order
+  VecRestoreArrayRead(pl, &a);
+  VecRestoreArrayRead(pb, &c);
+  VecDestroy(&pl);
+  VecDestroy(&pb);
+}
+
+// Largest index distance |i - j| over the neighbour pairs within the cutoff, and the mean
+// number of distinct cache lines of x (8 doubles) that the neighbours of a slice of 8
+// consecutive rows span: what a product y = L x reads of x per slice.
+static void IndexLocality(const GeometryParams &g, double sigma, PetscInt *max, double *lines) {
+  ParticleSet ps;
+  NeighbourList nl;
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, g, sigma, ps, nullptr), 0);
+  ASSERT_EQ(nl.Build(ps, sigma, 0.0), 0);
+  double total = 0;
+  PetscInt slices = 0;
+  *max = 0;
+  std::vector<PetscInt> seen;
+  for (PetscInt s = 0; 8 * s < ps.owned(); ++s, ++slices) {
+    seen.clear();
+    for (PetscInt i = 8 * s; i < std::min<PetscInt>(ps.owned(), 8 * s + 8); ++i)
+      for (const PetscInt *j = nl.begin(i); j != nl.end(i); ++j) {
+        *max = std::max(*max, std::abs(*j - i));
+        seen.push_back(*j / 8);
+      }
+    std::sort(seen.begin(), seen.end());
+    total += std::unique(seen.begin(), seen.end()) - seen.begin();
+  }
+  *lines = total / slices;
+}
+
+// A band is 4 rows of particles tall at the equator (taller elsewhere) and the cutoff at rho* = 2
+// is sqrt(2) spacings, so every neighbour lies in the particle's band or the next: |i - j| < 2 B.
+// Successive particles of a band are neighbours, so a slice of 8 rows reads few lines of x; the
+// lattice's index goes round the sphere at the golden angle, so that successive particles are
+// far apart and each has its own neighbours (at Fibonacci numbers of sites, a smaller index span).
+TEST(Vesicle, BandOrderPutsNeighboursCloseInIndex) {
+  GeometryParams g = test::Sphere(20000, 2.0, Surface::Raw);
+  const double sigma = test::SigmaFor(g);
+  PetscInt max_lat, max_band;
+  double lines_lat, lines_band;
+  IndexLocality(g, sigma, &max_lat, &lines_lat);
+  g.order = ParticleOrder::Bands;
+  IndexLocality(g, sigma, &max_band, &lines_band);
+  const PetscInt b = BandSize(20000, g.band_rows);
+  EXPECT_LT(max_band, 2 * b);
+  EXPECT_LT(lines_band, 0.5 * lines_lat) << "bands " << lines_band << ", lattice " << lines_lat;
+  std::printf("x lines per slice of 8 rows: lattice %.1f, bands %.1f; largest |i - j|: lattice %d, bands %d\n", lines_lat,
+              lines_band, (int)max_lat, (int)max_band);
 }
 
 TEST(Vesicle, BadInputIsRejected) {
