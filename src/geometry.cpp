@@ -78,6 +78,8 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
   PetscCheck(n >= 10, comm, PETSC_ERR_USER_INPUT,
              "The vesicle would have %" PetscInt_FMT " particles (-geom_rho_star %g, -spam_sigma %g): at least 10 are needed",
              n, rho_star, sigma);
+  PetscCheck(order != ParticleOrder::Bands || shape != Shape::Patch, comm, PETSC_ERR_USER_INPUT,
+             "Option -geom_order bands applies to closed shapes (-geom_shape sphere or ellipsoid); the patch's lattice is numbered row by row");
   PetscCall(CheckRange(comm, "-geom_band_rows", band_rows, 0.25, 1000.0, true, true, "rows of particles"));
   PetscCall(CheckRange(comm, "-geom_jitter", jitter, 0.0, 10.0, true, true, "lattice spacings"));
   PetscCall(CheckRange(comm, "-geom_anneal_a", anneal_a, 0.0, INFINITY, false, false, "um^4/(m_u us^2)"));
@@ -244,7 +246,7 @@ PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma
   Periodicity per;
   if (g.shape == Shape::Patch) per = {true, g.patch_side, g.patch_side};
   PetscCall(ps.Create(comm, n, 1.0, per));
-  if (g.order == ParticleOrder::Bands && g.shape != Shape::Patch) ps.SetSites(BandOrderSites(g, n, ps.begin(), ps.end()));
+  if (g.order == ParticleOrder::Bands) ps.SetSites(BandOrderSites(g, n, ps.begin(), ps.end())); // closed shapes (Check)
   for (PetscInt i = 0; i < ps.owned(); ++i) ps.pos()[i] = InitialSite(g, n, ps.site(i));
   ps.WrapOwned();
   PetscCall(PetscLogEventEnd(kEvents.geometry, 0, 0, 0, 0));

@@ -106,8 +106,9 @@ static PetscErrorCode TimeApplies(Mat a0, const std::vector<int> &formats, Petsc
 PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscInt nn = 16, reps = 3, products = 50, triad_n = 20000000;
   PetscInt nlist[16] = {10000, 100000, 1000000};
-  char *types[2] = {nullptr, nullptr};
-  PetscInt ntypes = 2;
+  constexpr PetscInt kMaxTypes = 8;
+  char *types[kMaxTypes] = {};
+  PetscInt ntypes = kMaxTypes;
   std::vector<int> formats;
   PetscMPIInt size;
   GeometryParams g;
@@ -118,7 +119,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscCall(PetscOptionsIntArray("-bench_n", "Particle counts of the benchmark [-]", nullptr, nlist, &nn, &set));
   if (!set) nn = 3;
   PetscCall(PetscOptionsInt("-bench_repeat", "Repetitions of each timing (the best is kept) [-]", nullptr, reps, &reps, nullptr));
-  PetscCall(PetscOptionsInt("-bench_products", "Operator applies y = L x timed per operator and format, against a STREAM triad (0: none) [-]", nullptr,
+  PetscCall(PetscOptionsInt("-bench_products", "Operator applies y = L x timed per operator and format, in 5 rounds of products/5 against a STREAM triad (0: none) [-]", nullptr,
                             products, &products, nullptr));
   PetscCall(PetscOptionsStringArray("-bench_mat_type",
                                     "Matrix formats of the timed operator applies, a list of: aij (CSR, as assembled), sell (sliced "
@@ -127,14 +128,17 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   if (!set) ntypes = 0;
   PetscCall(PetscOptionsInt("-bench_triad_n", "Doubles per array and rank of the STREAM triad [-]", nullptr, triad_n, &triad_n, nullptr));
   PetscOptionsEnd();
+  std::string unknown;
   for (PetscInt k = 0; k < ntypes; ++k) {
     const auto it = std::find(kApplyFormats.begin(), kApplyFormats.end(), std::string(types[k]));
-    const bool known = it != kApplyFormats.end();
-    if (known) formats.push_back((int)(it - kApplyFormats.begin()));
-    PetscCheck(known, comm, PETSC_ERR_USER_INPUT,
-               "Unknown value '%s' for option -bench_mat_type; known values: aij, sell (a list)", types[k]);
+    if (it != kApplyFormats.end()) formats.push_back((int)(it - kApplyFormats.begin()));
+    else if (unknown.empty()) unknown = types[k];
     PetscCall(PetscFree(types[k]));
   }
+  PetscCheck(unknown.empty(), comm, PETSC_ERR_USER_INPUT, "Unknown value '%s' for option -bench_mat_type; known values: aij, sell (a list)",
+             unknown.c_str());
+  PetscCheck(ntypes < kMaxTypes, comm, PETSC_ERR_USER_INPUT, "Option -bench_mat_type takes at most %" PetscInt_FMT " formats",
+             kMaxTypes - 1);
   if (formats.empty()) formats = {0, 1};
   PetscCall(CheckIntRange(comm, "-bench_repeat", reps, 1, 100));
   PetscCall(CheckIntRange(comm, "-bench_products", products, 0, 100000));

@@ -114,6 +114,7 @@ spamguv_bad_input(unknown_shape "Unknown value 'torus' for option -geom_shape" -
 spamguv_bad_input(unknown_study "Unknown study 'fourier' \\(option -study\\)" -study fourier)
 spamguv_bad_input(unknown_estimator "Unknown value 'magic' for option -curv_estimator" -curv_estimator magic)
 spamguv_bad_input(unknown_order "Unknown value 'hilbert' for option -geom_order; known values: lattice, bands" -geom_order hilbert)
+spamguv_bad_input(bands_on_patch "Option -geom_order bands applies to closed shapes" -scene patch -geom_order bands)
 spamguv_bad_input(band_rows_zero "Option -geom_band_rows = 0 is out of range: allowed \\[0.25, 1000\\]" -geom_order bands -geom_band_rows 0)
 spamguv_bad_input(bench_mat_type "Unknown value 'csr' for option -bench_mat_type; known values: aij, sell" -study bench -bench_mat_type sell,csr)
 spamguv_bad_input(axes_count "Option -geom_axes needs exactly 3 values" -geom_shape ellipsoid -geom_axes 1,2)

@@ -25,8 +25,10 @@ struct InitialParams {
   PetscErrorCode Check(MPI_Comm comm) const;
 };
 
-/// Fills phi on the owned particles. Values depend only on (seed, global index, position), so they
-/// are the same on any number of ranks; the random type then has its mean removed exactly.
+/// Fills phi on the owned particles. Values depend only on (seed, lattice site, position), so they
+/// are the same on any number of ranks and in either -geom_order; the random type then has its
+/// mean removed exactly. The file type reads phi by global index: the file must come from a run
+/// in the same -geom_order.
 /// With a correlation length they depend on (seed, position) alone.
 PetscErrorCode SetInitialComposition(const ParticleSet &ps, const InitialParams &ip, Vec phi);
 

@@ -141,6 +141,15 @@ TEST(Parallel, BandOrderMatchesSerial) {
   p.g = test::Sphere(0, 2.0, Surface::Smooth, 300);
   p.g.order = ParticleOrder::Bands;
   CheckScene(p);
+  int same = 1, moved = 0; // each rank's particles are the serial run's, by site too
+  for (PetscInt k = 0; k < p.par.owned(); ++k) {
+    same = same && p.par.site(k) == p.ser.site(p.par.begin() + k);
+    moved = moved || p.par.site(k) != p.par.begin() + k;
+  }
+  MPI_Allreduce(MPI_IN_PLACE, &same, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+  MPI_Allreduce(MPI_IN_PLACE, &moved, 1, MPI_INT, MPI_MIN, PETSC_COMM_WORLD);
+  EXPECT_TRUE(same) << "the sites depend on the rank count";
+  EXPECT_TRUE(moved) << "a rank kept the lattice order";
 }
 
 TEST(Parallel, RoughSphereMatchesSerial) {
