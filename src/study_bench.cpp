@@ -51,9 +51,14 @@ private:
 };
 
 // The formats the operator applies are timed in: aij (CSR, as assembled) and sell (sliced ELLPACK,
-// as the CH products use by default).
+// as the CH products use by default); the names are PETSc's MatTypes.
 static const std::vector<std::string> kApplyFormats = {"aij", "sell"};
 constexpr int kApplyRounds = 5;
+
+struct ApplyTiming {
+  std::vector<double> seconds, gbs; // per format: best apply [s], bandwidth [GB/s]
+  double triad = 0.0;               // the best triad of the same rounds [GB/s]
+};
 
 // y = A x on a copy of the assembled matrix in each format. The applies are timed in rounds that
 // take turns between the formats and a STREAM triad, so that all of them meet the same state of
@@ -61,8 +66,8 @@ constexpr int kApplyRounds = 5;
 // best over the rounds. Bandwidth counts the minimum traffic of a CSR product, 12 bytes per
 // nonzero (value and column index) plus 20 per row (row pointer, x and y once each) [GB/s];
 // padding is not counted as traffic.
-static PetscErrorCode TimeApplies(Mat a0, const std::vector<int> &formats, PetscInt per_round, StreamTriad &triad,
-                                  double seconds[], double gbs[], double *triad_gbs) {
+static PetscErrorCode TimeApplies(Mat a0, const std::vector<std::string> &formats, PetscInt per_round, StreamTriad &triad,
+                                  ApplyTiming *out) {
   const std::size_t nf = formats.size();
   std::vector<Mat> a(nf, nullptr);
   std::vector<double> best(nf, 1e300);
@@ -71,17 +76,15 @@ static PetscErrorCode TimeApplies(Mat a0, const std::vector<int> &formats, Petsc
   PetscInt m, n;
   MPI_Comm comm = PetscObjectComm((PetscObject)a0);
   PetscFunctionBeginUser;
-  for (std::size_t k = 0; k < nf; ++k) {
-    PetscCall(MatConvert(a0, formats[k] == 1 ? MATSELL : MATAIJ, MAT_INITIAL_MATRIX, &a[k]));
-  }
+  for (std::size_t k = 0; k < nf; ++k) PetscCall(MatConvert(a0, formats[k].c_str(), MAT_INITIAL_MATRIX, &a[k])); // the names are MatTypes
   PetscCall(MatCreateVecs(a0, &x, &y));
   PetscCall(VecSet(x, 1.0));
   for (std::size_t k = 0; k < nf; ++k) PetscCall(MatMult(a[k], x, y)); // ghost scatters set up
-  *triad_gbs = 0.0;
+  out->triad = 0.0;
   for (int round = 0; round < kApplyRounds; ++round) {
     double t = 0.0;
     PetscCall(triad.Measure(2, &t));
-    *triad_gbs = std::max(*triad_gbs, t);
+    out->triad = std::max(out->triad, t);
     for (std::size_t k = 0; k < nf; ++k)
       for (PetscInt r = 0; r < per_round; ++r) {
         PetscCallMPI(MPI_Barrier(comm));
@@ -93,9 +96,10 @@ static PetscErrorCode TimeApplies(Mat a0, const std::vector<int> &formats, Petsc
   }
   PetscCall(MatGetInfo(a0, MAT_GLOBAL_SUM, &info));
   PetscCall(MatGetSize(a0, &m, &n));
+  out->seconds = best;
+  out->gbs.clear();
   for (std::size_t k = 0; k < nf; ++k) {
-    seconds[k] = best[k];
-    gbs[k] = (12.0 * info.nz_used + 20.0 * m) / best[k] / 1e9;
+    out->gbs.push_back((12.0 * info.nz_used + 20.0 * m) / best[k] / 1e9);
     PetscCall(MatDestroy(&a[k]));
   }
   PetscCall(VecDestroy(&x));
@@ -109,7 +113,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   constexpr PetscInt kMaxTypes = 8;
   char *types[kMaxTypes] = {};
   PetscInt ntypes = kMaxTypes;
-  std::vector<int> formats;
+  std::vector<std::string> formats;
   PetscMPIInt size;
   GeometryParams g;
   PetscBool set;
@@ -130,8 +134,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscOptionsEnd();
   std::string unknown;
   for (PetscInt k = 0; k < ntypes; ++k) {
-    const auto it = std::find(kApplyFormats.begin(), kApplyFormats.end(), std::string(types[k]));
-    if (it != kApplyFormats.end()) formats.push_back((int)(it - kApplyFormats.begin()));
+    if (std::find(kApplyFormats.begin(), kApplyFormats.end(), std::string(types[k])) != kApplyFormats.end()) formats.push_back(types[k]);
     else if (unknown.empty()) unknown = types[k];
     PetscCall(PetscFree(types[k]));
   }
@@ -139,14 +142,15 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
              unknown.c_str());
   PetscCheck(ntypes < kMaxTypes, comm, PETSC_ERR_USER_INPUT, "Option -bench_mat_type takes at most %" PetscInt_FMT " formats",
              kMaxTypes - 1);
-  if (formats.empty()) formats = {0, 1};
+  if (formats.empty()) formats = kApplyFormats;
+  const PetscInt per_round = std::max<PetscInt>(1, products / kApplyRounds);
   PetscCall(CheckIntRange(comm, "-bench_repeat", reps, 1, 100));
   PetscCall(CheckIntRange(comm, "-bench_products", products, 0, 100000));
   PetscCall(CheckIntRange(comm, "-bench_triad_n", triad_n, 1000, 1000000000));
   struct Apply {
     PetscInt n;
     LaplacianType op;
-    double seconds[2], gbs[2], triad;
+    ApplyTiming timing;
   };
   std::vector<Apply> rows;
   PetscCallMPI(MPI_Comm_size(comm, &size));
@@ -181,7 +185,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
     double nbr;
     PetscInt nmin, nmax;
     PetscCall(s.NeighbourStats(&nbr, &nmin, &nmax));
-    double mult_s[3][2] = {}, mult_gbs[3][2] = {}, triad_gbs[3] = {};
+    ApplyTiming timing[3];
     for (int t = 0; t < 3; ++t)
       for (PetscInt r = 0; r < reps; ++r) {
         Mat lap;
@@ -191,7 +195,7 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
         PetscCallMPI(MPI_Barrier(comm));
         t_op[t] = std::min(t_op[t], MPI_Wtime() - t0);
         if (r == 0 && products > 0)
-          PetscCall(TimeApplies(lap, formats, std::max<PetscInt>(1, products / kApplyRounds), triad, mult_s[t], mult_gbs[t], &triad_gbs[t]));
+          PetscCall(TimeApplies(lap, formats, per_round, triad, &timing[t]));
         PetscCall(MatDestroy(&lap));
       }
     double mem = PeakMemoryMiB(), mem_max;
@@ -200,19 +204,20 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
                           ps.size(), sp.sigma, nbr, best_search, ps.size() / best_search / size, t_op[0], t_op[1], t_op[2],
                           nl.builds(), mem_max));
     for (int t = 0; t < 3 && products > 0; ++t)
-      rows.push_back({ps.size(), (LaplacianType)t, {mult_s[t][0], mult_s[t][1]}, {mult_gbs[t][0], mult_gbs[t][1]}, triad_gbs[t]});
+      rows.push_back({ps.size(), (LaplacianType)t, timing[t]});
   }
   if (products > 0) {
     PetscCall(PetscPrintf(comm, "\nOperator apply y = L x (best of %" PetscInt_FMT " in %d rounds) against the STREAM triad (%" PetscInt_FMT
                                 " doubles per rank, best of 2 at the start of each round) on %d rank(s)\n",
-                          kApplyRounds * std::max<PetscInt>(1, products / kApplyRounds), kApplyRounds, triad_n, size));
+                          kApplyRounds * per_round, kApplyRounds, triad_n, size));
     PetscCall(PetscPrintf(comm, "%10s %10s %12s", "N", "operator", "triad GB/s"));
-    for (int f : formats) PetscCall(PetscPrintf(comm, " %7s [ms] %7s GB/s %8s", kApplyFormats[f].c_str(), kApplyFormats[f].c_str(), "of triad"));
+    for (const auto &f : formats) PetscCall(PetscPrintf(comm, " %7s [ms] %7s GB/s %8s", f.c_str(), f.c_str(), "of triad"));
     PetscCall(PetscPrintf(comm, "\n"));
     for (const auto &row : rows) {
-      PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.2f", row.n, LaplacianNames()[(int)row.op].c_str(), row.triad));
+      const ApplyTiming &a = row.timing;
+      PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.2f", row.n, LaplacianNames()[(int)row.op].c_str(), a.triad));
       for (std::size_t k = 0; k < formats.size(); ++k)
-        PetscCall(PetscPrintf(comm, " %12.3f %12.2f %7.0f%%", 1e3 * row.seconds[k], row.gbs[k], 100 * row.gbs[k] / row.triad));
+        PetscCall(PetscPrintf(comm, " %12.3f %12.2f %7.0f%%", 1e3 * a.seconds[k], a.gbs[k], 100 * a.gbs[k] / a.triad));
       PetscCall(PetscPrintf(comm, "\n"));
     }
     PetscCall(PetscPrintf(comm, "traffic model: 12 bytes per nonzero + 20 per row (CSR values, column indices, row pointers, x and y once)\n"));
