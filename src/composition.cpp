@@ -14,7 +14,7 @@ static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
-  int pcv = (int)ch_pc, rv = (int)roots, lf = sell_products ? 1 : 0;
+  int pcv = (int)ch_pc, rv = (int)roots, lf = sell_products ? 1 : 0, ir = (int)ilu_raise;
   PetscBool dt_min_set = PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
@@ -78,15 +78,20 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                             "Factored CH preconditioner: both factors' ILU levels rise by one when GMRES needed more than this "
                             "many iterations per Newton step over the last 16 Newton steps (0: fixed levels) [-]",
                             nullptr, ilu_target, &ilu_target, nullptr));
-  PetscCall(PetscOptionsInt("-comp_ilu_levels_max",
-                            "Highest ILU level of the large-root factor under -comp_ilu_target (the small root's is two below) [-]",
+  PetscCall(PetscOptionsInt("-comp_ilu_levels_max", "Highest ILU level of the large-root factor under -comp_ilu_target [-]",
                             nullptr, ilu_levels_max, &ilu_levels_max, nullptr));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ilu_raise",
+                              "How -comp_ilu_target's raises share out the levels: both (each raise adds one to both factors; small "
+                              "root's level = large's - 2) or large (one to the large root's each time, to the small root's every "
+                              "second time; small's = (large's - 1) / 2)",
+                              {"both", "large"}, &ir, nullptr));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
   if (dt_min_set) PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
   ch_pc = (ChPreconditioner)pcv;
   roots = (RootChoice)rv;
+  ilu_raise = (IluRaise)ir;
   sell_products = lf == 1;
   dynamics = (Dynamics)d;
   stat = (CompositionStat)s;
@@ -347,18 +352,23 @@ PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
   PetscFunctionReturn(0);
 }
 
-// Default ILU fill levels of the two factors, raised together by AdaptIluFill. Both factors
+// Default ILU fill levels of the two factors, raised by AdaptIluFill. Both factors
 // become Laplacian-like as dt grows (s0 grows as dt, s1 tends to kappa / V*'') and as N grows
 // (||L|| grows as N), and one level stops being enough. On the quadric-curvature vesicle
 // (t = 100-140 us, dt ~ 2 us) GMRES needs per Newton step, with ILU levels (large, small):
 //   N = 64000:  12.5 with (2, 0), 8.4 with (2, 1), 5.5 with (3, 2), 4.6 with (4, 2); 4.4 with LU;
 //   N = 256000: 18.6 with (3, 2), 10.8 with (4, 3), 4.9 with (6, 4), each faster than the one before.
+//   N = 1e6 (t = 301-340 us, dt ~ 6 us): 23.3 with (8, 6), 23.2 with (8, 8), 15.4 with (11, 4),
+//   14.7 with (11, 6), all in the same time: late in large runs the large root needs the fill,
+//   hence -comp_ilu_raise large (the small root's level (large - 1) / 2).
 // Small problems are fastest at the defaults (N = 3990: 1.4 s of time stepping against 1.9 s at (3, 2)).
 constexpr int kLargeRootIluLevels = 2, kSmallRootIluLevels = 0;
 
 PetscInt CompositionProblem::IluLevel(int k) const {
   const PetscInt large = std::min<PetscInt>(kLargeRootIluLevels + ilu_raise_, cp_.ilu_levels_max); // Check: max >= 2
-  return k == 0 ? large : std::max<PetscInt>(kSmallRootIluLevels, large - (kLargeRootIluLevels - kSmallRootIluLevels));
+  if (k == 0) return large;
+  if (cp_.ilu_raise == IluRaise::Large) return std::max<PetscInt>(kSmallRootIluLevels, (large - 1) / 2);
+  return std::max<PetscInt>(kSmallRootIluLevels, large - (kLargeRootIluLevels - kSmallRootIluLevels));
 }
 
 PetscErrorCode CompositionProblem::IluNonzeros(int k, PetscInt *nz) const {
@@ -387,8 +397,9 @@ PetscErrorCode CompositionProblem::IluNonzeros(int k, PetscInt *nz) const {
 }
 
 // The adaptive fill: once the last kIluWindow Newton steps needed more than -comp_ilu_target
-// GMRES iterations on average, both ILU levels rise by one (up to -comp_ilu_levels_max) and the
-// factors are made again, with a new symbolic factorisation. Levels given on the command line
+// GMRES iterations on average, the large root's ILU level rises by one (up to
+// -comp_ilu_levels_max) and the small root's follows as IluLevel says; a factor whose level
+// changed is made again, with a new symbolic factorisation. Levels given on the command line
 // stay as given; the rule never lowers a level.
 // Within the first kIluWindow Newton steps at new levels the rule decides as soon as the
 // outcome is certain: once those steps' iterations exceed target x kIluWindow, the window's
@@ -407,13 +418,14 @@ PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
   PetscInt sum = 0;
   for (PetscInt i = 0; i < filled; ++i) sum += its_window_[i];
   if (sum <= cp_.ilu_target * kIluWindow || IluLevel(0) >= cp_.ilu_levels_max || (user_levels_[0] && user_levels_[1])) PetscFunctionReturn(0);
+  const PetscInt before[2] = {IluLevel(0), IluLevel(1)};
   ++ilu_raise_;
   its_count_ = 0;
   raise_steps_.push_back(newton_seen_);
   PetscCall(PetscInfo(pc, "GMRES needed %g iterations per Newton step over %" PetscInt_FMT " steps: ILU levels raised to %" PetscInt_FMT " and %" PetscInt_FMT "\n",
                       (double)sum / filled, filled, IluLevel(0), IluLevel(1)));
-  if (!user_levels_[0]) PetscCall(KSPDestroy(&inner_ilu_));
-  if (!user_levels_[1]) PetscCall(KSPDestroy(&inner_[1]));
+  if (!user_levels_[0] && IluLevel(0) != before[0]) PetscCall(KSPDestroy(&inner_ilu_));
+  if (!user_levels_[1] && IluLevel(1) != before[1]) PetscCall(KSPDestroy(&inner_[1]));
   refactor_ = true;
   PetscFunctionReturn(0);
 }

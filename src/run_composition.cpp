@@ -123,6 +123,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(mem.MeanRadius(&r0));
   }
   PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
+  PetscCall(MatViewFromOptions(lap, nullptr, "-spam_lap_view")); // e.g. binary:L.bin, for analysis elsewhere
   PetscCall(problem.Setup(surf, lap, surf.curvature(), fe, comp, g.Area()));
   PetscCall(ps.CreateField("phi", &phi));
   const bool restart = !ckp.restart.empty();

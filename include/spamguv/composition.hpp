@@ -22,6 +22,8 @@ enum class Formulation { Auto, Implicit, Imex, Explicit };
 enum class ChPreconditioner { Mixed, Factored, Assembled };
 /// Roots of the factored CH preconditioner: from V*'' of each particle, or from its mean
 enum class RootChoice { Local, Mean };
+/// How -comp_ilu_target's raises share out the ILU levels of the two factors
+enum class IluRaise { Both, Large };
 
 struct CompositionParams {
   Dynamics dynamics = Dynamics::CahnHilliard;
@@ -67,9 +69,12 @@ struct CompositionParams {
   /// GMRES needed more than this many iterations per Newton step over the last kIluWindow
   /// solves (0: fixed levels) [-]
   PetscInt ilu_target = 15;
-  /// Upper bound of the large-root factor's ILU level under that rule (the small root's is two
-  /// below) [-]
-  PetscInt ilu_levels_max = 8;
+  /// Upper bound of the large-root factor's ILU level under that rule [-]
+  PetscInt ilu_levels_max = 12;
+  /// Both: each raise adds a level to both factors (small root's level = large root's - 2);
+  /// large: each raise adds one to the large root's, every second one to the small root's
+  /// (small root's level = (large root's - 1) / 2, rounded down)
+  IluRaise ilu_raise = IluRaise::Large;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;

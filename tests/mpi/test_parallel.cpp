@@ -301,7 +301,7 @@ TEST(Parallel, AdaptiveIluFillOnTwoRanks) {
   EXPECT_EQ(fixed[2], 2);
   EXPECT_EQ(fixed[3], 0);
   EXPECT_EQ(raised[2], 4);
-  EXPECT_EQ(raised[3], 2);
+  EXPECT_EQ(raised[3], 1); // (4 - 1) / 2 under -comp_ilu_raise large
   for (int k = 0; k < 2; ++k) {
     EXPECT_GT(fixed[k], 0);
     EXPECT_GT(raised[k], fixed[k]) << "factor " << k;

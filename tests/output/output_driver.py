@@ -21,6 +21,9 @@ Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
                and the checkpoint its last good state
   files        writes the files of the bad-input cases of -restart: a checkpoint, an output series
                (not a checkpoint), a truncated checkpoint and one whose phi holds a NaN
+  lapview      -spam_lap_view binary:FILE exports the assembled Laplacian: tools/lap_spectrum.py reads
+               it back as an N x N matrix with zero row sums that maps the coordinates (l = 1) to
+               about -2/R^2 times themselves, the same on 2 ranks as on 1
 """
 import os
 import shutil
@@ -439,10 +442,44 @@ def case_files(exe, wd, mpiexec):
     print(f"wrote {ck}, {series} and {cut} ({len(data) // 2} of {len(data)} bytes)")
 
 
+def case_lapview(exe, wd, mpiexec):
+    sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "tools"))
+    import lap_spectrum
+
+    exe = os.path.abspath(exe)
+    mats = []
+    for ranks in (1, 2):
+        sub = os.path.join(wd, f"np{ranks}")
+        for op in ("seed", "corrected"):
+            launcher = [mpiexec, "-n", "2", exe] if ranks == 2 else [exe]
+            lap, x = lap_spectrum.export(launcher[0], sub, launcher[1:] + SMALL[:4] + ["-spam_laplacian", op])
+            n = x.shape[0]
+            if lap.shape != (n, n):
+                fail(f"{op}: exported L is {lap.shape}, expected ({n}, {n})")
+            scale = np.abs(lap.diagonal()).max()
+            rows = np.abs(lap @ np.ones(n)).max()
+            if rows > 1e-12 * scale:
+                fail(f"{op}: row sums of the exported L reach {rows:.2e} (diagonal up to {scale:.2e})")
+            radius = np.linalg.norm(x, axis=1).mean()
+            rq = [x[:, d] @ (lap @ x[:, d]) / (x[:, d] @ x[:, d]) * radius**2 / -2.0 for d in range(3)]
+            # the seed's two-step operator is 15-30% low at rho* = 2 (docs/studies.md); the corrected one is within 0.2% here
+            lo = 0.6 if op == "seed" else 0.99
+            if not all(lo < r < 1.0 + (1.0 - lo) for r in rq):
+                fail(f"{op}: Rayleigh quotients of x, y, z are {rq} x (-2/R^2)")
+            print(f"{ranks} rank(s), {op}: {n} x {n}, {lap.nnz} entries, row sums below {rows:.1e}, "
+                  f"Rayleigh quotients of x, y, z {', '.join(f'{r:.4f}' for r in rq)} x (-2/R^2)")
+            mats.append(lap)
+    for k in range(2):
+        diff = np.abs((mats[k] - mats[k + 2]).toarray()).max()
+        if diff > 1e-12 * np.abs(mats[k].diagonal()).max():
+            fail(f"the matrix from 2 ranks differs from 1 rank's by {diff:.2e}")
+    print("the 2-rank matrices equal the 1-rank ones")
+
+
 if __name__ == "__main__":
     case, exe, wd = sys.argv[1:4]
     mpiexec = sys.argv[4] if len(sys.argv) > 4 else "mpiexec"
     os.makedirs(wd, exist_ok=True)
     {"xdmf": case_xdmf, "ranks": case_ranks, "kill": case_kill, "bdf": case_bdf, "failed-write": case_failed_write, "nan": case_nan,
-     "disk-full": case_disk_full, "files": case_files}[case](exe, wd, mpiexec)
+     "disk-full": case_disk_full, "files": case_files, "lapview": case_lapview}[case](exe, wd, mpiexec)
     print("PASS")

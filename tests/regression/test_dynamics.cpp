@@ -285,20 +285,23 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
   }
 }
 
-// -comp_ilu_target: when GMRES needs more iterations per Newton step than the target, both ILU
-// levels rise by one (here to the cap, with a target of 1), the factors are made again with the
-// new fill (more nonzeros in both incomplete factors) and the total composition is kept as
-// before. With a target of 0 the levels stay at their defaults (2 and 0). (At this N both fills
-// are close to exact: GMRES needs about 4 iterations per Newton step either way.) Each raise
-// comes as soon as the window's mean must exceed the target.
+// -comp_ilu_target: when GMRES needs more iterations per Newton step than the target, the ILU
+// levels rise (here to the cap of 5, with a target of 1): by default (-comp_ilu_raise large) the
+// large root's by one each time and the small root's to (large - 1) / 2, so 2/0 -> 5/2; with
+// -comp_ilu_raise both both by one, 2/0 -> 5/3. The factors are made again with the new fill
+// (more nonzeros in both incomplete factors) and the total composition is kept as before. With
+// a target of 0 the levels stay at their defaults (2 and 0). (At this N both fills are close to
+// exact: GMRES needs about 4 iterations per Newton step either way.) Each raise comes as soon as
+// the window's mean must exceed the target.
 TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
-  PetscInt nz[2][2];
-  for (int adapt = 0; adapt < 2; ++adapt) {
+  PetscInt nz[3][2];
+  for (int adapt = 0; adapt < 3; ++adapt) { // fixed, raised (large), raised (both)
     DynRun r;
     r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
     r.sp.sigma = test::SigmaFor(r.g);
     r.comp.ilu_target = adapt ? 1 : 0;
     r.comp.ilu_levels_max = 5;
+    r.comp.ilu_raise = adapt == 2 ? IluRaise::Both : IluRaise::Large;
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
@@ -319,12 +322,13 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
     ClearOptions(opts);
     ASSERT_EQ(r.problem.TotalComposition(r.phi, &total), 0);
     for (int k = 0; k < 2; ++k) ASSERT_EQ(r.problem.IluNonzeros(k, &nz[adapt][k]), 0);
-    std::printf("  -comp_ilu_target %d: ILU levels %d and %d after %d raises (%d and %d nonzeros), %.2f GMRES iterations per Newton step\n", adapt,
+    std::printf("  -comp_ilu_target %d, -comp_ilu_raise %s: ILU levels %d and %d after %d raises (%d and %d nonzeros), %.2f GMRES iterations per Newton step\n",
+                adapt ? 1 : 0, adapt == 2 ? "both" : "large",
                 (int)r.problem.IluLevel(0), (int)r.problem.IluLevel(1), (int)r.problem.ilu_raises(), (int)nz[adapt][0], (int)nz[adapt][1],
                 (double)krylov / newton);
     EXPECT_EQ(reason, TS_CONVERGED_TIME);
     EXPECT_EQ(r.problem.IluLevel(0), adapt ? 5 : 2);
-    EXPECT_EQ(r.problem.IluLevel(1), adapt ? 3 : 0);
+    EXPECT_EQ(r.problem.IluLevel(1), adapt == 0 ? 0 : adapt == 1 ? 2 : 3);
     EXPECT_EQ(r.problem.ilu_raises(), adapt ? 3 : 0);
     // GMRES needs several times the target of 1 here, so each raise comes within a few Newton
     // steps of the one before: the rule decides once the window's sum must exceed 16 x 1,
@@ -342,6 +346,8 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
     EXPECT_GT(nz[0][k], 0);
     EXPECT_GT(nz[1][k], nz[0][k]) << "factor " << k;
   }
+  EXPECT_EQ(nz[2][0], nz[1][0]); // the same large-root level
+  EXPECT_GT(nz[2][1], nz[1][1]); // the small root's 3 against 2
 }
 
 // Newton's initial guess is clipped to the last state's phi range (-comp_clip_guess) and its
