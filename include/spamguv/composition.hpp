@@ -70,7 +70,7 @@ struct CompositionParams {
   /// solves (0: fixed levels) [-]
   PetscInt ilu_target = 15;
   /// Upper bound of the large-root factor's ILU level under that rule [-]
-  PetscInt ilu_levels_max = 12;
+  PetscInt ilu_levels_max = 11;
   /// Both: each raise adds a level to both factors (small root's level = large root's - 2);
   /// large: each raise adds one to the large root's, every second one to the small root's
   /// (small root's level = (large root's - 1) / 2, rounded down)
