@@ -75,8 +75,8 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU) [-]",
                              nullptr, ilu_limit, &ilu_limit, nullptr));
   PetscCall(PetscOptionsInt("-comp_ilu_target",
-                            "Factored CH preconditioner: both factors' ILU levels rise by one when GMRES needed more than this "
-                            "many iterations per Newton step over the last 16 Newton steps (0: fixed levels) [-]",
+                            "Factored CH preconditioner: the factors' ILU levels rise (as -comp_ilu_raise says) when GMRES needed more "
+                            "than this many iterations per Newton step over the last 16 Newton steps (0: fixed levels) [-]",
                             nullptr, ilu_target, &ilu_target, nullptr));
   PetscCall(PetscOptionsInt("-comp_ilu_levels_max", "Highest ILU level of the large-root factor under -comp_ilu_target [-]",
                             nullptr, ilu_levels_max, &ilu_levels_max, nullptr));

@@ -62,7 +62,7 @@ def weyl(bound, radius):
 def main():
     if len(sys.argv) < 3:
         sys.exit(__doc__)
-    exe, wd, opts = os.path.abspath(sys.argv[1]), os.path.abspath(sys.argv[2]), sys.argv[3:]
+    exe, wd, opts = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3:]
     lap, x = export(exe, wd, opts)
     n = lap.shape[0]
     radius = np.linalg.norm(x, axis=1).mean()
