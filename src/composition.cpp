@@ -5,6 +5,9 @@
 
 #include <algorithm>
 #include <cstring>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 namespace spamguv {
 
@@ -76,8 +79,10 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              nullptr, ilu_limit, &ilu_limit, nullptr));
   PetscCall(PetscOptionsInt("-comp_ilu_target",
                             "Factored CH preconditioner: the factors' ILU levels rise (as -comp_ilu_raise says) when GMRES needed more "
-                            "than this many iterations per Newton step over the last 16 Newton steps (0: fixed levels) [-]",
+                            "than this many iterations per Newton step over the last -comp_ilu_window Newton steps (0: fixed levels) [-]",
                             nullptr, ilu_target, &ilu_target, nullptr));
+  PetscCall(PetscOptionsInt("-comp_ilu_window", "Newton steps over which -comp_ilu_target averages GMRES's iterations [-]",
+                            nullptr, ilu_window, &ilu_window, nullptr));
   PetscCall(PetscOptionsInt("-comp_ilu_levels_max", "Highest ILU level of the large-root factor under -comp_ilu_target [-]",
                             nullptr, ilu_levels_max, &ilu_levels_max, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ilu_raise",
@@ -111,6 +116,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
     PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
   PetscCall(CheckIntRange(comm, "-comp_ilu_target", ilu_target, 0, 500));
   PetscCall(CheckIntRange(comm, "-comp_ilu_levels_max", ilu_levels_max, 2, 20));
+  PetscCall(CheckIntRange(comm, "-comp_ilu_window", ilu_window, 1, 1000));
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
     PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
   PetscFunctionReturn(0);
@@ -396,28 +402,30 @@ PetscErrorCode CompositionProblem::IluNonzeros(int k, PetscInt *nz) const {
   PetscFunctionReturn(0);
 }
 
-// The adaptive fill: once the last kIluWindow Newton steps needed more than -comp_ilu_target
+// The adaptive fill: once the last -comp_ilu_window Newton steps needed more than -comp_ilu_target
 // GMRES iterations on average, the large root's ILU level rises by one (up to
 // -comp_ilu_levels_max) and the small root's follows as IluLevel says; a factor whose level
 // changed is made again, with a new symbolic factorisation. Levels given on the command line
 // stay as given; the rule never lowers a level.
-// Within the first kIluWindow Newton steps at new levels the rule decides as soon as the
-// outcome is certain: once those steps' iterations exceed target x kIluWindow, the window's
+// Within the first -comp_ilu_window Newton steps at new levels the rule decides as soon as the
+// outcome is certain: once those steps' iterations exceed target x -comp_ilu_window, the window's
 // mean will exceed the target whatever the remaining steps need. Where GMRES needs many times
 // the target (the onset of coarsening at N = 1e6) the levels thus rise after a few Newton
-// steps instead of after kIluWindow of them.
+// steps instead of after -comp_ilu_window of them.
 PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
   PetscFunctionBeginUser;
   if (!outer_ksp_ || cp_.ilu_target <= 0 || (!inner_ilu_ && !inner_[1])) PetscFunctionReturn(0);
   PetscInt its;
   PetscCall(KSPGetIterationNumber(outer_ksp_, &its)); // the last solve's, with these levels
-  its_window_[its_count_++ % kIluWindow] = its;
+  const PetscInt window = cp_.ilu_window;
+  if ((PetscInt)its_window_.size() != window) its_window_.assign(window, 0);
+  its_window_[its_count_++ % window] = its;
   ++newton_seen_;
   // the entries since the last raise (its_count_ restarts there), or the whole window
-  const PetscInt filled = std::min<PetscInt>(its_count_, kIluWindow);
+  const PetscInt filled = std::min<PetscInt>(its_count_, window);
   PetscInt sum = 0;
   for (PetscInt i = 0; i < filled; ++i) sum += its_window_[i];
-  if (sum <= cp_.ilu_target * kIluWindow || IluLevel(0) >= cp_.ilu_levels_max || (user_levels_[0] && user_levels_[1])) PetscFunctionReturn(0);
+  if (sum <= cp_.ilu_target * window || IluLevel(0) >= cp_.ilu_levels_max || (user_levels_[0] && user_levels_[1])) PetscFunctionReturn(0);
   const PetscInt before[2] = {IluLevel(0), IluLevel(1)};
   ++ilu_raise_;
   its_count_ = 0;
@@ -426,6 +434,9 @@ PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
                       (double)sum / filled, filled, IluLevel(0), IluLevel(1)));
   if (!user_levels_[0] && IluLevel(0) != before[0]) PetscCall(KSPDestroy(&inner_ilu_));
   if (!user_levels_[1] && IluLevel(1) != before[1]) PetscCall(KSPDestroy(&inner_[1]));
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
   refactor_ = true;
   PetscFunctionReturn(0);
 }

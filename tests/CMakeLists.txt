@@ -169,6 +169,7 @@ spamguv_bad_input(unknown_fact_roots "Unknown value 'max' for option -comp_fact_
 spamguv_bad_input(ilu_target_negative "Option -comp_ilu_target = -1 is out of range: allowed \\[0, 500\\]" -scene smooth-static-ch -comp_ilu_target -1)
 spamguv_bad_input(unknown_ilu_raise "Unknown value 'some' for option -comp_ilu_raise; known values: both, large" -scene smooth-static-ch -comp_ilu_raise some)
 spamguv_bad_input(ilu_levels_max_one "Option -comp_ilu_levels_max = 1 is out of range: allowed \\[2, 20\\]" -scene smooth-static-ch -comp_ilu_levels_max 1)
+spamguv_bad_input(ilu_window_zero "Option -comp_ilu_window = 0 is out of range: allowed \\[1, 1000\\]" -scene smooth-static-ch -comp_ilu_window 0)
 spamguv_bad_input(monitor_every_zero "Option -mon_every = 0 is out of range: allowed \\[1, 2147483647\\]" -scene smooth-static-ch -mon_every 0)
 spamguv_bad_input(dt_min_negative "Option -comp_dt_min = -1 is out of range: allowed \\[0, inf\\) us" -scene smooth-static-ch -comp_dt_min -1)
 spamguv_bad_input(fault_time_negative "Option -comp_fault_nan_time = -1 is out of range: allowed \\[0, inf\\) us \\(or inf: none\\)" -scene smooth-static-ch -comp_fault_nan_time -1)

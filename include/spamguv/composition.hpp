@@ -65,10 +65,12 @@ struct CompositionParams {
   /// its largest root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above it; inf
   /// (the default, measured faster on every scene and N up to 64000): always ILU [-]
   double ilu_limit = INFINITY;
-  /// Adaptive ILU fill of the factored preconditioner: both factors' ILU levels rise by one when
-  /// GMRES needed more than this many iterations per Newton step over the last kIluWindow
-  /// solves (0: fixed levels) [-]
+  /// Adaptive ILU fill of the factored preconditioner: the factors' ILU levels rise (as
+  /// ilu_raise says) when GMRES needed more than this many iterations per Newton step over the
+  /// last ilu_window solves (0: fixed levels) [-]
   PetscInt ilu_target = 15;
+  /// Newton steps averaged by that rule (about one time step of BDF's 3-4 Newton steps) [-]
+  PetscInt ilu_window = 4;
   /// Upper bound of the large-root factor's ILU level under that rule [-]
   PetscInt ilu_levels_max = 11;
   /// Both: each raise adds a level to both factors (small root's level = large root's - 2);
@@ -111,8 +113,6 @@ public:
   PetscErrorCode IluNonzeros(int k, PetscInt *nz) const;
   /// How many times -comp_ilu_target raised them
   PetscInt ilu_raises() const { return ilu_raise_; }
-  /// Newton steps averaged by that rule
-  static constexpr int kIluWindow = 16;
   /// For each raise, the Newton steps (counted over all solves) the rule had seen when it raised
   const std::vector<PetscInt> &ilu_raise_steps() const { return raise_steps_; }
   /// Particles whose value in Newton's initial guess was clipped (-comp_clip_guess), summed
@@ -216,7 +216,7 @@ private:
   PetscInt ilu_raise_ = 0;                // levels added to both factors' defaults
   bool user_levels_[2] = {false, false};  // -fact_ilu_ / -fact_small_ levels given: kept as given
   bool set_sub_levels_[2] = {false, false}; // -fact_*_sub_pc_factor_levels set here (parallel)
-  PetscInt its_window_[kIluWindow] = {};  // the last GMRES counts per Newton step
+  std::vector<PetscInt> its_window_;      // the last GMRES counts per Newton step (-comp_ilu_window)
   int its_count_ = 0;                     // entries of its_window_ filled since the last raise
   PetscInt newton_seen_ = 0;              // Newton steps the rule has seen
   std::vector<PetscInt> raise_steps_;     // newton_seen_ at each raise

@@ -301,6 +301,7 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
     r.sp.sigma = test::SigmaFor(r.g);
     r.comp.ilu_target = adapt ? 1 : 0;
     r.comp.ilu_levels_max = 5;
+    r.comp.ilu_window = 16; // the early decision below is tested on a window longer than the default 4
     r.comp.ilu_raise = adapt == 2 ? IluRaise::Both : IluRaise::Large;
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
@@ -338,7 +339,7 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
     for (size_t k = 0; k < at.size(); ++k) {
       const PetscInt gap = at[k] - (k ? at[k - 1] : 0);
       std::printf("  raise %zu after %d Newton steps at the previous levels\n", k + 1, (int)gap);
-      EXPECT_LT(gap, CompositionProblem::kIluWindow) << "raise " << k + 1;
+      EXPECT_LT(gap, r.comp.ilu_window) << "raise " << k + 1;
     }
     EXPECT_LT(std::abs(total - total0), 1e-10 * 1200);
   }
