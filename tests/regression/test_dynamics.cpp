@@ -225,7 +225,7 @@ TEST(LinearStability, SphericalModeFollowsTheDispersionRelation) {
 
 // The factored preconditioner with its defaults (local roots; ILU(2) and ILU(0), raised by
 // -comp_ilu_target when GMRES needs more than 15 per Newton step) keeps GMRES at or below 15
-// iterations per Newton step over a 4x range of N and four decades of dt (measured at most 7.7),
+// iterations per Newton step over a 4x range of N and four decades of dt (measured at most 6.4),
 // each dt taken at a state of the run where the adaptive BDF takes such steps:
 // 1e-3 us on the seed's random state, 0.1 us after 10 us, 10 us after 200 us (three fixed BDF
 // steps from the state the adaptive run reached).
@@ -349,6 +349,44 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
   }
   EXPECT_EQ(nz[2][0], nz[1][0]); // the same large-root level
   EXPECT_GT(nz[2][1], nz[1][1]); // the small root's 3 against 2
+}
+
+// -comp_ilu_window w: a raise comes once the GMRES iterations since the last one pass
+// target x w. With a target of 1 (GMRES needs about 4 per Newton step here) each raise then
+// comes within fewer than w Newton steps of the one before, and a shorter window raises sooner:
+// the first raise, and the last of the three, come earlier with w = 4 than with w = 16.
+TEST(CahnHilliard, AdaptiveIluWindowSetsWhenTheLevelsRise) {
+  std::vector<PetscInt> steps[2];
+  const PetscInt windows[2] = {4, 16};
+  for (int k = 0; k < 2; ++k) {
+    DynRun r;
+    r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
+    r.sp.sigma = test::SigmaFor(r.g);
+    r.comp.ilu_target = 1;
+    r.comp.ilu_levels_max = 5;
+    r.comp.ilu_window = windows[k];
+    ASSERT_EQ(r.Build(), 0);
+    InitialParams ip;
+    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+    std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"},
+                                                               {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"}, {"-ts_max_time", "50"}};
+    SetOptions(opts);
+    TS ts;
+    ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
+    ASSERT_EQ(TSSolve(ts, r.phi), 0);
+    TSDestroy(&ts);
+    ClearOptions(opts);
+    steps[k] = r.problem.ilu_raise_steps();
+    ASSERT_EQ(steps[k].size(), 3u) << "window " << windows[k];
+    EXPECT_EQ(r.problem.IluLevel(0), 5);
+    for (size_t j = 0; j < steps[k].size(); ++j) {
+      const PetscInt gap = steps[k][j] - (j ? steps[k][j - 1] : 0);
+      std::printf("  window %d: raise %zu at Newton step %d (%d after the one before)\n", (int)windows[k], j + 1, (int)steps[k][j], (int)gap);
+      EXPECT_LT(gap, windows[k]) << "window " << windows[k] << ", raise " << j + 1;
+    }
+  }
+  EXPECT_LT(steps[0].front(), steps[1].front());
+  EXPECT_LT(steps[0].back(), steps[1].back());
 }
 
 // Newton's initial guess is clipped to the last state's phi range (-comp_clip_guess) and its
