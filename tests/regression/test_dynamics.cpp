@@ -285,6 +285,34 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
   }
 }
 
+// The runs of the adaptive-ILU tests below: the N = 1200 sphere from its random state to
+// t = 50 us with adaptive BDF, the rule at the given target, window and sharing, capped at 5.
+// Gives the total composition before the run, the run's Newton and GMRES totals and its reason.
+static void RunIluRule(DynRun &r, PetscInt target, PetscInt window, IluRaise raise, double *total0, PetscInt *newton, PetscInt *krylov,
+                       TSConvergedReason *reason) {
+  r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
+  r.sp.sigma = test::SigmaFor(r.g);
+  r.comp.ilu_target = target;
+  r.comp.ilu_levels_max = 5;
+  r.comp.ilu_window = window;
+  r.comp.ilu_raise = raise;
+  ASSERT_EQ(r.Build(), 0);
+  InitialParams ip;
+  ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
+  ASSERT_EQ(r.problem.TotalComposition(r.phi, total0), 0);
+  std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"},
+                                                             {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"}, {"-ts_max_time", "50"}};
+  SetOptions(opts);
+  TS ts;
+  ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
+  ASSERT_EQ(TSSolve(ts, r.phi), 0);
+  TSGetSNESIterations(ts, newton);
+  TSGetKSPIterations(ts, krylov);
+  TSGetConvergedReason(ts, reason);
+  TSDestroy(&ts);
+  ClearOptions(opts);
+}
+
 // -comp_ilu_target: when GMRES needs more iterations per Newton step than the target, the ILU
 // levels rise (here to the cap of 5, with a target of 1): by default (-comp_ilu_raise large) the
 // large root's by one each time and the small root's to (large - 1) / 2, so 2/0 -> 5/2; with
@@ -297,30 +325,12 @@ TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
   PetscInt nz[3][2];
   for (int adapt = 0; adapt < 3; ++adapt) { // fixed, raised (large), raised (both)
     DynRun r;
-    r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
-    r.sp.sigma = test::SigmaFor(r.g);
-    r.comp.ilu_target = adapt ? 1 : 0;
-    r.comp.ilu_levels_max = 5;
-    r.comp.ilu_window = 16; // the early decision below is tested on a window longer than the default 4
-    r.comp.ilu_raise = adapt == 2 ? IluRaise::Both : IluRaise::Large;
-    ASSERT_EQ(r.Build(), 0);
-    InitialParams ip;
-    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
     double total0, total;
-    ASSERT_EQ(r.problem.TotalComposition(r.phi, &total0), 0);
-    std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"},
-                                                               {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"}, {"-ts_max_time", "50"}};
-    SetOptions(opts);
-    TS ts;
-    ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
-    ASSERT_EQ(TSSolve(ts, r.phi), 0);
     PetscInt newton, krylov;
     TSConvergedReason reason;
-    TSGetSNESIterations(ts, &newton);
-    TSGetKSPIterations(ts, &krylov);
-    TSGetConvergedReason(ts, &reason);
-    TSDestroy(&ts);
-    ClearOptions(opts);
+    // the early decision below is tested on a window longer than the default 4
+    RunIluRule(r, adapt ? 1 : 0, 16, adapt == 2 ? IluRaise::Both : IluRaise::Large, &total0, &newton, &krylov, &reason);
+    ASSERT_FALSE(::testing::Test::HasFatalFailure());
     ASSERT_EQ(r.problem.TotalComposition(r.phi, &total), 0);
     for (int k = 0; k < 2; ++k) ASSERT_EQ(r.problem.IluNonzeros(k, &nz[adapt][k]), 0);
     std::printf("  -comp_ilu_target %d, -comp_ilu_raise %s: ILU levels %d and %d after %d raises (%d and %d nonzeros), %.2f GMRES iterations per Newton step\n",
@@ -360,22 +370,12 @@ TEST(CahnHilliard, AdaptiveIluWindowSetsWhenTheLevelsRise) {
   const PetscInt windows[2] = {4, 16};
   for (int k = 0; k < 2; ++k) {
     DynRun r;
-    r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
-    r.sp.sigma = test::SigmaFor(r.g);
-    r.comp.ilu_target = 1;
-    r.comp.ilu_levels_max = 5;
-    r.comp.ilu_window = windows[k];
-    ASSERT_EQ(r.Build(), 0);
-    InitialParams ip;
-    ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
-    std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"},
-                                                               {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"}, {"-ts_max_time", "50"}};
-    SetOptions(opts);
-    TS ts;
-    ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
-    ASSERT_EQ(TSSolve(ts, r.phi), 0);
-    TSDestroy(&ts);
-    ClearOptions(opts);
+    double total0;
+    PetscInt newton, krylov;
+    TSConvergedReason reason;
+    RunIluRule(r, 1, windows[k], IluRaise::Large, &total0, &newton, &krylov, &reason);
+    ASSERT_FALSE(::testing::Test::HasFatalFailure());
+    EXPECT_EQ(reason, TS_CONVERGED_TIME);
     steps[k] = r.problem.ilu_raise_steps();
     ASSERT_EQ(steps[k].size(), 3u) << "window " << windows[k];
     EXPECT_EQ(r.problem.IluLevel(0), 5);
