@@ -413,8 +413,8 @@ PetscErrorCode CompositionProblem::IluNonzeros(int k, PetscInt *nz) const {
 // the target (the onset of coarsening at N = 1e6) the levels thus rise after a few Newton
 // steps instead of after -comp_ilu_window of them. Each raise still costs at least
 // target x window iterations at the levels it leaves, which is why the default window is 4
-// (about one BDF step): at N = 1e6, t = 0.5-25 us (nine raises), GMRES needs 14.1 iterations
-// per Newton step with it against 20.9 with a window of 16; N = 3990 (no raise) and N = 64000
+// (about one BDF step): at N = 1e6, t = 0.4-25 us (nine raises), GMRES needs 14.1 iterations
+// per Newton step with it against 21.1 with a window of 16; N = 3990 (no raise) and N = 64000
 // (one, to (3, 1)) are the same with either. The freed factors' memory goes back to the system
 // before the new ones are made (malloc_trim): without it a million-particle run that rose to
 // (11, 5) held 4.7 GiB per rank, where a restart at those levels needs 3.6 GiB.
