@@ -342,7 +342,10 @@ def case_failed_write(exe, wd, mpiexec):
     os.rmdir(ck + ".tmp")
     if p.returncode == 0:
         fail("the run went on although its checkpoint could not be written")
-    if f"Option -checkpoint_file: cannot write {ck}.tmp" not in out:
+    # the directory is caught by the check before the write ("cannot write"), or, when it appears
+    # between that check and the file's creation, by the guarded write itself ("writing ... failed")
+    if (f"Option -checkpoint_file: cannot write {ck}.tmp" not in out
+            and f"Option -checkpoint_file: writing {ck}.tmp failed" not in out):
         print(out)
         fail("no clear message about the failed checkpoint")
     after = checkpoint_time(ck)
