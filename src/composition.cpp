@@ -423,8 +423,7 @@ PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
   if (!outer_ksp_ || cp_.ilu_target <= 0 || (!inner_ilu_ && !inner_[1])) PetscFunctionReturn(0);
   PetscInt its;
   PetscCall(KSPGetIterationNumber(outer_ksp_, &its)); // the last solve's, with these levels
-  const PetscInt window = cp_.ilu_window;
-  if ((PetscInt)its_window_.size() != window) its_window_.assign(window, 0);
+  const PetscInt window = cp_.ilu_window; // its_window_'s size, set in Setup
   its_window_[its_count_++ % window] = its;
   ++newton_seen_;
   // the entries since the last raise (its_count_ restarts there), or the whole window
@@ -569,6 +568,7 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   surface_ = &surface;
   fe_ = fe;
   cp_ = cp;
+  its_window_.assign(cp_.ilu_window, 0); // Check: ilu_window >= 1
   lap_ = lap;
   h_ = h;
   n_ = surface.particles().size();
