@@ -20,6 +20,9 @@ set(HDF5_PREFER_PARALLEL ON)
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 pkg_check_modules(MUPARSER REQUIRED IMPORTED_TARGET muparser)
+# Qhull (reentrant C library): the particles' triangulation of the cotangent Laplacian
+find_path(QHULL_INCLUDE_DIR libqhull_r/libqhull_r.h REQUIRED)
+find_library(QHULL_R_LIBRARY qhull_r REQUIRED)
 
 # the revision is read at every build (not only at configure time), into a generated source
 set(SPAMGUV_REVISION_SOURCE ${CMAKE_BINARY_DIR}/generated/revision.cpp)
@@ -46,7 +49,8 @@ target_compile_definitions(spamguv_core PUBLIC
   SPAMGUV_VERSION="${PROJECT_VERSION}"
   SPAMGUV_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
 target_link_libraries(spamguv_core PUBLIC PkgConfig::SLEPC PkgConfig::PETSC MPI::MPI_CXX
-  hdf5::hdf5 Eigen3::Eigen PkgConfig::MUPARSER spamguv_warnings)
+  hdf5::hdf5 Eigen3::Eigen PkgConfig::MUPARSER ${QHULL_R_LIBRARY} spamguv_warnings)
+target_include_directories(spamguv_core SYSTEM PRIVATE ${QHULL_INCLUDE_DIR})
 
 add_executable(spamguv src/main.cpp)
 target_link_libraries(spamguv PRIVATE spamguv_core)

@@ -22,6 +22,7 @@ PetscErrorCode RegisterLogEvents() {
   PetscCall(PetscLogEventRegister("MemSubsteps", id, &kEvents.membrane_step));
   PetscCall(PetscLogEventRegister("MemForces", id, &kEvents.membrane_forces));
   PetscCall(PetscLogEventRegister("SpamRefill", id, &kEvents.refill));
+  PetscCall(PetscLogEventRegister("SpamTriangulate", id, &kEvents.triangulate));
   PetscCall(PetscLogEventRegister("CoupledStep", id, &kEvents.coupled));
   done = true;
   PetscFunctionReturn(0);

@@ -137,6 +137,7 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&v_);
   VecDestroy(&coupling_);
   VecDestroy(&work_);
+  VecDestroy(&rw_);
   VecDestroy(&work2_);
   VecDestroy(&res_);
   VecDestroy(&res2_);
@@ -503,15 +504,15 @@ PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], 
   PetscFunctionReturn(0);
 }
 
-// (I - s L) maps constants to themselves and, as 1^T L = 0, keeps sum_i x_i: so does an exact
-// solve. An approximate one (ILU, AMG) is corrected by a constant, which (I - s L) leaves alone,
-// so that GMRES never moves the total composition. sx = sum_i x_i.
+// (I - s L) maps constants to themselves and, as 1^T W L = 0, keeps sum_i W_i x_i: so does an
+// exact solve. An approximate one (ILU, AMG) is corrected by a constant, which (I - s L) leaves
+// alone, so that GMRES never moves the total composition. sx = sum_i W_i x_i.
 PetscErrorCode CompositionProblem::InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const {
   PetscScalar sy;
   PetscFunctionBeginUser;
   PetscCall(KSPSolve(ksp, x, y));
-  PetscCall(VecSum(y, &sy));
-  PetscCall(VecShift(y, (sx - sy) / n_));
+  PetscCall(WeightedSum(y, &sy));
+  PetscCall(VecShift(y, (sx - sy) / total_weight_));
   PetscFunctionReturn(0);
 }
 
@@ -540,16 +541,16 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
     PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
   } else if (p->local_in_use_) { // one constant at the end gives sum y = sum x / shift
     PetscScalar sx, sy;
-    PetscCall(VecSum(x, &sx));
+    PetscCall(p->WeightedSum(x, &sx));
     PetscCall(KSPSolve(p->LargeRootSolver(), x, p->work2_));
     PetscCall(KSPSolve(p->inner_[1], p->work2_, y));
     PetscCall(VecScale(y, 1.0 / p->fact_shift_));
-    PetscCall(VecSum(y, &sy));
-    PetscCall(VecShift(y, (sx / p->fact_shift_ - sy) / p->n_));
+    PetscCall(p->WeightedSum(y, &sy));
+    PetscCall(VecShift(y, (sx / p->fact_shift_ - sy) / p->total_weight_));
   } else {
     const bool single = p->s_[0] == p->s_[1];
     PetscScalar sx; // both solves keep it
-    PetscCall(VecSum(x, &sx));
+    PetscCall(p->WeightedSum(x, &sx));
     const KSP large = p->LargeRootSolver();
     PetscCall(p->InnerSolveKeepingSum(large, sx, x, p->work2_));
     PetscCall(p->InnerSolveKeepingSum(single ? large : p->inner_[1], sx, p->work2_, y));
@@ -573,6 +574,7 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   h_ = h;
   n_ = surface.particles().size();
   weight_ = area / n_;
+  PetscCall(UseWeights(surface.lumped_areas()));
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
   PetscCall(RefreshProducts());
   PetscCall(VecDuplicate(work_, &coupling_));
@@ -642,8 +644,8 @@ PetscErrorCode CompositionProblem::RightHandSide(Vec phi, Vec r) const {
     if (cp_.stat == CompositionStat::Feedback) PetscCall(VecShift(r, -alpha_));
     if (cp_.stat == CompositionStat::Projection) {
       PetscScalar s;
-      PetscCall(VecSum(r, &s));
-      PetscCall(VecShift(r, -s / n_));
+      PetscCall(WeightedSum(r, &s));
+      PetscCall(VecShift(r, -s / total_weight_));
     }
   }
   PetscFunctionReturn(0);
@@ -708,10 +710,11 @@ PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, Mat *amat) {
   }
   Vec ucol, vcol;
   PetscCall(MatDenseGetColumnVecWrite(u_, 0, &ucol));
-  PetscCall(VecSet(ucol, -cp_.gamma / n_)); // the Jacobian's term -(Gamma*/N) 1 (B^T 1)^T
+  PetscCall(VecSet(ucol, -cp_.gamma / total_weight_)); // the Jacobian's term -(Gamma*/sum W) 1 (B^T W 1)^T
   PetscCall(MatDenseRestoreColumnVecWrite(u_, 0, &ucol));
   PetscCall(MatDenseGetColumnVecWrite(v_, 0, &vcol));
-  PetscCall(VecSet(work_, 1.0));
+  if (rw_) PetscCall(VecCopy(rw_, work_));
+  else PetscCall(VecSet(work_, 1.0));
   PetscCall(MatMultTranspose(b_, work_, vcol));
   PetscCall(MatDenseRestoreColumnVecWrite(v_, 0, &vcol));
   PetscCall(MatAssemblyBegin(lrc_, MAT_FINAL_ASSEMBLY));
@@ -790,27 +793,31 @@ PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count) {
+PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count, Vec weights) {
   PetscScalar *a;
+  const PetscScalar *w = nullptr;
   PetscInt nl, local = 0, n;
-  double removed = 0.0, total;
+  double removed[2] = {0.0, 0.0}, total[2];
   PetscFunctionBeginUser;
   PetscCall(VecGetLocalSize(x, &nl));
   PetscCall(VecGetSize(x, &n));
   PetscCall(VecGetArray(x, &a));
+  if (weights) PetscCall(VecGetArrayRead(weights, &w));
   for (PetscInt i = 0; i < nl; ++i) {
-    const PetscReal v = PetscRealPart(a[i]);
+    const PetscReal v = PetscRealPart(a[i]), wi = w ? PetscRealPart(w[i]) : 1.0;
+    removed[1] += wi;
     if (v < lo || v > hi) {
       a[i] = std::min(std::max(v, lo), hi);
-      removed += v - PetscRealPart(a[i]);
+      removed[0] += wi * (v - PetscRealPart(a[i]));
       ++local;
     }
   }
+  if (weights) PetscCall(VecRestoreArrayRead(weights, &w));
   PetscCall(VecRestoreArray(x, &a));
   const MPI_Comm comm = PetscObjectComm((PetscObject)x);
   PetscCallMPI(MPIU_Allreduce(&local, count, 1, MPIU_INT, MPI_SUM, comm));
-  PetscCallMPI(MPIU_Allreduce(&removed, &total, 1, MPI_DOUBLE, MPI_SUM, comm));
-  if (*count && keep_sum) PetscCall(VecShift(x, total / n));
+  PetscCallMPI(MPIU_Allreduce(removed, total, 2, MPI_DOUBLE, MPI_SUM, comm));
+  if (*count && keep_sum) PetscCall(VecShift(x, weights ? total[0] / total[1] : total[0] / n));
   PetscFunctionReturn(0);
 }
 
@@ -837,7 +844,7 @@ PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
   PetscCall(TSGetSolution(p->ts_, &u));
   if (u == x) PetscFunctionReturn(0);
   PetscCall(p->StateRange(&lo, &hi));
-  PetscCall(ClipToRange(x, lo, hi, p->cp_.dynamics == Dynamics::CahnHilliard, &count));
+  PetscCall(ClipToRange(x, lo, hi, p->cp_.dynamics == Dynamics::CahnHilliard, &count, p->rw_));
   p->clipped_ += count;
   if (count) PetscCall(PetscInfo(p->ts_, "Newton's initial guess clipped to [%g, %g] at %" PetscInt_FMT " particles\n", (double)lo, (double)hi, count));
   PetscFunctionReturn(0);
@@ -876,9 +883,9 @@ PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec
     Vec u;
     PetscScalar su, sw;
     PetscCall(TSGetSolution(p->ts_, &u));
-    PetscCall(VecSum(u, &su));
-    PetscCall(VecSum(w, &sw));
-    PetscCall(VecShift(w, (su - sw) / p->n_));
+    PetscCall(p->WeightedSum(u, &su));
+    PetscCall(p->WeightedSum(w, &sw));
+    PetscCall(VecShift(w, (su - sw) / p->total_weight_));
     *changed_w = PETSC_TRUE;
   }
   PetscFunctionReturn(0);
@@ -992,7 +999,7 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
     PetscCall(TSGetPrevTime(ts, &t0));
     PetscCall(TSGetSolution(ts, &u));
     PetscCall(p->TotalComposition(u, &total));
-    p->alpha_ += p->cp_.stat_gain * (t - t0) * (total / p->n_ - p->mean0_); // integral feedback (Eq 41)
+    p->alpha_ += p->cp_.stat_gain * (t - t0) * (total / p->total_weight_ - p->mean0_); // integral feedback (Eq 41)
   }
   PetscFunctionReturn(0);
 }
@@ -1010,8 +1017,33 @@ PetscErrorCode CompositionProblem::FiniteStage(TS, PetscReal, Vec y, PetscBool *
 PetscErrorCode CompositionProblem::TotalComposition(Vec phi, double *total) const {
   PetscScalar s;
   PetscFunctionBeginUser;
-  PetscCall(VecSum(phi, &s));
-  *total = s;
+  PetscCall(WeightedSum(phi, &s));
+  *total = PetscRealPart(s);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::WeightedSum(Vec x, PetscScalar *s) const {
+  PetscFunctionBeginUser;
+  if (rw_) PetscCall(VecDot(x, rw_, s));
+  else PetscCall(VecSum(x, s));
+  PetscFunctionReturn(0);
+}
+
+// Particle weights W_i = weight_ rw_i with rw_ of mean 1 (nullptr: uniform, rw_i = 1), so that the
+// sums of the uniform case stay as they were.
+PetscErrorCode CompositionProblem::UseWeights(Vec areas) {
+  PetscFunctionBeginUser;
+  PetscCall(VecDestroy(&rw_));
+  total_weight_ = (double)n_;
+  if (!areas) PetscFunctionReturn(0);
+  PetscScalar sum;
+  PetscCall(VecDuplicate(areas, &rw_));
+  PetscCall(VecCopy(areas, rw_));
+  PetscCall(VecSum(rw_, &sum));
+  weight_ = PetscRealPart(sum) / n_;
+  PetscCall(VecScale(rw_, 1.0 / weight_));
+  PetscCall(VecSum(rw_, &sum));
+  total_weight_ = PetscRealPart(sum);
   PetscFunctionReturn(0);
 }
 
@@ -1025,11 +1057,15 @@ PetscErrorCode CompositionProblem::Energy(Vec phi, FreeEnergy *e) const {
   PetscCall(VecGetArrayRead(phi, &p));
   PetscCall(VecGetArrayRead(work_, &lp));
   if (h_) PetscCall(VecGetArrayRead(h_, &hh));
+  const PetscScalar *rw = nullptr;
+  if (rw_) PetscCall(VecGetArrayRead(rw_, &rw));
   for (PetscInt i = 0; i < nl; ++i) {
-    loc[0] += -0.5 * fe_.kappa * p[i] * lp[i];
-    loc[1] += fe_.V(p[i]);
-    loc[2] += hh ? fe_.C(p[i], hh[i]) : 0.0;
+    const double r = rw ? PetscRealPart(rw[i]) : 1.0;
+    loc[0] += -0.5 * fe_.kappa * r * p[i] * lp[i];
+    loc[1] += r * fe_.V(p[i]);
+    loc[2] += hh ? r * fe_.C(p[i], hh[i]) : 0.0;
   }
+  if (rw_) PetscCall(VecRestoreArrayRead(rw_, &rw));
   if (h_) PetscCall(VecRestoreArrayRead(h_, &hh));
   PetscCall(VecRestoreArrayRead(work_, &lp));
   PetscCall(VecRestoreArrayRead(phi, &p));
@@ -1139,6 +1175,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscFunctionBeginUser;
   PetscCheck(h == h_, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE, "The curvature field is refilled in place");
   PetscCall(FillCoupling()); // dC/dphi follows the new curvature
+  PetscCall(UseWeights(surface_->lumped_areas()));
   if (lap != lap_) { // a new pattern: every matrix made from L is made again
     for (Mat *m : {&lap2_, &b_, &jr_, &stiff_, &factor_[0], &factor_[1], &fact_, &jac_, &lrc_}) PetscCall(MatDestroy(m));
     PetscCall(VecDestroy(&mixed_x_));
@@ -1155,6 +1192,25 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscFunctionReturn(0);
 }
 
+// A scene's -ts_time_span (the times a run lands on exactly) sets the end time to its last entry;
+// a -ts_max_time given on the command line wins, and the span is cut there.
+static PetscErrorCode TrimTimeSpan(TS ts) {
+  PetscInt n;
+  const PetscReal *times;
+  PetscReal tmax;
+  PetscBool set;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTimeSpan(ts, &n, &times));
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &tmax, &set));
+  if (n == 0 || !set || tmax >= times[n - 1]) PetscFunctionReturn(0);
+  std::vector<PetscReal> kept;
+  for (PetscInt k = 0; k < n && times[k] < tmax; ++k) kept.push_back(times[k]);
+  kept.push_back(tmax);
+  if (kept.size() >= 2) PetscCall(TSSetTimeSpan(ts, (PetscInt)kept.size(), kept.data()));
+  PetscCall(TSSetMaxTime(ts, tmax));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
   SNES snes;
@@ -1166,12 +1222,12 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(comm, &size));
   PetscCall(TotalComposition(phi0, &total));
-  mean0_ = total / n_;
+  mean0_ = total / total_weight_;
   if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Feedback) {
     PetscCall(ChemicalPotential(phi0, work_)); // start with d<phi>/dt = 0
     PetscScalar s;
-    PetscCall(VecSum(work_, &s));
-    alpha_ = -cp_.gamma * s / n_;
+    PetscCall(WeightedSum(work_, &s));
+    alpha_ = -cp_.gamma * s / total_weight_;
   }
   PetscCall(TSCreate(comm, ts));
   PetscCall(TSSetApplicationContext(*ts, this));
@@ -1220,6 +1276,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
   }
   PetscCall(TSSetFromOptions(*ts));
+  PetscCall(TrimTimeSpan(*ts));
   {
     PetscReal tmax, dt, atol, rtol;
     PetscCall(TSGetMaxTime(*ts, &tmax));

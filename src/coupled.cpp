@@ -95,7 +95,7 @@ PetscErrorCode CoupledStepper::MoveMembrane(double t0, double t1, TS ts, Vec phi
     PetscFunctionReturn(0);
   }
   PetscCall(surf_.Refresh(g_, cp_, &changed));
-  if (changed || sp_.laplacian == LaplacianType::Corrected) {
+  if (changed || sp_.laplacian == LaplacianType::Corrected || sp_.laplacian == LaplacianType::Cotangent) {
     Mat fresh;
     PetscCall(surf_.AssembleLaplacian(sp_.laplacian, &fresh));
     PetscCall(problem_.OperatorsChanged(fresh, surf_.curvature(), ts, phi));

@@ -1,6 +1,7 @@
 #include "spamguv/operators.hpp"
 
 #include "spamguv/checks.hpp"
+#include "spamguv/cotangent.hpp"
 #include "spamguv/kernel.hpp"
 
 #include <algorithm>
@@ -9,7 +10,7 @@
 namespace spamguv {
 
 const std::vector<std::string> &LaplacianNames() {
-  static const std::vector<std::string> names = {"seed", "brookshaw", "corrected"};
+  static const std::vector<std::string> names = {"seed", "brookshaw", "corrected", "cotangent"};
   return names;
 }
 static const std::vector<std::string> kNormalNames = {"fit", "exact"};
@@ -21,7 +22,8 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-spam_sigma", "Kernel cutoff sigma (Table 1) [um]", nullptr, sigma, &sigma, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-spam_laplacian",
                               "Laplacian: seed (div of grad, Eqs 34, 38), brookshaw (direct pairwise) or "
-                              "corrected (local least squares, exact for polynomials)",
+                              "corrected (local least squares, exact for polynomials) or cotangent (triangulation, lumped "
+                              "areas: W-symmetric, conservative, energy-stable)",
                               LaplacianNames(), &lap, nullptr));
   PetscCall(PetscOptionsReal("-spam_corrected_neighbours", "Mean neighbour count in the support of the corrected operator [-]", nullptr, corrected_neighbours, &corrected_neighbours, nullptr));
   PetscCall(PetscOptionsReal("-spam_corrected_support", "Support radius of the corrected operator [sigma]; 0: from -spam_corrected_neighbours", nullptr, corrected_support, &corrected_support, nullptr));
@@ -48,6 +50,7 @@ PetscErrorCode SpamParams::Check(MPI_Comm comm) const {
 SpamSurface::~SpamSurface() {
   MatDestroy(&g_);
   MatDestroy(&d_);
+  VecDestroy(&lumped_);
   VecDestroy(&rho_);
   VecDestroy(&normal_);
   VecDestroy(&h_);
@@ -525,8 +528,13 @@ PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) cons
     PetscCall(PetscLogEventEnd(kEvents.assemble, 0, 0, 0, 0));
     break;
   }
+  case LaplacianType::Cotangent:
+    if (!lumped_) PetscCall(ps.CreateField("lumped_area", &lumped_));
+    PetscCall(AssembleCotangentLaplacian(ps, out, lumped_));
+    break;
   default: SETERRQ(ps.comm(), PETSC_ERR_SUP, "Unknown Laplacian type");
   }
+  if (type != LaplacianType::Cotangent) PetscCall(VecDestroy(&lumped_));
   if (refill_) SigmaPattern(pattern_offset_, pattern_gid_);
   PetscCall(PetscObjectSetName((PetscObject)*out, LaplacianNames()[(int)type].c_str()));
   PetscFunctionReturn(0);

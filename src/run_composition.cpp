@@ -177,6 +177,11 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, %s dynamics, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
                         sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
                         form[(int)problem.formulation()], t1 - t0));
+  if (sp.laplacian == LaplacianType::Seed || sp.laplacian == LaplacianType::Corrected)
+    PetscCall(PetscPrintf(comm, "  note: the %s Laplacian is not self-adjoint in the particle weights, so the discrete free energy is not "
+                                "guaranteed to fall and spurious growing modes may exist (docs/theory.md); -spam_laplacian cotangent is "
+                                "energy-stable\n",
+                          LaplacianNames()[(int)sp.laplacian].c_str()));
   PetscCall(TSSetErrorIfStepFails(ts, PETSC_FALSE)); // a failed run is reported below, with a remedy
   CoupledStepper stepper(ps, surf, mem, problem, g, sp, curved ? &cp : nullptr, cpl);
   if (scene.membrane) {

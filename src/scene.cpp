@@ -18,6 +18,8 @@ const std::vector<SceneSpec> &SceneRegistry() {
       {"smooth-dent-lg", "Smooth vesicle dented by two probes along x, Landau-Ginzburg, a* = 0.2, Lambda* = 8, 700 us (Fig 2b)", true, true, true},
       {"smooth-dent-ch-l4", "Smooth vesicle dented by two probes along x, Cahn-Hilliard, a* = 0.2, Lambda* = 4, 700 us (Fig 2c)", true, true, true},
       {"smooth-dent-lg-l4", "Smooth vesicle dented by two probes along x, Landau-Ginzburg, a* = 0.2, Lambda* = 4, 700 us (Fig 2c)", true, true, true},
+      {"pfhub1a", "PFHub benchmark 1a: Cahn-Hilliard spinodal decomposition on the flat periodic square 200 x 200", false, true},
+      {"pfhub1d", "PFHub benchmark 1d: Cahn-Hilliard spinodal decomposition on the sphere of radius 100", false, true},
       {"flat-spinodal", "Spinodal decomposition on a flat periodic patch, Cahn-Hilliard with the quartic well, no curvature", false, true},
   };
   return scenes;

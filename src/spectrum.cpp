@@ -2,36 +2,47 @@
 
 #include <slepceps.h>
 
+#include <algorithm>
+
 namespace spamguv {
 
-// Shift-and-invert about target with an exact (LU, MUMPS in parallel) inner solve: the first
-// eigenpair in the order `which`, with deflate (may be nullptr) left out of the search.
-static PetscErrorCode ShiftInvert(Mat a, double target, EPSWhich which, bool symmetric, Vec deflate, double tol, PetscInt maxit,
-                                  PetscScalar *kr, PetscScalar *ki, Vec v) {
-  EPS eps;
+// An EPS that finds nev eigenpairs in the order `which` by shift-and-invert about target, with an
+// exact (LU, MUMPS in parallel) inner solve; -spectrum_* options apply.
+static PetscErrorCode ShiftInvertSolver(Mat a, double target, EPSWhich which, bool symmetric, PetscInt nev, double tol, PetscInt maxit,
+                                        EPS *eps) {
   ST st;
   KSP ksp;
   PC pc;
-  PetscInt nconv;
   PetscMPIInt size;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)a), &size));
-  PetscCall(EPSCreate(PetscObjectComm((PetscObject)a), &eps));
-  PetscCall(EPSSetOperators(eps, a, nullptr));
-  PetscCall(EPSSetProblemType(eps, symmetric ? EPS_HEP : EPS_NHEP));
-  if (deflate) PetscCall(EPSSetDeflationSpace(eps, 1, &deflate));
-  PetscCall(EPSSetTarget(eps, target));
-  PetscCall(EPSSetWhichEigenpairs(eps, which));
-  PetscCall(EPSSetDimensions(eps, 1, PETSC_DEFAULT, PETSC_DEFAULT));
-  PetscCall(EPSSetTolerances(eps, tol, maxit));
-  PetscCall(EPSGetST(eps, &st));
+  PetscCall(EPSCreate(PetscObjectComm((PetscObject)a), eps));
+  PetscCall(EPSSetOperators(*eps, a, nullptr));
+  PetscCall(EPSSetProblemType(*eps, symmetric ? EPS_HEP : EPS_NHEP));
+  PetscCall(EPSSetTarget(*eps, target));
+  PetscCall(EPSSetWhichEigenpairs(*eps, which));
+  PetscCall(EPSSetDimensions(*eps, nev, PETSC_DEFAULT, PETSC_DEFAULT));
+  PetscCall(EPSSetTolerances(*eps, tol, maxit));
+  PetscCall(EPSGetST(*eps, &st));
   PetscCall(STSetType(st, STSINVERT));
   PetscCall(STGetKSP(st, &ksp));
   PetscCall(KSPSetType(ksp, KSPPREONLY));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCSetType(pc, PCLU));
   if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-  PetscCall(EPSSetOptionsPrefix(eps, "spectrum_"));
+  PetscCall(EPSSetOptionsPrefix(*eps, "spectrum_"));
+  PetscFunctionReturn(0);
+}
+
+// The first eigenpair in the order `which` about target, with deflate (may be nullptr) left out
+// of the search.
+static PetscErrorCode ShiftInvert(Mat a, double target, EPSWhich which, bool symmetric, Vec deflate, double tol, PetscInt maxit,
+                                  PetscScalar *kr, PetscScalar *ki, Vec v) {
+  EPS eps;
+  PetscInt nconv;
+  PetscFunctionBeginUser;
+  PetscCall(ShiftInvertSolver(a, target, which, symmetric, 1, tol, maxit, &eps));
+  if (deflate) PetscCall(EPSSetDeflationSpace(eps, 1, &deflate));
   PetscCall(EPSSetFromOptions(eps));
   PetscCall(EPSSolve(eps));
   PetscCall(EPSGetConverged(eps, &nconv));
@@ -80,6 +91,43 @@ static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, d
   *lambda = PetscRealPart(kr);
   if (imag) *imag = PetscRealPart(ki);
   PetscCall(EPSDestroy(&eps));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SurfaceEigenvalues(Mat lap, Vec weights, PetscInt nev, std::vector<double> *eig) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)lap);
+  Mat s;
+  Vec root, inv;
+  EPS eps;
+  PetscInt nconv;
+  PetscReal norm;
+  PetscFunctionBeginUser;
+  PetscCall(MatDuplicate(lap, MAT_COPY_VALUES, &s));
+  PetscCall(VecDuplicate(weights, &root));
+  PetscCall(VecCopy(weights, root));
+  PetscCall(VecSqrtAbs(root));
+  PetscCall(VecDuplicate(root, &inv));
+  PetscCall(VecCopy(root, inv));
+  PetscCall(VecReciprocal(inv));
+  PetscCall(MatDiagonalScale(s, root, inv)); // W^1/2 L W^-1/2 = W^-1/2 (W L) W^-1/2, symmetric
+  PetscCall(MatNorm(s, NORM_INFINITY, &norm));
+  // a target right of the spectrum, so that S - target I is regular
+  PetscCall(ShiftInvertSolver(s, 1e-9 * norm, EPS_TARGET_REAL, true, nev, 1e-10, 1000, &eps));
+  PetscCall(EPSSetFromOptions(eps));
+  PetscCall(EPSSolve(eps));
+  PetscCall(EPSGetConverged(eps, &nconv));
+  PetscCheck(nconv >= nev, comm, PETSC_ERR_NOT_CONVERGED, "Only %" PetscInt_FMT " of %" PetscInt_FMT " eigenvalues converged", nconv, nev);
+  eig->resize(nev);
+  for (PetscInt k = 0; k < nev; ++k) {
+    PetscScalar kr, ki;
+    PetscCall(EPSGetEigenvalue(eps, k, &kr, &ki));
+    (*eig)[k] = PetscRealPart(kr);
+  }
+  std::sort(eig->begin(), eig->end(), [](double a, double b) { return a > b; });
+  PetscCall(EPSDestroy(&eps));
+  PetscCall(VecDestroy(&root));
+  PetscCall(VecDestroy(&inv));
+  PetscCall(MatDestroy(&s));
   PetscFunctionReturn(0);
 }
 

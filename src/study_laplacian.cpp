@@ -51,13 +51,16 @@ PetscErrorCode LaplacianModeError(const SpamSurface &s, const GeometryParams &g,
   PetscCall(VecGetArrayRead(f, &b));
   const PetscScalar *c;
   PetscCall(VecGetArrayRead(lf, &c));
+  const PetscScalar *lumped = nullptr; // the operator's own weights where it has them (W L symmetric)
+  if (s.lumped_areas()) PetscCall(VecGetArrayRead(s.lumped_areas(), &lumped));
   for (PetscInt i = 0; i < ps.owned(); ++i) {
-    const double v = s.areas()[i], e = c[i] - mode.lambda * b[i];
+    const double v = lumped ? PetscRealPart(lumped[i]) : s.areas()[i], e = c[i] - mode.lambda * b[i];
     loc[0] += v * e * e;
     loc[1] += v * mode.lambda * mode.lambda * b[i] * b[i];
     loc[2] += v * b[i] * c[i];
     loc[3] += v * b[i] * b[i];
   }
+  if (lumped) PetscCall(VecRestoreArrayRead(s.lumped_areas(), &lumped));
   PetscCall(VecRestoreArrayRead(lf, &c));
   PetscCall(VecRestoreArrayRead(f, &b));
   PetscCallMPI(MPIU_Allreduce(loc, glob, 4, MPI_DOUBLE, MPI_SUM, ps.comm()));
@@ -119,7 +122,7 @@ PetscErrorCode RunLaplacianStudy(MPI_Comm comm) {
       PetscCall(PetscPrintf(comm, "  %-10s %-9s", "operator", "error"));
       for (PetscInt k = 1; k <= kmax; ++k) PetscCall(PetscPrintf(comm, " %7s%-2" PetscInt_FMT, "l=", k));
       PetscCall(PetscPrintf(comm, "\n"));
-      for (int t = 0; t < 3; ++t) {
+      for (int t = 0; t < (int)LaplacianNames().size(); ++t) {
         Mat lap;
         bool ok = true;
         if ((LaplacianType)t == LaplacianType::Corrected) PetscCall(surf.CorrectedAvailable(&ok));

@@ -49,7 +49,7 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
   PetscInt nlist[16] = {0}, nn = 16, steps = 400, iterations = 8;
   PetscBool set;
   double phi_u = 1.0, amplitude = 1e-4, bound = 0.0;
-  int unstable = 0;
+  int unstable = 0, spurious = 0;
   char out[PETSC_MAX_PATH_LEN] = "stiffness.csv";
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Stiffness study", "spamguv");
@@ -123,10 +123,21 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
       const double pe = kEulerBoundary / std::abs(jmax), pr = kRk4Boundary / std::abs(jmax);
       // about a linearly unstable state (the spinodal) every scheme grows, so there is no limit to observe
       double oe = NAN, orr = NAN, we = NAN, wr = NAN;
-      if (right < 0) {
+      // growth where the sphere's every mode decays comes from the operator, not the physics: an
+      // eigenvalue lambda of a non-symmetric L with |Im lambda| > |Re lambda| makes -kappa M lambda^2
+      // anti-dissipative (docs/theory.md, "Energy stability of the Laplacians")
+      const bool grows = right > 0, physical = right_exact > 0;
+      if (grows && !physical) {
+        ++spurious;
+        PetscCall(PetscPrintf(comm, "  %s: a spurious growing mode (rate %.4g 1/us, imag %.3g) where every mode of the sphere decays (fastest "
+                                    "%.4g 1/us): the %s Laplacian is not W-symmetric; -spam_laplacian cotangent is\n",
+                              dyn == Dynamics::CahnHilliard ? "CH" : "LG", right, right_i, right_exact,
+                              LaplacianNames()[(int)sc.sp.laplacian].c_str()));
+      }
+      if (!grows) {
         PetscCall(ObservedStabilityLimit(ctx, "euler", sc.phi0, 0.5 * pe, 2.0 * pe, steps, (int)iterations, &oe, &we));
         PetscCall(ObservedStabilityLimit(ctx, "rk/4", sc.phi0, 0.5 * pr, 2.0 * pr, steps, (int)iterations, &orr, &wr));
-      } else {
+      } else if (physical) {
         ++unstable;
       }
       const char *dn = dyn == Dynamics::CahnHilliard ? "CH" : "LG";
@@ -145,6 +156,10 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
   if (unstable)
     PetscCall(PetscPrintf(comm, "\nphi = %g is linearly unstable (the rightmost eigenvalue is its fastest growth rate): no explicit limit is observed.\n",
                           phi_u));
+  if (spurious)
+    PetscCall(PetscPrintf(comm, "\nphi = %g is linearly stable on the sphere, but %d Jacobian(s) above have a spurious growing mode of the operator: no "
+                                "explicit limit is observed for them.\n",
+                          phi_u, spurious));
   PetscCall(PetscPrintf(comm, "\nJacobians at the uniform phi = %g; predicted limits |lambda_max dt| < 2 (Euler) and 2.785 (RK4); observed: bisection "
                               "over %" PetscInt_FMT " steps from noise of amplitude %g, unstable when max |phi| > %g. Table written to %s\n",
                         phi_u, steps, amplitude, bound, out));

@@ -29,7 +29,7 @@ const char *Revision();
 
 struct LogEvents {
   PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study, output, checkpoint;
-  PetscLogEvent membrane_step, membrane_forces, refill, coupled;
+  PetscLogEvent membrane_step, membrane_forces, refill, coupled, triangulate;
 };
 extern LogEvents kEvents;
 

@@ -83,9 +83,9 @@ struct CompositionParams {
 };
 
 /// Clips x to [lo, hi]. With keep_sum the clipped-off amount is added back to every entry as
-/// one constant, so that sum x is unchanged (the entries may then lie that constant outside the
-/// range). *count: entries clipped, summed over the ranks.
-PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count);
+/// one constant, so that sum_i w_i x_i is unchanged (w: weights, nullptr for 1; the entries may
+/// then lie that constant outside the range). *count: entries clipped, summed over the ranks.
+PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count, Vec weights = nullptr);
 
 class CompositionProblem {
 public:
@@ -95,7 +95,9 @@ public:
   ~CompositionProblem();
 
   /// lap: the run's Laplacian (referenced); h: curvature (nullptr when there is no coupling);
-  /// area: membrane area A [um^2], so that each particle weighs A/N in the energy.
+  /// area: membrane area A [um^2], so that each particle weighs A/N in the energy, unless the
+  /// surface has lumped areas W (the cotangent Laplacian): then particle i weighs W_i in the
+  /// energy and in the conserved composition sum_i W_i phi_i.
   PetscErrorCode Setup(const SpamSurface &surface, Mat lap, Vec h, const FreeEnergyParams &fe,
                        const CompositionParams &cp, double area);
   /// Creates the TS with defaults (BDF, adaptive), reads -ts_* options and attaches the functions
@@ -128,8 +130,10 @@ public:
   /// dR/dphi assembled into j (created on first use, pattern reused afterwards).
   PetscErrorCode Linearisation(Vec phi, Mat *j);
   PetscErrorCode Energy(Vec phi, FreeEnergy *e) const;
-  /// sum_i phi_i (equal particle masses: the conserved total composition).
+  /// The conserved total composition sum_i w_i phi_i, with w_i = W_i / mean W (1 for equal
+  /// weights); total_weight() = sum_i w_i (N for equal weights).
   PetscErrorCode TotalComposition(Vec phi, double *total) const;
+  double total_weight() const { return total_weight_; }
 
   Formulation formulation() const { return used_; }
   double alpha() const { return alpha_; }
@@ -223,6 +227,10 @@ private:
   PetscErrorCode AdaptIluFill(PC pc);
   PetscErrorCode InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const;
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
+  PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i
+  PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)
+  Vec rw_ = nullptr;           // relative weights w_i = W_i / mean W (nullptr: all 1)
+  double total_weight_ = 0.0;  // sum_i w_i
   bool refactor_ = false;                // L changed since the factored P was made
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
   bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation

@@ -1,6 +1,7 @@
 // SPAM operators on the membrane assembled as sparse parallel PETSc matrices (MATAIJ): density
 // (Eq 21), in-plane gradient (Eq 34), divergence (Eq 38), the seed's two-step Laplacian, a direct
-// pairwise (Brookshaw) Laplacian and a consistency-corrected (local least squares) Laplacian.
+// pairwise (Brookshaw) Laplacian, a consistency-corrected (local least squares) Laplacian and the
+// cotangent Laplacian of the particles' triangulation with its lumped areas.
 #pragma once
 
 #include "spamguv/curvature.hpp"
@@ -11,7 +12,7 @@
 
 namespace spamguv {
 
-enum class LaplacianType { Seed, Brookshaw, Corrected };
+enum class LaplacianType { Seed, Brookshaw, Corrected, Cotangent };
 enum class NormalSource { Fit, Exact };
 const std::vector<std::string> &LaplacianNames();
 
@@ -50,8 +51,12 @@ public:
   /// than sigma differ from those of the last assembled Laplacian. Collective.
   PetscErrorCode Refresh(const GeometryParams &geom, const CurvatureParams *curv, bool *pattern_changed);
 
-  /// Assembles a Laplacian of the given type (caller destroys it).
+  /// Assembles a Laplacian of the given type (caller destroys it). The cotangent Laplacian also
+  /// sets lumped_areas().
   PetscErrorCode AssembleLaplacian(LaplacianType type, Mat *lap) const;
+  /// The particle weights W_i [um^2] of the last assembled Laplacian when they are not uniform
+  /// (the cotangent Laplacian's lumped areas, W L symmetric); nullptr: every particle weighs A/N.
+  Vec lumped_areas() const { return lumped_; }
   /// New values of a seed or Brookshaw Laplacian assembled here, on its pattern (after a Refresh
   /// that kept the pattern). Collective.
   PetscErrorCode RefillLaplacian(LaplacianType type, Mat lap) const;
@@ -101,6 +106,7 @@ private:
   bool refill_ = false;
   mutable std::vector<PetscInt> pattern_offset_, pattern_gid_; // pairs closer than sigma at the last assembly
   mutable Mat g_ = nullptr, d_ = nullptr; // factors of the seed Laplacian, kept for refills
+  mutable Vec lumped_ = nullptr;          // lumped areas of the cotangent Laplacian
   std::vector<double> rho_l_, area_;
   std::vector<Vec3> normal_l_;
   CurvatureReport curv_report_;

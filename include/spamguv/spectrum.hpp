@@ -4,6 +4,8 @@
 
 #include <petscmat.h>
 
+#include <vector>
+
 namespace spamguv {
 
 /// The eigenpair of a (real spectrum expected) nearest target; v must have a's layout.
@@ -17,5 +19,10 @@ PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda,
 /// right of the whole spectrum. deflate (may be nullptr) is a known right eigenvector left out of
 /// the search, e.g. the constant null vector of a conservative operator.
 PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *lambda, double *imag = nullptr);
+
+/// The nev eigenvalues nearest zero of a W-self-adjoint, negative semi-definite Laplacian lap
+/// (W lap symmetric, weights W > 0), in decreasing order (0 first), from the symmetric
+/// W^1/2 lap W^-1/2 by shift-and-invert about a small positive target.
+PetscErrorCode SurfaceEigenvalues(Mat lap, Vec weights, PetscInt nev, std::vector<double> *eig);
 
 } // namespace spamguv

@@ -1,4 +1,5 @@
 // Accuracy of the corrected Laplacian against the exact spectrum -l(l+1)/R^2 of the sphere.
+#include "spamguv/spectrum.hpp"
 #include "spamguv/study.hpp"
 #include "test_util.hpp"
 
@@ -69,5 +70,45 @@ TEST(CorrectedLaplacian, ObservedOrderUnderRefinement) {
     const double rate = std::log2(e[k] / e[k + 1]);
     std::printf("  N %d -> %d: pointwise error %.3e -> %.3e, observed order %.2f\n", (int)n[k], (int)n[k + 1], e[k], e[k + 1], rate);
     EXPECT_GT(rate, 1.8);
+  }
+}
+
+// Largest relative eigenvalue error over l = 1..lmax of the cotangent Laplacian: eigenvalue k of
+// the (l + 1)^2 lowest belongs to the l with l^2 <= k < (l + 1)^2.
+static PetscErrorCode CotangentEigenvalueError(GeometryParams g, int lmax, double *err) {
+  SpamParams sp;
+  ParticleSet ps;
+  SpamSurface s;
+  Mat lap;
+  std::vector<double> eig;
+  PetscFunctionBeginUser;
+  sp.sigma = test::SigmaFor(g);
+  PetscCall(BuildVesicle(PETSC_COMM_SELF, g, sp.sigma, ps, nullptr));
+  PetscCall(s.Setup(ps, sp, g, nullptr));
+  PetscCall(s.AssembleLaplacian(LaplacianType::Cotangent, &lap));
+  PetscCall(SurfaceEigenvalues(lap, s.lumped_areas(), (lmax + 1) * (lmax + 1), &eig));
+  *err = 0;
+  for (int l = 1; l <= lmax; ++l)
+    for (int k = l * l; k < (l + 1) * (l + 1); ++k) {
+      const double exact = -l * (l + 1.0) / (g.radius * g.radius);
+      *err = std::max(*err, std::abs(eig[k] - exact) / std::abs(exact));
+    }
+  PetscCall(MatDestroy(&lap));
+  PetscFunctionReturn(0);
+}
+
+// The acceptance level of the cotangent Laplacian: every eigenvalue of l <= 10 within 0.5% at
+// N = 40962, and an observed order >= 1.8 in the spacing h ~ N^-1/2 from N = 10242, on jittered
+// and on annealed particles.
+TEST(CotangentLaplacian, EigenvaluesConvergeAtSecondOrder) {
+  for (Surface surf : {Surface::Raw, Surface::Smooth}) {
+    double e[2];
+    const PetscInt n[2] = {10242, 40962};
+    for (int k = 0; k < 2; ++k) ASSERT_EQ(CotangentEigenvalueError(test::Sphere(n[k], 2.0, surf, 300), 10, &e[k]), 0);
+    const double order = std::log(e[0] / e[1]) / std::log(std::sqrt((double)n[1] / n[0]));
+    std::printf("  %s: l <= 10 eigenvalue error %.3f%% (N = 10242) -> %.3f%% (N = 40962), order %.2f in h\n",
+                surf == Surface::Raw ? "jittered" : "annealed", 100 * e[0], 100 * e[1], order);
+    EXPECT_LT(e[1], 0.005);
+    EXPECT_GT(order, 1.8);
   }
 }

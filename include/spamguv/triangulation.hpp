@@ -1,0 +1,28 @@
+// The particles' triangulation: the surface through the particles as a triangle mesh, from a
+// well-kept library (Qhull). A closed star-shaped vesicle is triangulated as the convex hull of its
+// particles projected radially onto the unit sphere about their centroid, which is their spherical
+// Delaunay triangulation; the flat periodic patch as the planar Delaunay triangulation of the
+// particles and their periodic images. Each rank triangulates its owned and ghost particles and
+// keeps the triangles that touch an owned particle (docs/theory.md, "The cotangent Laplacian").
+#pragma once
+
+#include "spamguv/particles.hpp"
+
+#include <array>
+
+namespace spamguv {
+
+/// Triangles (local particle indices: owned or ghost) around the owned particles of one rank.
+struct LocalTriangulation {
+  std::vector<std::array<PetscInt, 3>> triangles;
+  /// For owned particle i, the triangles incident to it: star[star_offset[i] .. star_offset[i+1]).
+  std::vector<PetscInt> star_offset, star;
+  double max_circumradius = 0.0; ///< largest circumradius of a kept triangle [um]
+};
+
+/// Triangulates the owned and ghost particles (collective: the centroid). Fails with a message
+/// when the star of an owned particle is not a closed fan of triangles, or when the ghost layer is
+/// too thin for the triangles it holds (their circumcircles must lie inside it).
+PetscErrorCode TriangulateParticles(const ParticleSet &ps, LocalTriangulation *t);
+
+} // namespace spamguv
