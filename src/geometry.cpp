@@ -68,8 +68,9 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
   PetscCall(CheckPositive(comm, "-spam_sigma", sigma, "um"));
   PetscCall(CheckPositive(comm, "-geom_radius", radius, "um"));
   for (int d = 0; d < 3; ++d) PetscCall(CheckPositive(comm, "-geom_axes", axes[d], "um"));
-  PetscCall(CheckRange(comm, "-geom_patch_side", patch_side, 8.0 * sigma, INFINITY, true, false,
-                       "um (at least 8 sigma, so that no kernel sees a periodic image twice)"));
+  if (shape == Shape::Patch) // the patch's own option: a sphere or an ellipsoid does not read it
+    PetscCall(CheckRange(comm, "-geom_patch_side", patch_side, 8.0 * sigma, INFINITY, true, false,
+                         "um (at least 8 sigma, so that no kernel sees a periodic image twice)"));
   PetscCall(CheckPositive(comm, "-geom_rho_star", rho_star, "(dimensionless)"));
   PetscCheck(n_particles == 0 || n_particles >= 10, comm, PETSC_ERR_USER_INPUT,
              "Option -geom_n = %" PetscInt_FMT " is out of range: allowed 0 (from -geom_rho_star) or >= 10",

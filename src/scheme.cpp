@@ -139,6 +139,18 @@ static PetscErrorCode SetRunOptions(const OptionList &opts, std::vector<SavedOpt
   PetscFunctionReturn(0);
 }
 
+// A scene's -ts_time_span (its output times) is not the study's: cleared for the run.
+static PetscErrorCode ClearRunOption(const char key[], std::vector<SavedOption> *saved) {
+  char buf[PETSC_MAX_PATH_LEN];
+  PetscBool had;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, key, buf, sizeof(buf), &had));
+  if (!had) PetscFunctionReturn(0);
+  saved->push_back({key, buf, true});
+  PetscCall(PetscOptionsClearValue(nullptr, key));
+  PetscFunctionReturn(0);
+}
+
 static PetscErrorCode RestoreRunOptions(const std::vector<SavedOption> &saved) {
   PetscFunctionBeginUser;
   for (auto it = saved.rbegin(); it != saved.rend(); ++it) {
@@ -175,6 +187,7 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
   *r = SchemeResult();
   if (spec.formulation != Formulation::Auto) cp.formulation = spec.formulation;
   if (spec.fixed) cp.newton_tol = 0.0; // fixed steps: Newton to the -snes_* tolerances, not to a TS tolerance
+  PetscCall(ClearRunOption("-ts_time_span", &saved));
   PetscCall(SetRunOptions(spec.options, &saved));
   PetscCall(VecCopy(phi0, phi));
   CompositionProblem problem;

@@ -45,6 +45,24 @@ PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const Com
   PetscFunctionReturn(0);
 }
 
+// The observed limit of an explicit scheme by bisection in [pred/2, 2 pred]; when that interval
+// does not bracket it (the spectrum leaves the real axis, so the real-axis prediction is off) the
+// study says so and records NaN instead of stopping.
+static PetscErrorCode BracketedLimit(const SchemeContext &ctx, const char name[], Vec phi0, double pred, PetscInt steps, int iterations,
+                                     double *dt, double *width) {
+  PetscFunctionBeginUser;
+  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  const PetscErrorCode ierr = ObservedStabilityLimit(ctx, name, phi0, 0.5 * pred, 2.0 * pred, steps, iterations, dt, width);
+  PetscPopErrorHandler();
+  if (ierr == PETSC_ERR_NOT_CONVERGED) {
+    PetscCall(PetscPrintf(PetscObjectComm((PetscObject)phi0), "  %s: the observed limit is not within [%.4g, %.4g] us, half to twice the prediction from the "
+                                                              "largest eigenvalue on the real axis\n",
+                          name, 0.5 * pred, 2.0 * pred));
+    *dt = *width = NAN;
+  } else PetscCall(ierr);
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
   PetscInt nlist[16] = {0}, nn = 16, steps = 400, iterations = 8;
   PetscBool set;
@@ -135,8 +153,8 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
                               LaplacianNames()[(int)sc.sp.laplacian].c_str()));
       }
       if (!grows) {
-        PetscCall(ObservedStabilityLimit(ctx, "euler", sc.phi0, 0.5 * pe, 2.0 * pe, steps, (int)iterations, &oe, &we));
-        PetscCall(ObservedStabilityLimit(ctx, "rk/4", sc.phi0, 0.5 * pr, 2.0 * pr, steps, (int)iterations, &orr, &wr));
+        PetscCall(BracketedLimit(ctx, "euler", sc.phi0, pe, steps, (int)iterations, &oe, &we));
+        PetscCall(BracketedLimit(ctx, "rk/4", sc.phi0, pr, steps, (int)iterations, &orr, &wr));
       } else if (physical) {
         ++unstable;
       }

@@ -78,6 +78,26 @@ add_test(NAME scene_smooth-dent-ch_full COMMAND $<TARGET_FILE:spamguv> -scene sm
 set_tests_properties(scene_smooth-dent-ch_full PROPERTIES LABELS "expensive" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 700\\. us \\(CONVERGED_TIME\\)")
 
+# PFHub benchmark 1 at the scenes' defaults on two ranks against the independent references of
+# docs/data (tools/pfhub1a_spectral.py, tools/pfhub1d_fem.py): F within 1% at t = 100 and 1000, no
+# energy rise, composition drift below 1e-12; to t = 1e4 (minutes) in the label "benchmark", not in CI
+function(spamguv_pfhub scene tmax times labels)
+  set(csv ${CMAKE_CURRENT_BINARY_DIR}/${scene}_${tmax}.csv)
+  add_test(NAME ${scene}_run_${tmax} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>
+    -scene ${scene} -ts_max_time ${tmax} -mon_progress 0 -mon_file ${csv} -options_left)
+  add_test(NAME ${scene}_reference_${tmax} COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/pfhub_compare.py ${csv}
+    ${CMAKE_SOURCE_DIR}/docs/data/${scene}_reference.txt --times ${times} --tol 0.01 --drift 1e-12)
+  set_tests_properties(${scene}_run_${tmax} PROPERTIES LABELS "${labels}" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+    FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = ${tmax}\\. us \\(CONVERGED_TIME\\)"
+    FIXTURES_SETUP ${scene}_${tmax})
+  set_tests_properties(${scene}_reference_${tmax} PROPERTIES LABELS "${labels}" FIXTURES_REQUIRED ${scene}_${tmax}
+    PASS_REGULAR_EXPRESSION "PASS")
+endfunction()
+spamguv_pfhub(pfhub1a 1000 100,1000 "regression;mpi")
+spamguv_pfhub(pfhub1d 1000 100,1000 "regression;mpi")
+spamguv_pfhub(pfhub1a 10000 100,1000,10000 "expensive;benchmark")
+spamguv_pfhub(pfhub1d 10000 100,1000,10000 "expensive;benchmark")
+
 # determinism: a run repeated gives bitwise the same phi; 1 and 2 ranks of every composition scene
 # agree to solver tolerance (the scene runs above write the monitor files)
 set(SPAMGUV_DETERMINISM ${CMAKE_CURRENT_SOURCE_DIR}/robustness/determinism.py)
@@ -234,6 +254,15 @@ set_tests_properties(study_spatial PROPERTIES PASS_REGULAR_EXPRESSION "brookshaw
 add_test(NAME study_bench COMMAND $<TARGET_FILE:spamguv> -study bench -bench_n 3000 -bench_products 10 -bench_triad_n 100000
   -geom_order bands -options_left)
 set_tests_properties(study_bench PROPERTIES PASS_REGULAR_EXPRESSION "3000 +corrected +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9]+% +[0-9.]+ +[0-9.]+ +[0-9]+%")
+# the CH Jacobian of the cotangent Laplacian at a stable uniform state of PFHub 1(d): rightmost
+# eigenvalue within 1e-3 of the sphere's l = 1 rate, no spurious growing mode
+add_test(NAME study_stiffness_pfhub1d COMMAND $<TARGET_FILE:spamguv> -study stiffness -scene pfhub1d -stiff_phi 0.3 -stiff_bisections 1
+  -stiff_file ${CMAKE_CURRENT_BINARY_DIR}/stiff_pfhub1d.csv -options_left)
+set_tests_properties(study_stiffness_pfhub1d PROPERTIES FIXTURES_SETUP stiff_pfhub1d LABELS "regression"
+  ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}|linearly unstable|spurious growing")
+add_test(NAME study_stiffness_pfhub1d_check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_stiffness.py
+  ${CMAKE_CURRENT_BINARY_DIR}/stiff_pfhub1d.csv --tol 1e-3)
+set_tests_properties(study_stiffness_pfhub1d_check PROPERTIES LABELS "regression" FIXTURES_REQUIRED stiff_pfhub1d PASS_REGULAR_EXPRESSION "PASS")
 set_tests_properties(study_workprecision study_temporal study_stiffness study_spatial study_bench PROPERTIES LABELS "regression"
   ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
 

@@ -12,6 +12,13 @@ the coordinate functions (l = 1) to -2/R^2 times themselves.
 
     tools/lap_spectrum.py build/spamguv /tmp/spec -scene smooth-static-ch
     tools/lap_spectrum.py build/spamguv /tmp/spec -scene smooth-static-ch -spam_laplacian brookshaw
+
+It also prints where the spectrum lies in the complex plane: the largest |Im lambda| / |Re lambda|
+over the nonzero eigenvalues and how many have |Im| > |Re|. With --ch=M,KAPPA,VPP as the first
+option after WORKDIR it prints the rightmost eigenvalue M lambda (VPP - KAPPA lambda) of the CH
+Jacobian at a uniform state with V'' = VPP, over the nonzero eigenvalues lambda of L:
+
+    tools/lap_spectrum.py build/spamguv /tmp/spec --ch=5,2,1.6 -scene pfhub1d -geom_n 2562 -spam_laplacian corrected
 """
 import os
 import subprocess
@@ -63,6 +70,10 @@ def main():
     if len(sys.argv) < 3:
         sys.exit(__doc__)
     exe, wd, opts = sys.argv[1], os.path.abspath(sys.argv[2]), sys.argv[3:]
+    ch = None
+    if opts and opts[0].startswith("--ch="):
+        ch = [float(v) for v in opts[0][5:].split(",")]
+        opts = opts[1:]
     lap, x = export(exe, wd, opts)
     n = lap.shape[0]
     radius = np.linalg.norm(x, axis=1).mean()
@@ -73,6 +84,15 @@ def main():
           f"largest magnitude {lam[-1]:.4g} 1/um^2")
     res = [np.linalg.norm(lap @ x[:, d] + 2 / radius**2 * x[:, d]) / np.linalg.norm(2 / radius**2 * x[:, d]) for d in range(3)]
     print(f"||L x + 2 x / R^2|| / ||2 x / R^2|| for x, y, z: {', '.join(f'{r:.3g}' for r in res)}")
+    nz = w[np.abs(w) > 1e-9 * np.abs(w).max()]
+    ratio = np.abs(nz.imag) / np.abs(nz.real)
+    print(f"complex plane: largest |Im|/|Re| {ratio.max():.3g}, {int(np.sum(ratio > 1))} of {nz.size} nonzero eigenvalues with |Im| > |Re|")
+    if ch:
+        m, kappa, vpp = ch
+        rates = m * nz * (vpp - kappa * nz)
+        k = np.argmax(rates.real)
+        print(f"CH Jacobian at V'' = {vpp:g}: rightmost eigenvalue {rates[k].real:.4g}{rates[k].imag:+.2g}i 1/us "
+              f"(from lambda = {nz[k].real:.4g}{nz[k].imag:+.3g}i)")
     print("| Lambda [1/um^2] | eigenvalues with abs < Lambda | spherical harmonics with l(l+1)/R^2 < Lambda |")
     print("|---|---|---|")
     for bound in (0.05, 0.2, 1.0):
