@@ -167,6 +167,7 @@ PetscErrorCode ApplyRunState(const RunState &state, TS ts, CompositionProblem &p
   PetscCall(TSSetStepNumber(ts, state.step));
   PetscCall(TSSetTimeStep(ts, state.dt));
   PetscCall(TSRestartStep(ts)); // multistep methods (BDF) start again from one step
+  PetscCall(FitTimeSpan(ts));
   problem.RestoreStat(state.alpha, state.mean0);
   PetscFunctionReturn(0);
 }

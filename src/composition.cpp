@@ -1192,20 +1192,21 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscFunctionReturn(0);
 }
 
-// A scene's -ts_time_span (the times a run lands on exactly) sets the end time to its last entry;
-// a -ts_max_time given on the command line wins, and the span is cut there.
-static PetscErrorCode TrimTimeSpan(TS ts) {
+PetscErrorCode FitTimeSpan(TS ts) {
   PetscInt n;
   const PetscReal *times;
-  PetscReal tmax;
+  PetscReal t0, tmax;
   PetscBool set;
   PetscFunctionBeginUser;
   PetscCall(TSGetTimeSpan(ts, &n, &times));
+  if (n == 0) PetscFunctionReturn(0);
+  PetscCall(TSGetTime(ts, &t0));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &tmax, &set));
-  if (n == 0 || !set || tmax >= times[n - 1]) PetscFunctionReturn(0);
-  std::vector<PetscReal> kept;
-  for (PetscInt k = 0; k < n && times[k] < tmax; ++k) kept.push_back(times[k]);
-  kept.push_back(tmax);
+  if (!set || tmax > times[n - 1]) tmax = times[n - 1];
+  std::vector<PetscReal> kept(1, t0);
+  for (PetscInt k = 0; k < n; ++k)
+    if (times[k] > t0 && times[k] < tmax) kept.push_back(times[k]);
+  if (tmax > t0) kept.push_back(tmax);
   if (kept.size() >= 2) PetscCall(TSSetTimeSpan(ts, (PetscInt)kept.size(), kept.data()));
   PetscCall(TSSetMaxTime(ts, tmax));
   PetscFunctionReturn(0);
@@ -1276,7 +1277,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
   }
   PetscCall(TSSetFromOptions(*ts));
-  PetscCall(TrimTimeSpan(*ts));
+  PetscCall(FitTimeSpan(*ts));
   {
     PetscReal tmax, dt, atol, rtol;
     PetscCall(TSGetMaxTime(*ts, &tmax));

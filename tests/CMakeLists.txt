@@ -93,6 +93,16 @@ function(spamguv_pfhub scene tmax times labels)
   set_tests_properties(${scene}_reference_${tmax} PROPERTIES LABELS "${labels}" FIXTURES_REQUIRED ${scene}_${tmax}
     PASS_REGULAR_EXPRESSION "PASS")
 endfunction()
+# a restart inside a scene's time span continues from its own time to the span's next entries
+set(SPAMGUV_PFHUB_SMALL -scene pfhub1a -geom_n 2500 -spam_sigma 6 -mon_progress 0)
+add_test(NAME pfhub1a_span_checkpoint COMMAND $<TARGET_FILE:spamguv> ${SPAMGUV_PFHUB_SMALL} -ts_max_time 20
+  -checkpoint_file ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.h5 -options_left)
+add_test(NAME pfhub1a_span_restart COMMAND $<TARGET_FILE:spamguv> ${SPAMGUV_PFHUB_SMALL} -ts_max_time 100
+  -restart ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.h5 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.csv -options_left)
+set_tests_properties(pfhub1a_span_checkpoint PROPERTIES FIXTURES_SETUP pfhub1a_span)
+set_tests_properties(pfhub1a_span_restart PROPERTIES FIXTURES_REQUIRED pfhub1a_span)
+set_tests_properties(pfhub1a_span_checkpoint pfhub1a_span_restart PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = [0-9]+\\. us \\(CONVERGED_TIME\\)")
 spamguv_pfhub(pfhub1a 1000 100,1000 "regression;mpi")
 spamguv_pfhub(pfhub1d 1000 100,1000 "regression;mpi")
 spamguv_pfhub(pfhub1a 10000 100,1000,10000 "expensive;benchmark")

@@ -87,6 +87,11 @@ struct CompositionParams {
 /// then lie that constant outside the range). *count: entries clipped, summed over the ranks.
 PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count, Vec weights = nullptr);
 
+/// A scene's -ts_time_span (the times a run lands on exactly) sets the end time to its last entry;
+/// a -ts_max_time given on the command line wins and cuts the span, and a restarted run's span
+/// starts at its time. Call after TSSetFromOptions and after a restart has set the time.
+PetscErrorCode FitTimeSpan(TS ts);
+
 class CompositionProblem {
 public:
   CompositionProblem() = default;
