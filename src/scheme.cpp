@@ -121,6 +121,7 @@ PetscErrorCode RelativeDistance(Vec a, Vec b, double *d) {
 struct SavedOption {
   std::string key, value;
   bool had = false;
+  bool used = false; ///< it had been read before the run: it counts as used after the restore too
 };
 
 static PetscErrorCode SetRunOptions(const OptionList &opts, std::vector<SavedOption> *saved) {
@@ -146,7 +147,7 @@ static PetscErrorCode ClearRunOption(const char key[], std::vector<SavedOption> 
   PetscFunctionBeginUser;
   PetscCall(PetscOptionsGetString(nullptr, nullptr, key, buf, sizeof(buf), &had));
   if (!had) PetscFunctionReturn(0);
-  saved->push_back({key, buf, true});
+  saved->push_back({key, buf, true, true});
   PetscCall(PetscOptionsClearValue(nullptr, key));
   PetscFunctionReturn(0);
 }
@@ -156,6 +157,8 @@ static PetscErrorCode RestoreRunOptions(const std::vector<SavedOption> &saved) {
   for (auto it = saved.rbegin(); it != saved.rend(); ++it) {
     if (it->had) PetscCall(PetscOptionsSetValue(nullptr, it->key.c_str(), it->value.empty() ? nullptr : it->value.c_str()));
     else PetscCall(PetscOptionsClearValue(nullptr, it->key.c_str()));
+    PetscBool set;
+    if (it->used) PetscCall(PetscOptionsHasName(nullptr, nullptr, it->key.c_str(), &set));
   }
   PetscFunctionReturn(0);
 }

@@ -64,6 +64,7 @@ PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *la
   PetscScalar kr, ki;
   PetscFunctionBeginUser;
   PetscCall(ShiftInvert(a, target, EPS_TARGET_REAL, false, deflate, 1e-10, 1000, &kr, &ki, nullptr));
+  *lambda = PetscRealPart(kr); // also when it lies right of the target, for a caller that retries
   PetscCheck(PetscRealPart(kr) < target, PetscObjectComm((PetscObject)a), PETSC_ERR_ARG_OUTOFRANGE,
              "An eigenvalue %g lies right of the target %g: the target must bound the spectrum", (double)PetscRealPart(kr), target);
   *lambda = PetscRealPart(kr);
@@ -71,7 +72,8 @@ PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *la
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, double *lambda, double *imag) {
+static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, double *lambda, double *imag, Vec deflate = nullptr,
+                                        double tol = 1e-8, PetscInt maxit = 2000) {
   EPS eps;
   PetscInt nconv;
   PetscScalar kr, ki;
@@ -80,12 +82,14 @@ static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, d
   PetscCall(EPSSetOperators(eps, a, nullptr));
   PetscCall(EPSSetProblemType(eps, symmetric ? EPS_HEP : EPS_NHEP));
   PetscCall(EPSSetWhichEigenpairs(eps, which));
+  if (deflate) PetscCall(EPSSetDeflationSpace(eps, 1, &deflate));
   PetscCall(EPSSetDimensions(eps, 1, PETSC_DEFAULT, PETSC_DEFAULT));
-  PetscCall(EPSSetTolerances(eps, 1e-8, 2000));
+  PetscCall(EPSSetTolerances(eps, tol, maxit));
   PetscCall(EPSSetOptionsPrefix(eps, "spectrum_"));
   PetscCall(EPSSetFromOptions(eps));
   PetscCall(EPSSolve(eps));
   PetscCall(EPSGetConverged(eps, &nconv));
+  if (nconv == 0) PetscCall(EPSDestroy(&eps));
   PetscCheck(nconv > 0, PetscObjectComm((PetscObject)a), PETSC_ERR_NOT_CONVERGED, "Extreme eigenvalue did not converge");
   PetscCall(EPSGetEigenpair(eps, 0, &kr, &ki, nullptr, nullptr));
   *lambda = PetscRealPart(kr);
@@ -128,6 +132,16 @@ PetscErrorCode SurfaceEigenvalues(Mat lap, Vec weights, PetscInt nev, std::vecto
   PetscCall(VecDestroy(&root));
   PetscCall(VecDestroy(&inv));
   PetscCall(MatDestroy(&s));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode LargestRealEigenvalue(Mat a, Vec deflate, double *lambda, double *imag, bool *converged) {
+  PetscFunctionBeginUser;
+  PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
+  const PetscErrorCode ierr = ExtremeEigenvalue(a, false, EPS_LARGEST_REAL, lambda, imag, deflate, 1e-6, 300);
+  PetscPopErrorHandler();
+  *converged = ierr == 0;
+  if (ierr != PETSC_ERR_NOT_CONVERGED) PetscCall(ierr);
   PetscFunctionReturn(0);
 }
 

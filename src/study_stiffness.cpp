@@ -39,7 +39,14 @@ PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const Com
   PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
   // close to the bound: the spinodal's fastest modes are clustered, and shift-and-invert separates
   // them well only from nearby
-  PetscCall(RightmostEigenvalue(j, 1.02 * growth + 0.05 * margin, ch ? ones : nullptr, right, right_i));
+  // an operator without the continuum's structure may have an eigenvalue far right of that bound
+  // (a spurious growing mode), which shift-and-invert about the bound does not see: a Krylov
+  // search for the largest real part finds it; then the target moves right of it
+  double target = 1.02 * growth + 0.05 * margin, far, far_i;
+  bool found;
+  PetscCall(LargestRealEigenvalue(j, ch ? ones : nullptr, &far, &far_i, &found));
+  if (found && far > target) target = far + 0.05 * std::max(margin, std::abs(far));
+  PetscCall(RightmostEigenvalue(j, target, ch ? ones : nullptr, right, right_i));
   PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
   *sphere = SphereRightmost(fe, cp, r, phi_u);
   PetscFunctionReturn(0);

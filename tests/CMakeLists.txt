@@ -93,6 +93,12 @@ function(spamguv_pfhub scene tmax times labels)
   set_tests_properties(${scene}_reference_${tmax} PROPERTIES LABELS "${labels}" FIXTURES_REQUIRED ${scene}_${tmax}
     PASS_REGULAR_EXPRESSION "PASS")
 endfunction()
+# a CH run on an operator that is not self-adjoint in the particle weights says so at start-up
+add_test(NAME ch_not_energy_stable_note COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 5 -ts_max_time 0.1
+  -spam_laplacian corrected -mon_progress 0 -options_left)
+set_tests_properties(ch_not_energy_stable_note PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "the corrected Laplacian is not self-adjoint")
+
 # a restart inside a scene's time span continues from its own time to the span's next entries
 set(SPAMGUV_PFHUB_SMALL -scene pfhub1a -geom_n 2500 -spam_sigma 6 -mon_progress 0)
 add_test(NAME pfhub1a_span_checkpoint COMMAND $<TARGET_FILE:spamguv> ${SPAMGUV_PFHUB_SMALL} -ts_max_time 20

@@ -20,6 +20,12 @@ PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda,
 /// the search, e.g. the constant null vector of a conservative operator.
 PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *lambda, double *imag = nullptr);
 
+/// Eigenvalue of largest real part by Krylov-Schur on a itself (no shift), with deflate (may be
+/// nullptr) left out; *converged is false when it did not converge within a few hundred restarts.
+/// Finds an exterior eigenvalue well right of the rest, which shift-and-invert about a target
+/// near the continuum's bound would miss.
+PetscErrorCode LargestRealEigenvalue(Mat a, Vec deflate, double *lambda, double *imag, bool *converged);
+
 /// The nev eigenvalues nearest zero of a W-self-adjoint, negative semi-definite Laplacian lap
 /// (W lap symmetric, weights W > 0), in decreasing order (0 first), from the symmetric
 /// W^1/2 lap W^-1/2 by shift-and-invert about a small positive target.
