@@ -272,7 +272,8 @@ add_test(NAME study_bench COMMAND $<TARGET_FILE:spamguv> -study bench -bench_n 3
 set_tests_properties(study_bench PROPERTIES PASS_REGULAR_EXPRESSION "3000 +corrected +[0-9.]+ +[0-9.]+ +[0-9.]+ +[0-9]+% +[0-9.]+ +[0-9.]+ +[0-9]+%")
 # the CH Jacobian of the cotangent Laplacian at a stable uniform state of PFHub 1(d): rightmost
 # eigenvalue within 1e-3 of the sphere's l = 1 rate, no spurious growing mode
-add_test(NAME study_stiffness_pfhub1d COMMAND $<TARGET_FILE:spamguv> -study stiffness -scene pfhub1d -stiff_phi 0.3 -stiff_bisections 1
+add_test(NAME study_stiffness_pfhub1d COMMAND $<TARGET_FILE:spamguv> -study stiffness -scene pfhub1d -geom_n 40962 -spam_sigma 2.5
+  -stiff_phi 0.3 -stiff_bisections 1
   -stiff_file ${CMAKE_CURRENT_BINARY_DIR}/stiff_pfhub1d.csv -options_left)
 set_tests_properties(study_stiffness_pfhub1d PROPERTIES FIXTURES_SETUP stiff_pfhub1d LABELS "regression"
   ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}|linearly unstable|spurious growing")

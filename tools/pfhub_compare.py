@@ -21,7 +21,7 @@ def read_reference(path):
     for line in open(path):
         s = line.strip()
         if not s or s.startswith('#'):
-            if started and not s:
+            if started:  # the first block ends at the next comment or blank line
                 break
             continue
         parts = s.split()

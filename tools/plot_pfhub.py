@@ -27,7 +27,7 @@ def main():
     ts = sorted(t for t in ref if t > 0)
     ax.loglog(ts, [ref[t] for t in ts], "k-", lw=2.5, alpha=0.35, label="reference")
     for item in sys.argv[3:]:
-        label, path = item.split("=", 1)
+        label, path = item.rsplit("=", 1)
         rows = list(csv.DictReader(open(path)))
         t = [float(r["time"]) for r in rows if float(r["time"]) > 0]
         e = [float(r["energy"]) for r in rows if float(r["time"]) > 0]
