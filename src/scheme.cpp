@@ -140,7 +140,8 @@ static PetscErrorCode SetRunOptions(const OptionList &opts, std::vector<SavedOpt
   PetscFunctionReturn(0);
 }
 
-// A scene's -ts_time_span (its output times) is not the study's: cleared for the run.
+// A scene's -ts_time_span (its output times) and -ts_bdf_order are not the study's scheme's:
+// cleared for the run.
 static PetscErrorCode ClearRunOption(const char key[], std::vector<SavedOption> *saved) {
   char buf[PETSC_MAX_PATH_LEN];
   PetscBool had;
@@ -191,6 +192,7 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
   if (spec.formulation != Formulation::Auto) cp.formulation = spec.formulation;
   if (spec.fixed) cp.newton_tol = 0.0; // fixed steps: Newton to the -snes_* tolerances, not to a TS tolerance
   PetscCall(ClearRunOption("-ts_time_span", &saved));
+  PetscCall(ClearRunOption("-ts_bdf_order", &saved)); // a scheme names its own order (bdf is BDF2)
   PetscCall(SetRunOptions(spec.options, &saved));
   PetscCall(VecCopy(phi0, phi));
   CompositionProblem problem;
