@@ -100,6 +100,32 @@ static void ExpectSameLaplacians(Pair &p, const std::vector<LaplacianType> &type
   }
 }
 
+// The cotangent Laplacian's lumped areas on two ranks equal the serial ones.
+static void ExpectSameAreas(Pair &p) {
+  ASSERT_NE(p.spar.lumped_areas(), nullptr);
+  ASSERT_NE(p.sser.lumped_areas(), nullptr);
+  Vec w0;
+  VecScatter sc;
+  ASSERT_EQ(VecScatterCreateToZero(p.spar.lumped_areas(), &sc, &w0), 0);
+  VecScatterBegin(sc, p.spar.lumped_areas(), w0, INSERT_VALUES, SCATTER_FORWARD);
+  VecScatterEnd(sc, p.spar.lumped_areas(), w0, INSERT_VALUES, SCATTER_FORWARD);
+  PetscMPIInt rank;
+  MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+  double diff = 0;
+  if (!rank) {
+    const PetscScalar *a, *b;
+    VecGetArrayRead(w0, &a);
+    VecGetArrayRead(p.sser.lumped_areas(), &b);
+    for (PetscInt i = 0; i < p.ser.owned(); ++i) diff = std::max(diff, std::abs(PetscRealPart(a[i] - b[i])) / PetscRealPart(b[i]));
+    VecRestoreArrayRead(p.sser.lumped_areas(), &b);
+    VecRestoreArrayRead(w0, &a);
+  }
+  MPI_Bcast(&diff, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD);
+  EXPECT_LT(diff, 1e-12) << "lumped areas of the cotangent Laplacian";
+  VecScatterDestroy(&sc);
+  VecDestroy(&w0);
+}
+
 static void CheckScene(Pair &p) {
   ASSERT_EQ(p.Build(), 0);
   PetscMPIInt size;
@@ -114,7 +140,9 @@ static void CheckScene(Pair &p) {
   EXPECT_EQ(sum_par, sum_ser) << "the checkpoint's checksum of the positions depends on the rank count";
   std::vector<LaplacianType> types = {LaplacianType::Seed, LaplacianType::Brookshaw};
   if (p.sp.laplacian == LaplacianType::Corrected) types.push_back(LaplacianType::Corrected);
+  types.push_back(LaplacianType::Cotangent); // last: its lumped areas are compared below
   ExpectSameLaplacians(p, types);
+  ExpectSameAreas(p);
   Mat a, b;
   double diff = 1;
   ASSERT_EQ(p.spar.AssembleGradient(&a), 0);
