@@ -41,32 +41,27 @@ PetscErrorCode AssembleCotangentLaplacian(const ParticleSet &ps, Mat *lap, Vec a
   PetscCall(TriangulateParticles(ps, &t));
   PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
   const PetscInt owned = ps.owned(), rstart = ps.begin(), rend = ps.end();
-  std::vector<PetscInt> dnz(owned), onz(owned), cols;
-  std::vector<double> vals;
-  std::vector<double> w(owned);
-  // the star's neighbours, doubled so that the transpose's entries fit in the same preallocation
+  // the rows in CSR form (diagonal first, as 0: it is set once K is symmetric)
+  std::vector<PetscInt> offset(1, 0), cols, dnz(owned), onz(owned, 0);
+  std::vector<double> vals, w(owned);
   for (PetscInt i = 0; i < owned; ++i) {
     CotangentRow(ps, t, i, row, &w[i]);
+    cols.push_back(ps.gid(i));
+    vals.push_back(0.0);
     dnz[i] = 1;
-    onz[i] = 0;
-    for (const auto &e : row)
-      (e.first >= rstart && e.first < rend ? dnz[i] : onz[i]) += 2;
-    dnz[i] = std::min(dnz[i], owned);
-    onz[i] = std::min(onz[i], ps.size() - owned);
+    for (const auto &e : row) {
+      cols.push_back(e.first);
+      vals.push_back(e.second);
+      (e.first >= rstart && e.first < rend ? dnz[i] : onz[i]) += 1;
+    }
+    offset.push_back((PetscInt)cols.size());
   }
   PetscCall(MatCreateAIJ(ps.comm(), owned, owned, ps.size(), ps.size(), 0, dnz.data(), 0,
                          onz.data(), &k));
   for (PetscInt i = 0; i < owned; ++i) {
-    CotangentRow(ps, t, i, row, &w[i]);
-    const PetscInt r = ps.gid(i);
-    cols.assign(1, r);
-    vals.assign(1, 0.0);
-    for (const auto &e : row) {
-      cols.push_back(e.first);
-      vals.push_back(e.second);
-    }
-    PetscCall(
-        MatSetValues(k, 1, &r, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
+    const PetscInt r = rstart + i;
+    PetscCall(MatSetValues(k, 1, &r, offset[i + 1] - offset[i], &cols[offset[i]], &vals[offset[i]],
+                           INSERT_VALUES));
   }
   PetscCall(MatAssemblyBegin(k, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(k, MAT_FINAL_ASSEMBLY));
@@ -96,9 +91,8 @@ PetscErrorCode AssembleCotangentLaplacian(const ParticleSet &ps, Mat *lap, Vec a
   PetscCallMPI(MPIU_Allreduce(&wmin, &wmin_all, 1, MPI_DOUBLE, MPI_MIN, ps.comm()));
   PetscCheck(wmin_all > 0, ps.comm(), PETSC_ERR_USER_INPUT,
              "The cotangent Laplacian's dual area of a particle is %g um^2, not positive: the "
-             "particles' triangulation "
-             "has obtuse angles that do not form a Delaunay mesh (anneal the vesicle, "
-             "-geom_surface smooth)",
+             "particles' triangulation has obtuse angles that do not form a Delaunay mesh "
+             "(anneal the vesicle, -geom_surface smooth)",
              wmin_all);
   PetscScalar *a;
   PetscCall(VecGetArray(area, &a));

@@ -21,9 +21,8 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
   PetscOptionsBegin(comm, nullptr, "SPAM operators", "spamguv");
   PetscCall(PetscOptionsReal("-spam_sigma", "Kernel cutoff sigma (Table 1) [um]", nullptr, sigma, &sigma, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-spam_laplacian",
-                              "Laplacian: seed (div of grad, Eqs 34, 38), brookshaw (direct pairwise) or "
-                              "corrected (local least squares, exact for polynomials) or cotangent (triangulation, lumped "
-                              "areas: W-symmetric, conservative, energy-stable)",
+                              "Laplacian: seed (div of grad, Eqs 34, 38), brookshaw (direct pairwise), corrected "
+                              "(local least squares, exact for polynomials) or cotangent (triangulation, lumped areas)",
                               LaplacianNames(), &lap, nullptr));
   PetscCall(PetscOptionsReal("-spam_corrected_neighbours", "Mean neighbour count in the support of the corrected operator [-]", nullptr, corrected_neighbours, &corrected_neighbours, nullptr));
   PetscCall(PetscOptionsReal("-spam_corrected_support", "Support radius of the corrected operator [sigma]; 0: from -spam_corrected_neighbours", nullptr, corrected_support, &corrected_support, nullptr));

@@ -64,7 +64,6 @@ PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *la
   PetscScalar kr, ki;
   PetscFunctionBeginUser;
   PetscCall(ShiftInvert(a, target, EPS_TARGET_REAL, false, deflate, 1e-10, 1000, &kr, &ki, nullptr));
-  *lambda = PetscRealPart(kr); // also when it lies right of the target, for a caller that retries
   PetscCheck(PetscRealPart(kr) < target, PetscObjectComm((PetscObject)a), PETSC_ERR_ARG_OUTOFRANGE,
              "An eigenvalue %g lies right of the target %g: the target must bound the spectrum", (double)PetscRealPart(kr), target);
   *lambda = PetscRealPart(kr);

@@ -38,10 +38,9 @@ PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const Com
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
   // close to the bound: the spinodal's fastest modes are clustered, and shift-and-invert separates
-  // them well only from nearby
-  // an operator without the continuum's structure may have an eigenvalue far right of that bound
-  // (a spurious growing mode), which shift-and-invert about the bound does not see: a Krylov
-  // search for the largest real part finds it; then the target moves right of it
+  // them well only from nearby. An operator without the continuum's structure may have an
+  // eigenvalue far right of the bound (a spurious growing mode) that shift-and-invert about it does
+  // not see: a Krylov search for the largest real part finds it, and the target moves right of it
   double target = 1.02 * growth + 0.05 * margin, far, far_i;
   bool found;
   PetscCall(LargestRealEigenvalue(j, ch ? ones : nullptr, &far, &far_i, &found));
@@ -149,8 +148,8 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
       // about a linearly unstable state (the spinodal) every scheme grows, so there is no limit to observe
       double oe = NAN, orr = NAN, we = NAN, wr = NAN;
       // growth where the sphere's every mode decays comes from the operator, not the physics: an
-      // eigenvalue lambda of a non-symmetric L with |Im lambda| > |Re lambda| makes -kappa M lambda^2
-      // anti-dissipative (docs/theory.md, "Energy stability of the Laplacians")
+      // eigenvalue of L with a positive real part, or with |Im| > |Re|, makes the CH rate
+      // M lambda (V'' - kappa lambda) positive (docs/theory.md 4.1, docs/studies.md)
       const bool grows = right > 0, physical = right_exact > 0;
       if (grows && !physical) {
         ++spurious;
