@@ -4,6 +4,13 @@ namespace spamguv {
 
 LogEvents kEvents{};
 
+PetscErrorCode WeightedSum(Vec x, Vec w, PetscScalar *s) {
+  PetscFunctionBeginUser;
+  if (w) PetscCall(VecDot(x, w, s));
+  else PetscCall(VecSum(x, s));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode RegisterLogEvents() {
   static bool done = false;
   PetscClassId id;

@@ -17,7 +17,7 @@ static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
-  int pcv = (int)ch_pc, rv = (int)roots, lf = sell_products ? 1 : 0, ir = (int)ilu_raise;
+  int pcv = (int)ch_pc, lf = sell_products ? 1 : 0;
   PetscBool dt_min_set = PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
@@ -33,12 +33,13 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                               "TS formulation: auto (from -ts_type), implicit, imex (stiff linear part implicit) or explicit",
                               kFormulationNames, &f, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
-                              "CH linear solves: factored (shift (I - s L)^2, -fact_ KSP), mixed (exact (phi, mu) block solve, "
-                              "-mixed_ KSP) or assembled (-pc_type on the Jacobian)",
+                              "CH linear solves: factored (shift (I - g0 L)(I - g1 L), one AMG V-cycle per factor, -ch_factor_ "
+                              "KSP), mixed (exact (phi, mu) block solve, -mixed_ KSP) or assembled (-pc_type on the Jacobian)",
                               {"mixed", "factored", "assembled"}, &pcv, nullptr));
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_fact_roots",
-                              "Roots of the factored CH preconditioner: local (from V*'' of each particle) or mean (from the mean of V*'')",
-                              {"local", "mean"}, &rv, nullptr));
+  PetscCall(PetscOptionsReal("-ch_factor_amg_above",
+                             "A factor I - S L of the factored CH preconditioner gets one AMG V-cycle instead of ILU when "
+                             "max s ||L||_inf is above this (0: always AMG; default inf: never) [-]",
+                             nullptr, factor_amg_above, &factor_amg_above, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
                               "Format of L in the products of the residual and the matrix-free CH Jacobian: aij (the assembled CSR matrix) or "
                               "sell (a sliced-ELLPACK copy)",
@@ -73,30 +74,11 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-comp_dt_min",
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
-  PetscCall(PetscOptionsReal("-comp_ilu_limit",
-                             "Factored CH preconditioner without -fact_pc_type: ILU for the large-root factor while its largest "
-                             "root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above (default inf: always ILU) [-]",
-                             nullptr, ilu_limit, &ilu_limit, nullptr));
-  PetscCall(PetscOptionsInt("-comp_ilu_target",
-                            "Factored CH preconditioner: the factors' ILU levels rise (as -comp_ilu_raise says) when GMRES needed more "
-                            "than this many iterations per Newton step over the last -comp_ilu_window Newton steps (0: fixed levels) [-]",
-                            nullptr, ilu_target, &ilu_target, nullptr));
-  PetscCall(PetscOptionsInt("-comp_ilu_window", "Newton steps over which -comp_ilu_target averages GMRES's iterations [-]",
-                            nullptr, ilu_window, &ilu_window, nullptr));
-  PetscCall(PetscOptionsInt("-comp_ilu_levels_max", "Highest ILU level of the large-root factor under -comp_ilu_target [-]",
-                            nullptr, ilu_levels_max, &ilu_levels_max, nullptr));
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ilu_raise",
-                              "How -comp_ilu_target's raises share out the levels: both (each raise adds one to both factors; small "
-                              "root's level = large's - 2) or large (one to the large root's each time, to the small root's every "
-                              "second time; small's = (large's - 1) / 2)",
-                              {"both", "large"}, &ir, nullptr));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
   if (dt_min_set) PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
   ch_pc = (ChPreconditioner)pcv;
-  roots = (RootChoice)rv;
-  ilu_raise = (IluRaise)ir;
   sell_products = lf == 1;
   dynamics = (Dynamics)d;
   stat = (CompositionStat)s;
@@ -109,23 +91,17 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_mobility", mobility, 0.0, INFINITY, false, false, "um^4/us"));
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
+  if (!(std::isinf(factor_amg_above) && factor_amg_above > 0)) // inf (the default): always ILU
+    PetscCall(CheckRange(comm, "-ch_factor_amg_above", factor_amg_above, 0.0, INFINITY, true, true, "(or inf: always ILU)"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
   PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false, "(negative: unbounded)"));
   PetscCall(CheckIntRange(comm, "-comp_newton_bound_its", newton_bound_its, 0, 1000));
-  if (!(std::isinf(ilu_limit) && ilu_limit > 0)) // inf (the default): always ILU
-    PetscCall(CheckRange(comm, "-comp_ilu_limit", ilu_limit, 0.0, INFINITY, true, true, ""));
-  PetscCall(CheckIntRange(comm, "-comp_ilu_target", ilu_target, 0, 500));
-  PetscCall(CheckIntRange(comm, "-comp_ilu_levels_max", ilu_levels_max, 2, 20));
-  PetscCall(CheckIntRange(comm, "-comp_ilu_window", ilu_window, 1, 1000));
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
     PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
   PetscFunctionReturn(0);
 }
 
 CompositionProblem::~CompositionProblem() {
-  if (set_sub_levels_[0]) PetscOptionsClearValue(nullptr, "-fact_ilu_sub_pc_factor_levels");
-  if (set_sub_levels_[1]) PetscOptionsClearValue(nullptr, "-fact_small_sub_pc_factor_levels");
-  MatDestroy(&lap2_);
   MatDestroy(&b_);
   MatDestroy(&jr_);
   MatDestroy(&jac_);
@@ -141,17 +117,11 @@ CompositionProblem::~CompositionProblem() {
   VecDestroy(&work2_);
   VecDestroy(&res_);
   VecDestroy(&res2_);
-  MatDestroy(&fact_);
-  for (int k = 0; k < 2; ++k) {
-    MatDestroy(&factor_[k]);
-    KSPDestroy(&inner_[k]);
-  }
-  KSPDestroy(&inner_ilu_);
+  MatDestroy(&mixed_);
+  KSPDestroy(&mixed_ksp_);
   VecDestroy(&mixed_x_);
   VecDestroy(&d2v_);
   MatDestroy(&lap_sell_);
-  VecDestroy(&sv_[0]);
-  VecDestroy(&sv_[1]);
   VecDestroy(&mixed_b_);
 }
 
@@ -163,7 +133,7 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
   PetscInt rstart, rend;
   PetscFunctionBeginUser;
   PetscCall(MatGetOwnershipRange(lap_, &rstart, &rend));
-  if (!fact_) {
+  if (!mixed_) {
     std::vector<PetscInt> dnz(2 * (rend - rstart)), onz(2 * (rend - rstart));
     for (PetscInt i = rstart; i < rend; ++i) {
       PetscInt nc;
@@ -178,8 +148,8 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
       PetscCall(MatRestoreRow(lap_, i, &nc, &cols, nullptr));
     }
     PetscCall(MatCreateAIJ(PetscObjectComm((PetscObject)lap_), 2 * (rend - rstart), 2 * (rend - rstart), 2 * n_, 2 * n_, 0, dnz.data(), 0,
-                           onz.data(), &fact_));
-    PetscCall(MatCreateVecs(fact_, &mixed_x_, &mixed_b_));
+                           onz.data(), &mixed_));
+    PetscCall(MatCreateVecs(mixed_, &mixed_x_, &mixed_b_));
   }
   const PetscScalar *f2 = nullptr;
   if (!imex_b_) PetscCall(VecGetArrayRead(d2v_, &f2)); // V*'' at the linearisation point
@@ -199,7 +169,7 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
     }
     c2[nc] = rphi;
     v2[nc] = shift_;
-    PetscCall(MatSetValues(fact_, 1, &rphi, nc + 1, c2.data(), v2.data(), INSERT_VALUES));
+    PetscCall(MatSetValues(mixed_, 1, &rphi, nc + 1, c2.data(), v2.data(), INSERT_VALUES));
     bool diag = false;
     for (PetscInt k = 0; k < nc; ++k) {
       c2[k] = 2 * cols[k];
@@ -209,37 +179,12 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
     PetscCheck(diag, PETSC_COMM_SELF, PETSC_ERR_PLIB, "Laplacian row without a diagonal entry");
     c2[nc] = rmu;
     v2[nc] = 1.0;
-    PetscCall(MatSetValues(fact_, 1, &rmu, nc + 1, c2.data(), v2.data(), INSERT_VALUES));
+    PetscCall(MatSetValues(mixed_, 1, &rmu, nc + 1, c2.data(), v2.data(), INSERT_VALUES));
     PetscCall(MatRestoreRow(lap_, i, &nc, &cols, &vals));
   }
   if (f2) PetscCall(VecRestoreArrayRead(d2v_, &f2));
-  PetscCall(MatAssemblyBegin(fact_, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(fact_, MAT_FINAL_ASSEMBLY));
-  PetscFunctionReturn(0);
-}
-
-// The larger root of s^2 - sum s + prod with sum = max(2 sqrt(prod), mc) (mc = M* c / shift):
-// the double root sqrt(prod) when the discriminant is at rounding level or below.
-static double LargeRoot(double mc, double prod) {
-  const double root = std::sqrt(prod), sum = std::max(2.0 * root, mc), d2 = sum * sum - 4.0 * prod;
-  return d2 <= 1e-12 * sum * sum ? root : 0.5 * (sum + std::sqrt(d2));
-}
-
-// The factored preconditioner P = shift (I - s0 L)(I - s1 L) = shift I - M* c L + M* kappa L^2
-// matches the Jacobian shift I - M* L (V*'' - kappa L) with V*'' replaced by a constant c: the
-// mean of V*'' at the linearisation point (0 for the IMEX implicit part). Real roots need
-// c >= 2 sqrt(kappa shift / M*); below that the double root s0 = s1 = sqrt(M* kappa / shift) is used.
-PetscErrorCode CompositionProblem::FactoredRoots(double s[2]) const {
-  PetscFunctionBeginUser;
-  const double prod = cp_.mobility * fe_.kappa / shift_, root = std::sqrt(prod);
-  double c = 0.0;
-  if (!imex_b_ && d2v_) {
-    PetscScalar sum;
-    PetscCall(VecSum(d2v_, &sum));
-    c = PetscRealPart(sum) / n_;
-  }
-  s[0] = LargeRoot(cp_.mobility * c / shift_, prod);
-  s[1] = s[0] == root ? root : prod / s[0]; // the small root without cancellation
+  PetscCall(MatAssemblyBegin(mixed_, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(mixed_, MAT_FINAL_ASSEMBLY));
   PetscFunctionReturn(0);
 }
 
@@ -249,270 +194,31 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   PetscCall(PCShellGetContext(pc, &p));
   if (p->cp_.ch_pc == ChPreconditioner::Mixed) {
     PetscCall(p->AssembleMixed());
-    PetscCall(p->SetUpInnerSolver(pc, "mixed_", p->fact_, &p->inner_[0], false));
+    PetscCall(p->SetUpMixedSolver(pc));
     PetscFunctionReturn(0);
   }
-  PetscCall(p->AdaptIluFill(pc));
-  // the IMEX implicit part has c = 0 everywhere: its roots are constant
-  const bool local = p->cp_.roots == RootChoice::Local && !p->imex_b_;
-  if (local != p->local_in_use_) p->refactor_ = true; // the factors were made the other way
-  p->local_in_use_ = local;
-  if (p->local_in_use_) {
-    PetscCall(p->LocalFactors(pc));
-    PetscFunctionReturn(0);
-  }
-  // mean roots: P depends on the shift and the mean of V*'' alone: each factor is kept while its
-  // root stays within a factor of 1.5 of the one it was made for (GMRES absorbs the difference)
-  double s[2];
-  PetscCall(p->FactoredRoots(s));
-  const bool force = p->refactor_; // L changed since the factors were made
-  p->refactor_ = false;
-  p->fact_shift_ = p->shift_;
-  const bool single = s[0] == s[1];
-  for (int k = 0; k < (single ? 1 : 2); ++k) {
-    if (p->factor_[k] && !force && std::abs(std::log(s[k] / p->s_[k])) < std::log(1.5)) continue;
-    p->s_[k] = s[k];
-    if (!p->factor_[k]) PetscCall(MatDuplicate(p->lap_, MAT_COPY_VALUES, &p->factor_[k]));
-    else PetscCall(MatCopy(p->lap_, p->factor_[k], SAME_NONZERO_PATTERN));
-    PetscCall(MatScale(p->factor_[k], -s[k]));
-    PetscCall(MatShift(p->factor_[k], 1.0));
-    if (k == 0) PetscCall(p->SetUpLargeRootSolver(pc, s[0]));
-    else PetscCall(p->SetUpInnerSolver(pc, "fact_small_", p->factor_[1], &p->inner_[1], true));
-  }
-  if (single) p->s_[1] = p->s_[0];
+  // V*'' is 0 in the IMEX implicit part
+  PetscCall(p->factored_.Update(p->shift_, p->cp_.mobility, p->fe_.kappa, p->imex_b_ ? nullptr : p->d2v_));
   PetscFunctionReturn(0);
 }
 
-// Local roots: P = shift (I - L S0)(I - S1 L), S_k = diag(s_k,i), whose roots at particle i
-// are those of the constant-coefficient P with c = V*''_i: s0 + s1 = M* c / shift, s0 s1 = M*
-// kappa / shift (the double root where c is below 2 sqrt(kappa shift / M*)). Up to the
-// commutator of S1 and L, P = shift I - M* L diag(V*'') + M* kappa L^2: the Jacobian.
-PetscErrorCode CompositionProblem::LocalFactors(PC pc) {
+// The mixed system's exact solve: LU, and in parallel LU of the whole system on every rank (at the
+// N one rank handles in seconds MUMPS's parallel triangular solves cost more).
+PetscErrorCode CompositionProblem::SetUpMixedSolver(PC pc) {
   PetscFunctionBeginUser;
-  const double prod = cp_.mobility * fe_.kappa / shift_;
-  if (!sv_[0]) {
-    PetscCall(VecDuplicate(work_, &sv_[0]));
-    PetscCall(VecDuplicate(work_, &sv_[1]));
-  }
-  // the factors are kept while the roots stay, in the root mean square of log(s / s_made), within
-  // a factor of 1.5 of the ones they were made for
-  bool keep = factor_[0] && !refactor_;
-  {
-    const PetscScalar *f2 = nullptr;
-    PetscScalar *a0, *a1;
-    PetscInt nl;
-    PetscCall(VecGetLocalSize(work_, &nl));
-    if (!imex_b_) PetscCall(VecGetArrayRead(d2v_, &f2));
-    PetscCall(VecGetArray(sv_[0], &a0));
-    PetscCall(VecGetArray(sv_[1], &a1));
-    auto root_at = [&](PetscInt i) { return LargeRoot(cp_.mobility * (f2 ? PetscRealPart(f2[i]) : 0.0) / shift_, prod); };
-    if (keep) { // keep is the same on every rank
-      double drift[2] = {0.0, 0.0}, all[2];
-      for (PetscInt i = 0; i < nl; ++i) {
-        const double s0 = root_at(i), l0 = std::log(s0 / PetscRealPart(a0[i])), l1 = std::log(prod / s0 / PetscRealPart(a1[i]));
-        drift[0] += l0 * l0;
-        drift[1] += l1 * l1;
-      }
-      PetscCallMPI(MPIU_Allreduce(drift, all, 2, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)pc)));
-      const double tol = std::log(1.5);
-      keep = std::sqrt(all[0] / n_) < tol && std::sqrt(all[1] / n_) < tol;
-    }
-    if (!keep)
-      for (PetscInt i = 0; i < nl; ++i) {
-        a0[i] = root_at(i);
-        a1[i] = prod / a0[i];
-      }
-    PetscCall(VecRestoreArray(sv_[0], &a0));
-    PetscCall(VecRestoreArray(sv_[1], &a1));
-    if (f2) PetscCall(VecRestoreArrayRead(d2v_, &f2));
-  }
-  fact_shift_ = shift_;
-  if (keep) PetscFunctionReturn(0);
-  refactor_ = false;
-  for (int k = 0; k < 2; ++k) {
-    if (!factor_[k]) PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &factor_[k]));
-    else PetscCall(MatCopy(lap_, factor_[k], SAME_NONZERO_PATTERN));
-    if (k == 0) PetscCall(MatDiagonalScale(factor_[k], nullptr, sv_[0]));
-    else PetscCall(MatDiagonalScale(factor_[k], sv_[1], nullptr));
-    PetscCall(MatScale(factor_[k], -1.0));
-    PetscCall(MatShift(factor_[k], 1.0));
-  }
-  PetscReal smax;
-  PetscCall(VecMax(sv_[0], nullptr, &smax));
-  PetscCall(SetUpLargeRootSolver(pc, smax));
-  PetscCall(SetUpInnerSolver(pc, "fact_small_", factor_[1], &inner_[1], true));
-  PetscFunctionReturn(0);
-}
-
-// The large-root factor's solver (factor_[0], largest root s0): ILU (inner_ilu_) while
-// s0 ||L||_inf is below -comp_ilu_limit and -fact_pc_type is not given, else inner_[0] (one
-// BoomerAMG V-cycle, or the -fact_pc_type solve).
-PetscErrorCode CompositionProblem::SetUpLargeRootSolver(PC pc, double s0) {
-  PetscReal lnorm;
-  PetscFunctionBeginUser;
-  PetscCall(MatNorm(lap_, NORM_INFINITY, &lnorm));
-  large_ilu_ = !user_large_pc_ && s0 * lnorm < cp_.ilu_limit;
-  const std::string ilu = "ILU(" + std::to_string(IluLevel(0)) + ")";
-  PetscCall(PetscInfo(pc, "large root %g, s0 ||L||_inf = %g: %s\n", s0, s0 * lnorm, large_ilu_ ? ilu.c_str() : user_large_pc_ ? "-fact_pc_type" : "BoomerAMG"));
-  if (large_ilu_) PetscCall(SetUpInnerSolver(pc, "fact_ilu_", factor_[0], &inner_ilu_, true));
-  else PetscCall(SetUpInnerSolver(pc, "fact_", factor_[0], &inner_[0], false));
-  PetscFunctionReturn(0);
-}
-
-// Default ILU fill levels of the two factors, raised by AdaptIluFill. Both factors
-// become Laplacian-like as dt grows (s0 grows as dt, s1 tends to kappa / V*'') and as N grows
-// (||L|| grows as N), and one level stops being enough. On the quadric-curvature vesicle
-// (t = 100-140 us, dt ~ 2 us) GMRES needs per Newton step, with ILU levels (large, small):
-//   N = 64000:  12.5 with (2, 0), 8.4 with (2, 1), 5.5 with (3, 2), 4.6 with (4, 2); 4.4 with LU;
-//   N = 256000: 18.6 with (3, 2), 10.8 with (4, 3), 4.9 with (6, 4), each faster than the one before.
-//   N = 1e6 (t = 301-340 us, dt ~ 6 us): 23.3 with (8, 6), 23.2 with (8, 8), 15.4 with (11, 4),
-//   14.7 with (11, 6), all in the same time: late in large runs the large root needs the fill,
-//   hence -comp_ilu_raise large (the small root's level (large - 1) / 2).
-// Small problems are fastest at the defaults (N = 3990: 1.4 s of time stepping against 1.9 s at (3, 2)).
-constexpr int kLargeRootIluLevels = 2, kSmallRootIluLevels = 0;
-
-PetscInt CompositionProblem::IluLevel(int k) const {
-  const PetscInt large = std::min<PetscInt>(kLargeRootIluLevels + ilu_raise_, cp_.ilu_levels_max); // Check: max >= 2
-  if (k == 0) return large;
-  if (cp_.ilu_raise == IluRaise::Large) return std::max<PetscInt>(kSmallRootIluLevels, (large - 1) / 2);
-  return std::max<PetscInt>(kSmallRootIluLevels, large - (kLargeRootIluLevels - kSmallRootIluLevels));
-}
-
-PetscErrorCode CompositionProblem::IluNonzeros(int k, PetscInt *nz) const {
-  PetscFunctionBeginUser;
-  *nz = 0;
-  const KSP ksp = k == 0 ? (large_ilu_ ? inner_ilu_ : nullptr) : inner_[1];
-  if (!ksp) PetscFunctionReturn(0);
-  PC ipc, fpc;
-  PetscBool asm_;
-  PetscCall(KSPGetPC(ksp, &ipc));
-  PetscCall(PetscObjectTypeCompare((PetscObject)ipc, PCASM, &asm_));
-  fpc = ipc;
-  if (asm_) {
-    KSP *sub;
-    PetscInt nsub;
-    PetscCall(PCASMGetSubKSP(ipc, &nsub, nullptr, &sub));
-    PetscCall(KSPGetPC(sub[0], &fpc));
-  }
-  Mat f;
-  MatInfo info;
-  PetscCall(PCFactorGetMatrix(fpc, &f));
-  PetscCall(MatGetInfo(f, MAT_LOCAL, &info));
-  PetscInt local = (PetscInt)info.nz_used;
-  PetscCallMPI(MPIU_Allreduce(&local, nz, 1, MPIU_INT, MPI_SUM, PetscObjectComm((PetscObject)ksp)));
-  PetscFunctionReturn(0);
-}
-
-// The adaptive fill: once the last -comp_ilu_window Newton steps needed more than -comp_ilu_target
-// GMRES iterations on average, the large root's ILU level rises by one (up to
-// -comp_ilu_levels_max) and the small root's follows as IluLevel says; a factor whose level
-// changed is made again, with a new symbolic factorisation. Levels given on the command line
-// stay as given; the rule never lowers a level.
-// Within the first -comp_ilu_window Newton steps at new levels the rule decides as soon as the
-// outcome is certain: once those steps' iterations exceed target x -comp_ilu_window, the window's
-// mean will exceed the target whatever the remaining steps need. Where GMRES needs many times
-// the target (the onset of coarsening at N = 1e6) the levels thus rise after a few Newton
-// steps instead of after -comp_ilu_window of them. Each raise still costs at least
-// target x window iterations at the levels it leaves, which is why the default window is 4
-// (about one BDF step): at N = 1e6, t = 0.4-25 us (nine raises), GMRES needs 14.1 iterations
-// per Newton step with it against 21.1 with a window of 16; N = 3990 (no raise) and N = 64000
-// (one, to (3, 1)) are the same with either. The freed factors' memory goes back to the system
-// before the new ones are made (malloc_trim): without it a million-particle run that rose to
-// (11, 5) held 4.7 GiB per rank, where a restart at those levels needs 3.6 GiB.
-PetscErrorCode CompositionProblem::AdaptIluFill(PC pc) {
-  PetscFunctionBeginUser;
-  if (!outer_ksp_ || cp_.ilu_target <= 0 || (!inner_ilu_ && !inner_[1])) PetscFunctionReturn(0);
-  PetscInt its;
-  PetscCall(KSPGetIterationNumber(outer_ksp_, &its)); // the last solve's, with these levels
-  const PetscInt window = cp_.ilu_window; // its_window_'s size, set in Setup
-  its_window_[its_count_++ % window] = its;
-  ++newton_seen_;
-  // the entries since the last raise (its_count_ restarts there), or the whole window
-  const PetscInt filled = std::min<PetscInt>(its_count_, window);
-  PetscInt sum = 0;
-  for (PetscInt i = 0; i < filled; ++i) sum += its_window_[i];
-  if (sum <= cp_.ilu_target * window || IluLevel(0) >= cp_.ilu_levels_max || (user_levels_[0] && user_levels_[1])) PetscFunctionReturn(0);
-  const PetscInt before[2] = {IluLevel(0), IluLevel(1)};
-  ++ilu_raise_;
-  its_count_ = 0;
-  raise_steps_.push_back(newton_seen_);
-  PetscCall(PetscInfo(pc, "GMRES needed %g iterations per Newton step over %" PetscInt_FMT " steps: ILU levels raised to %" PetscInt_FMT " and %" PetscInt_FMT "\n",
-                      (double)sum / filled, filled, IluLevel(0), IluLevel(1)));
-  if (!user_levels_[0] && IluLevel(0) != before[0]) PetscCall(KSPDestroy(&inner_ilu_));
-  if (!user_levels_[1] && IluLevel(1) != before[1]) PetscCall(KSPDestroy(&inner_[1]));
-#if defined(__GLIBC__)
-  malloc_trim(0);
-#endif
-  refactor_ = true;
-  PetscFunctionReturn(0);
-}
-
-// incomplete: ILU (additive Schwarz with ILU in parallel) at the levels IluLevel gives: 2 and 0 by
-// default for the large-root (prefix fact_ilu_) and small-root (fact_small_) factors. Otherwise the large-root
-// factor (fact_) gets one tuned BoomerAMG V-cycle unless -fact_pc_type is given, and the mixed
-// system an exact solve (LU, redundant in parallel).
-PetscErrorCode CompositionProblem::SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete) {
-  PetscFunctionBeginUser;
-  if (!*ksp) {
+  if (!mixed_ksp_) {
     PC ipc;
     PetscMPIInt size;
     PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)pc), &size));
-    PetscCall(KSPCreate(PetscObjectComm((PetscObject)pc), ksp));
-    PetscCall(KSPSetOptionsPrefix(*ksp, prefix));
-    PetscCall(KSPSetType(*ksp, KSPPREONLY));
-    PetscCall(KSPGetPC(*ksp, &ipc));
-    if (incomplete) {
-      // serial: ILU; parallel: additive Schwarz with ILU on each rank's block grown by 2 (large
-      // root) or 1 (small root) layers of neighbours (at N = 16000 on 2 ranks: 6.6 GMRES
-      // iterations per Newton step against 28 with block Jacobi, and faster than one rank).
-      // The levels are defaults: -fact_ilu_pc_factor_levels, -fact_small_sub_pc_factor_levels, ...
-      // override them.
-      const bool large = !std::strcmp(prefix, "fact_ilu_");
-      const PetscInt levels = IluLevel(large ? 0 : 1);
-      PetscCall(PCSetType(ipc, size > 1 ? PCASM : PCILU));
-      if (size > 1) {
-        PetscCall(PCASMSetOverlap(ipc, large ? 2 : 1));
-        if (!user_levels_[large ? 0 : 1]) { // removed again by the destructor
-          PetscCall(PetscOptionsSetValue(nullptr, (std::string("-") + prefix + "sub_pc_factor_levels").c_str(), std::to_string(levels).c_str()));
-          set_sub_levels_[large ? 0 : 1] = true;
-        }
-      } else PetscCall(PCFactorSetLevels(ipc, levels));
-    } else if (!std::strcmp(prefix, "fact_") && !user_large_pc_) {
-      // one BoomerAMG V-cycle, tuned for the 2-D surface Laplacian: PMIS coarsening, extended+i
-      // interpolation (at most 4 entries per row), one level of aggressive coarsening, strong
-      // threshold 0.5, l1-scaled SOR (5x faster per cycle than BoomerAMG's defaults here)
-      const char *tuned[][2] = {{"-pc_hypre_boomeramg_coarsen_type", "PMIS"},      {"-pc_hypre_boomeramg_interp_type", "ext+i"},
-                                {"-pc_hypre_boomeramg_P_max", "4"},                {"-pc_hypre_boomeramg_agg_nl", "1"},
-                                {"-pc_hypre_boomeramg_strong_threshold", "0.5"},   {"-pc_hypre_boomeramg_relax_type_all", "l1scaled-SOR/Jacobi"}};
-      for (const auto &kv : tuned) {
-        const std::string name = std::string("-") + prefix + (kv[0] + 1);
-        PetscBool set;
-        PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
-        if (!set) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), kv[1]));
-      }
-      PetscCall(PCSetType(ipc, PCHYPRE));
-      PetscCall(PCHYPRESetType(ipc, "boomeramg"));
-    } else if (size > 1) {
-      // at the N one rank handles in seconds, the parallel triangular solves of MUMPS cost more
-      // than solving the whole factor on every rank
-      PetscCall(PCSetType(ipc, PCREDUNDANT));
-    } else PetscCall(PCSetType(ipc, PCLU));
-    PetscCall(KSPSetFromOptions(*ksp));
+    PetscCall(KSPCreate(PetscObjectComm((PetscObject)pc), &mixed_ksp_));
+    PetscCall(KSPSetOptionsPrefix(mixed_ksp_, "mixed_"));
+    PetscCall(KSPSetType(mixed_ksp_, KSPPREONLY));
+    PetscCall(KSPGetPC(mixed_ksp_, &ipc));
+    PetscCall(PCSetType(ipc, size > 1 ? PCREDUNDANT : PCLU));
+    PetscCall(KSPSetFromOptions(mixed_ksp_));
   }
-  PetscCall(KSPSetOperators(*ksp, a, a));
-  PetscCall(KSPSetUp(*ksp));
-  PetscFunctionReturn(0);
-}
-
-// (I - s L) maps constants to themselves and, as 1^T W L = 0, keeps sum_i W_i x_i: so does an
-// exact solve. An approximate one (ILU, AMG) is corrected by a constant, which (I - s L) leaves
-// alone, so that GMRES never moves the total composition. sx = sum_i W_i x_i.
-PetscErrorCode CompositionProblem::InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const {
-  PetscScalar sy;
-  PetscFunctionBeginUser;
-  PetscCall(KSPSolve(ksp, x, y));
-  PetscCall(WeightedSum(y, &sy));
-  PetscCall(VecShift(y, (sx - sy) / total_weight_));
+  PetscCall(KSPSetOperators(mixed_ksp_, mixed_, mixed_));
+  PetscCall(KSPSetUp(mixed_ksp_));
   PetscFunctionReturn(0);
 }
 
@@ -520,42 +226,28 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
   CompositionProblem *p;
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &p));
-  if (p->cp_.ch_pc == ChPreconditioner::Mixed) {
-    const PetscScalar *in;
-    PetscScalar *out;
-    PetscInt nl;
-    PetscCall(VecGetLocalSize(x, &nl));
-    PetscCall(VecGetArrayRead(x, &in));
-    PetscCall(VecGetArray(p->mixed_b_, &out));
-    for (PetscInt i = 0; i < nl; ++i) {
-      out[2 * i] = in[i];
-      out[2 * i + 1] = 0.0;
-    }
-    PetscCall(VecRestoreArray(p->mixed_b_, &out));
-    PetscCall(VecRestoreArrayRead(x, &in));
-    PetscCall(KSPSolve(p->inner_[0], p->mixed_b_, p->mixed_x_));
-    PetscCall(VecGetArrayRead(p->mixed_x_, &in));
-    PetscCall(VecGetArray(y, &out));
-    for (PetscInt i = 0; i < nl; ++i) out[i] = in[2 * i];
-    PetscCall(VecRestoreArray(y, &out));
-    PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
-  } else if (p->local_in_use_) { // one constant at the end gives sum y = sum x / shift
-    PetscScalar sx, sy;
-    PetscCall(p->WeightedSum(x, &sx));
-    PetscCall(KSPSolve(p->LargeRootSolver(), x, p->work2_));
-    PetscCall(KSPSolve(p->inner_[1], p->work2_, y));
-    PetscCall(VecScale(y, 1.0 / p->fact_shift_));
-    PetscCall(p->WeightedSum(y, &sy));
-    PetscCall(VecShift(y, (sx / p->fact_shift_ - sy) / p->total_weight_));
-  } else {
-    const bool single = p->s_[0] == p->s_[1];
-    PetscScalar sx; // both solves keep it
-    PetscCall(p->WeightedSum(x, &sx));
-    const KSP large = p->LargeRootSolver();
-    PetscCall(p->InnerSolveKeepingSum(large, sx, x, p->work2_));
-    PetscCall(p->InnerSolveKeepingSum(single ? large : p->inner_[1], sx, p->work2_, y));
-    PetscCall(VecScale(y, 1.0 / p->fact_shift_));
+  if (p->cp_.ch_pc != ChPreconditioner::Mixed) {
+    PetscCall(p->factored_.Apply(x, y));
+    PetscFunctionReturn(0);
   }
+  const PetscScalar *in;
+  PetscScalar *out;
+  PetscInt nl;
+  PetscCall(VecGetLocalSize(x, &nl));
+  PetscCall(VecGetArrayRead(x, &in));
+  PetscCall(VecGetArray(p->mixed_b_, &out));
+  for (PetscInt i = 0; i < nl; ++i) {
+    out[2 * i] = in[i];
+    out[2 * i + 1] = 0.0;
+  }
+  PetscCall(VecRestoreArray(p->mixed_b_, &out));
+  PetscCall(VecRestoreArrayRead(x, &in));
+  PetscCall(KSPSolve(p->mixed_ksp_, p->mixed_b_, p->mixed_x_));
+  PetscCall(VecGetArrayRead(p->mixed_x_, &in));
+  PetscCall(VecGetArray(y, &out));
+  for (PetscInt i = 0; i < nl; ++i) out[i] = in[2 * i];
+  PetscCall(VecRestoreArray(y, &out));
+  PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
   PetscFunctionReturn(0);
 }
 
@@ -569,7 +261,6 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   surface_ = &surface;
   fe_ = fe;
   cp_ = cp;
-  its_window_.assign(cp_.ilu_window, 0); // Check: ilu_window >= 1
   lap_ = lap;
   h_ = h;
   n_ = surface.particles().size();
@@ -577,6 +268,8 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   PetscCall(UseWeights(surface.lumped_areas()));
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
   PetscCall(RefreshProducts());
+  PetscCall(factored_.SetOperators(lap_, rw_));
+  factored_.set_amg_above(cp_.factor_amg_above);
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));
   PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry
@@ -1024,8 +717,7 @@ PetscErrorCode CompositionProblem::TotalComposition(Vec phi, double *total) cons
 
 PetscErrorCode CompositionProblem::WeightedSum(Vec x, PetscScalar *s) const {
   PetscFunctionBeginUser;
-  if (rw_) PetscCall(VecDot(x, rw_, s));
-  else PetscCall(VecSum(x, s));
+  PetscCall(spamguv::WeightedSum(x, rw_, s));
   PetscFunctionReturn(0);
 }
 
@@ -1177,7 +869,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscCall(FillCoupling()); // dC/dphi follows the new curvature
   PetscCall(UseWeights(surface_->lumped_areas()));
   if (lap != lap_) { // a new pattern: every matrix made from L is made again
-    for (Mat *m : {&lap2_, &b_, &jr_, &stiff_, &factor_[0], &factor_[1], &fact_, &jac_, &lrc_}) PetscCall(MatDestroy(m));
+    for (Mat *m : {&b_, &jr_, &stiff_, &mixed_, &jac_, &lrc_}) PetscCall(MatDestroy(m));
     PetscCall(VecDestroy(&mixed_x_));
     PetscCall(VecDestroy(&mixed_b_));
     lap_ = lap;
@@ -1188,7 +880,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
     PetscCall(MatScale(stiff_, cp_.dynamics == Dynamics::CahnHilliard ? -cp_.mobility * fe_.kappa : cp_.gamma * fe_.kappa));
   }
   PetscCall(RefreshProducts());
-  refactor_ = true; // the factored preconditioner is made again at its next set-up
+  PetscCall(factored_.SetOperators(lap_, rw_)); // made again at its next set-up
   PetscFunctionReturn(0);
 }
 
@@ -1258,19 +950,8 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PCSetType(pc, PCSHELL));
     PetscCall(PCShellSetContext(pc, this));
     PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
-    PetscBool user;
-    PetscCall(PetscOptionsHasName(nullptr, "fact_", "-pc_type", &user));
-    user_large_pc_ = user;
-    outer_ksp_ = ksp;
-    const char *prefixes[2] = {"fact_ilu_", "fact_small_"};
-    for (int k = 0; k < 2; ++k) {
-      PetscBool serial, sub;
-      PetscCall(PetscOptionsHasName(nullptr, prefixes[k], "-pc_factor_levels", &serial));
-      PetscCall(PetscOptionsHasName(nullptr, prefixes[k], "-sub_pc_factor_levels", &sub));
-      if (!set_sub_levels_[k]) user_levels_[k] = serial || sub; // a value set here is not the user's
-    }
     PetscCall(PCShellSetApply(pc, ChPcApply));
-    PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - s L)^2"));
+    PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - g0 L)(I - g1 L), AMG"));
   } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
     PetscCall(KSPSetType(ksp, KSPPREONLY));
     PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it

@@ -243,13 +243,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   if (problem.bound_failures() > 0)
     PetscCall(PetscPrintf(comm, "  stages failed by -comp_newton_bound_its (retried with smaller steps): %" PetscInt_FMT "\n",
                           problem.bound_failures()));
-  if (problem.ilu_raises() > 0) {
-    std::string at;
-    for (PetscInt k : problem.ilu_raise_steps()) at += (at.empty() ? "" : ", ") + std::to_string(k);
-    PetscCall(PetscPrintf(comm, "  ILU levels of the factored preconditioner raised %" PetscInt_FMT " time(s) by -comp_ilu_target, to %" PetscInt_FMT
-                                " (large root) and %" PetscInt_FMT " (small root), at Newton steps %s\n",
-                          problem.ilu_raises(), problem.IluLevel(0), problem.IluLevel(1), at.c_str()));
-  }
+
   if (curved) {
     double r = 0.0;
     PetscCall(Correlation(phi, surf.curvature(), &r));

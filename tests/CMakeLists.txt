@@ -93,6 +93,26 @@ function(spamguv_pfhub scene tmax times labels)
   set_tests_properties(${scene}_reference_${tmax} PROPERTIES LABELS "${labels}" FIXTURES_REQUIRED ${scene}_${tmax}
     PASS_REGULAR_EXPRESSION "PASS")
 endfunction()
+# The CH solver's iteration bounds (docs/theory.md 7.3): PFHub 1(d) at three N (sigma as 1/sqrt(N))
+# on one rank and at one N on two, each to t = 3000 us, where dt runs from 1e-3 to above 10 us;
+# in every decade of dt at most 4 Newton iterations per step and 15 GMRES iterations per Newton
+# iteration (tools/check_solver_bound.py). It asserts the bounds, not the counts.
+set(bound_csvs)
+foreach(case "2562;10;1" "10242;5;1" "40962;2.5;1" "10242;5;2")
+  list(GET case 0 n)
+  list(GET case 1 sigma)
+  list(GET case 2 np)
+  set(csv ${CMAKE_CURRENT_BINARY_DIR}/ch_bound_${n}_np${np}.csv)
+  list(APPEND bound_csvs ${csv})
+  add_test(NAME ch_solver_bound_run_${n}_np${np} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} $<TARGET_FILE:spamguv>
+    -scene pfhub1d -geom_n ${n} -spam_sigma ${sigma} -ts_max_time 3000 -mon_progress 0 -mon_file ${csv} -options_left)
+  set_tests_properties(ch_solver_bound_run_${n}_np${np} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+    FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 3000\\. us \\(CONVERGED_TIME\\)"
+    FIXTURES_SETUP ch_solver_bound)
+endforeach()
+add_test(NAME ch_solver_bound COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_solver_bound.py --min-decades 5 ${bound_csvs})
+set_tests_properties(ch_solver_bound PROPERTIES LABELS "regression" FIXTURES_REQUIRED ch_solver_bound PASS_REGULAR_EXPRESSION "PASS"
+  FAIL_REGULAR_EXPRESSION "FAIL")
 # a CH run on an operator that is not self-adjoint in the particle weights says so at start-up
 add_test(NAME ch_not_energy_stable_note COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 5 -ts_max_time 0.1
   -spam_laplacian corrected -mon_progress 0 -options_left)
@@ -201,11 +221,6 @@ spamguv_bad_input(stat_gain_negative "Option -comp_stat_gain = -1 is out of rang
 spamguv_bad_input(well_depth_negative "Option -fe_a = -1 is out of range" -scene smooth-static-ch -fe_a -1)
 spamguv_bad_input(noise_amplitude_negative "Option -init_amplitude = -1 is out of range" -scene smooth-static-ch -init_type noise -init_amplitude -1)
 spamguv_bad_input(correlation_length_negative "Option -init_correlation_length = -1 is out of range: allowed \\[0, inf\\) um" -scene smooth-static-ch -init_correlation_length -1)
-spamguv_bad_input(unknown_fact_roots "Unknown value 'max' for option -comp_fact_roots; known values: local, mean" -scene smooth-static-ch -comp_fact_roots max)
-spamguv_bad_input(ilu_target_negative "Option -comp_ilu_target = -1 is out of range: allowed \\[0, 500\\]" -scene smooth-static-ch -comp_ilu_target -1)
-spamguv_bad_input(unknown_ilu_raise "Unknown value 'some' for option -comp_ilu_raise; known values: both, large" -scene smooth-static-ch -comp_ilu_raise some)
-spamguv_bad_input(ilu_levels_max_one "Option -comp_ilu_levels_max = 1 is out of range: allowed \\[2, 20\\]" -scene smooth-static-ch -comp_ilu_levels_max 1)
-spamguv_bad_input(ilu_window_zero "Option -comp_ilu_window = 0 is out of range: allowed \\[1, 1000\\]" -scene smooth-static-ch -comp_ilu_window 0)
 spamguv_bad_input(monitor_every_zero "Option -mon_every = 0 is out of range: allowed \\[1, 2147483647\\]" -scene smooth-static-ch -mon_every 0)
 spamguv_bad_input(dt_min_negative "Option -comp_dt_min = -1 is out of range: allowed \\[0, inf\\) us" -scene smooth-static-ch -comp_dt_min -1)
 spamguv_bad_input(fault_time_negative "Option -comp_fault_nan_time = -1 is out of range: allowed \\[0, inf\\) us \\(or inf: none\\)" -scene smooth-static-ch -comp_fault_nan_time -1)

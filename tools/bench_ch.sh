@@ -1,19 +1,23 @@
 #!/usr/bin/env bash
 # Prints the Cahn-Hilliard benchmark table: the scene smooth-static-ch with its default implicit
 # solver on 1 and 2 ranks, then (with an N list) the same model at growing N on the unannealed
-# lattice with the quadric curvature estimator (exact on the sphere at every N).
+# lattice with the quadric curvature estimator (exact on the sphere at every N), and PFHub 1(d)
+# (the cotangent Laplacian) at the same N with sigma scaled as 1/sqrt(N).
 # Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us] [rank list, default 1,2]
+#   [end time of the PFHub 1(d) series, default 1000 us] [N list of that series, default the N list]
 #   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
 set -euo pipefail
 exe="${1:-build/spamguv}"
 list="${2:-}"
 tn="${3:-20}"
 nps="${4:-1,2}"
+tp="${5:-1000}"
+plist="${6:-$list}"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores, $(free -g | awk '/Mem:/{print $2}') GiB; load $(cut -d' ' -f1 /proc/loadavg)"
-row() { # ranks N T label options...
+row() { # ranks N T label options... (the scene is smooth-static-ch unless the options give one)
   local np="$1" n="$2" t="$3" label="$4"; shift 4
   local out="$tmp/run.log"
   /usr/bin/time -f "%e %M" -o "$tmp/time" mpiexec -n "$np" "$exe" -scene smooth-static-ch -ts_max_time "$t" -mon_progress 0 "$@" > "$out" 2>&1
@@ -31,17 +35,23 @@ row() { # ranks N T label options...
 echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for np in ${nps//,/ }; do
-  row "$np" 3990 700 "scene default (local roots, ILU from (2, 0) by -comp_ilu_target, SELL products)"
-  row "$np" 3990 700 "mean roots (-comp_fact_roots mean)" -comp_fact_roots mean
+  row "$np" 3990 700 "scene default (seed operator: local roots, ILU(2) and ILU(0), SELL products)"
   row "$np" 3990 700 "CSR products (-comp_lap_format aij)" -comp_lap_format aij
-  row "$np" 3990 700 "BoomerAMG for the large root (-comp_ilu_limit 0)" -comp_ilu_limit 0
-  row "$np" 3990 700 "LU for the large root (-fact_pc_type lu)" -fact_pc_type lu
+  row "$np" 3990 700 "exact mixed solve (-comp_ch_pc mixed)" -comp_ch_pc mixed
 done
 if [ -n "$list" ]; then
   for n in ${list//,/ }; do
     sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", sqrt(2 * 4 * 3.141592653589793 * 12.6^2 / n) }')"
     for np in ${nps//,/ }; do
       row "$np" "$n" "$tn" "scene default, raw lattice, quadric H" -geom_n "$n" -spam_sigma "$sigma" -geom_surface raw -curv_estimator quadric
+    done
+  done
+fi
+if [ -n "$plist" ]; then
+  for n in ${plist//,/ }; do
+    sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", 1.25 * sqrt(163842 / n) }')"
+    for np in ${nps//,/ }; do
+      row "$np" "$n" "$tp" "pfhub1d (cotangent Laplacian, scene default)" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma"
     done
   done
 fi

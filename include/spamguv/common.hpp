@@ -23,6 +23,9 @@ using Mat3 = Eigen::Matrix3d;
 /// Register the package's log events and stages once per run.
 PetscErrorCode RegisterLogEvents();
 
+/// sum_i w_i x_i over the ranks (w nullptr: all w_i = 1).
+PetscErrorCode WeightedSum(Vec x, Vec w, PetscScalar *s);
+
 /// The source revision of this build (git describe, "-dirty" with uncommitted changes), read
 /// at build time.
 const char *Revision();

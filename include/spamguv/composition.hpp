@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "spamguv/ch_preconditioner.hpp"
 #include "spamguv/free_energy.hpp"
 #include "spamguv/operators.hpp"
 
@@ -20,10 +21,6 @@ enum class Dynamics { CahnHilliard, LandauGinzburg };
 enum class CompositionStat { Feedback, Projection, None };
 enum class Formulation { Auto, Implicit, Imex, Explicit };
 enum class ChPreconditioner { Mixed, Factored, Assembled };
-/// Roots of the factored CH preconditioner: from V*'' of each particle, or from its mean
-enum class RootChoice { Local, Mean };
-/// How -comp_ilu_target's raises share out the ILU levels of the two factors
-enum class IluRaise { Both, Large };
 
 struct CompositionParams {
   Dynamics dynamics = Dynamics::CahnHilliard;
@@ -31,12 +28,13 @@ struct CompositionParams {
   double gamma = 2.0;         ///< Gamma* (Table 1) [um^2/us]
   CompositionStat stat = CompositionStat::Feedback;
   double stat_gain = 1.0;     ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
-  /// CH linear solves: mixed (exact, through the sparse (phi, mu) block system), factored
-  /// (shift (I - s L)^2 with two Laplacian-like solves) or assembled (-pc_type on the Jacobian)
+  /// CH linear solves: factored (P = shift (I - g0 L)(I - g1 L), one AMG V-cycle per factor;
+  /// ch_preconditioner.hpp), mixed (exact, through the sparse (phi, mu) block system) or
+  /// assembled (-pc_type on the Jacobian)
   ChPreconditioner ch_pc = ChPreconditioner::Factored;
-  /// local: P = shift (I - L S0)(I - S1 L) with the roots of each particle's V*''; mean: the
-  /// constant roots of the mean of V*''
-  RootChoice roots = RootChoice::Local;
+  /// A factor I - S L of that preconditioner gets one AMG V-cycle instead of ILU when
+  /// max s ||L||_inf is above this (its eigenvalues lie in [1, 1 + max s ||L||_inf]) [-]
+  double factor_amg_above = INFINITY;
   /// format of the Laplacian's copy for the products of the residual and the matrix-free
   /// Jacobian: false: L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
   bool sell_products = true;
@@ -61,22 +59,6 @@ struct CompositionParams {
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
-  /// Factored CH preconditioner without -fact_pc_type: the large-root factor gets ILU while
-  /// its largest root s0 gives s0 ||L||_inf below this, one BoomerAMG V-cycle above it; inf
-  /// (the default, measured faster on every scene and N up to 64000): always ILU [-]
-  double ilu_limit = INFINITY;
-  /// Adaptive ILU fill of the factored preconditioner: the factors' ILU levels rise (as
-  /// ilu_raise says) when GMRES needed more than this many iterations per Newton step over the
-  /// last ilu_window solves (0: fixed levels) [-]
-  PetscInt ilu_target = 15;
-  /// Newton steps averaged by that rule (about one time step of BDF's 3-4 Newton steps) [-]
-  PetscInt ilu_window = 4;
-  /// Upper bound of the large-root factor's ILU level under that rule [-]
-  PetscInt ilu_levels_max = 11;
-  /// Both: each raise adds a level to both factors (small root's level = large root's - 2);
-  /// large: each raise adds one to the large root's, every second one to the small root's
-  /// (small root's level = (large root's - 1) / 2, rounded down)
-  IluRaise ilu_raise = IluRaise::Large;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -112,16 +94,8 @@ public:
   /// curvature field (refilled in place) changed. Remakes what depends on them and, for a new
   /// pattern, gives ts the new Jacobian; the preconditioner is set up again at its next use.
   PetscErrorCode OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi);
-  /// ILU levels of the factored preconditioner's large-root (k = 0) and small-root (k = 1)
-  /// factors in use, as raised by -comp_ilu_target
-  PetscInt IluLevel(int k) const;
-  /// Nonzeros (summed over the ranks) of the incomplete factorisation in use for factor k of
-  /// the factored preconditioner; 0 when that factor has no ILU yet
-  PetscErrorCode IluNonzeros(int k, PetscInt *nz) const;
-  /// How many times -comp_ilu_target raised them
-  PetscInt ilu_raises() const { return ilu_raise_; }
-  /// For each raise, the Newton steps (counted over all solves) the rule had seen when it raised
-  const std::vector<PetscInt> &ilu_raise_steps() const { return raise_steps_; }
+  /// The factored CH preconditioner (its set-ups and roots)
+  const ChFactorPreconditioner &factored() const { return factored_; }
   /// Particles whose value in Newton's initial guess was clipped (-comp_clip_guess), summed
   /// over the solves, and likewise for the iterates (-comp_newton_bound)
   PetscInt guess_clips() const { return clipped_; }
@@ -191,7 +165,7 @@ private:
   const SpamSurface *surface_ = nullptr;
   FreeEnergyParams fe_;
   CompositionParams cp_;
-  Mat lap_ = nullptr, lap2_ = nullptr, b_ = nullptr, jr_ = nullptr, jac_ = nullptr, stiff_ = nullptr;
+  Mat lap_ = nullptr, b_ = nullptr, jr_ = nullptr, jac_ = nullptr, stiff_ = nullptr;
   Mat lrc_ = nullptr, u_ = nullptr, v_ = nullptr; // rank-one correction of the projection
   Mat lap_sell_ = nullptr; // -comp_lap_format sell: the copy of L for products
   Mat Products() const { return lap_sell_ ? lap_sell_ : lap_; }
@@ -205,38 +179,15 @@ private:
   PetscInt clipped_ = 0, iterate_clipped_ = 0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
   Vec newton_prev_ = nullptr;
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
-  Mat fact_ = nullptr;  // mixed: [[shift I, -M* L], [-B, I]] interleaved
-  Mat factor_[2] = {nullptr, nullptr}; // factored: I - s_k L
-  KSP inner_[2] = {nullptr, nullptr};  // the mixed (first only) or factored inner solvers
-  KSP inner_ilu_ = nullptr;            // factored, automatic choice: ILU of the large-root factor
-  bool large_ilu_ = false;             // it is in use (else inner_[0])
-  bool user_large_pc_ = false;         // -fact_pc_type given: inner_[0] always
-  double s_[2] = {0.0, 0.0};           // the factored P = shift (I - s_0 L)(I - s_1 L) in use (mean roots)
-  double fact_shift_ = 1.0;
-  bool local_in_use_ = false;         // P has local roots (else the mean's)
-  Vec sv_[2] = {nullptr, nullptr};    // local roots: s_k of each particle in use
-  PetscErrorCode SetUpInnerSolver(PC pc, const char prefix[], Mat a, KSP *ksp, bool incomplete);
-  PetscErrorCode FactoredRoots(double s[2]) const;
-  PetscErrorCode LocalFactors(PC pc);
-  PetscErrorCode SetUpLargeRootSolver(PC pc, double s0);
-  KSP LargeRootSolver() const { return large_ilu_ ? inner_ilu_ : inner_[0]; }
-  // adaptive ILU fill: the levels in use are IluLevel(0) (large root) and IluLevel(1) (small root)
-  KSP outer_ksp_ = nullptr;               // the SNES's KSP (owned by the TS)
-  PetscInt ilu_raise_ = 0;                // levels added to both factors' defaults
-  bool user_levels_[2] = {false, false};  // -fact_ilu_ / -fact_small_ levels given: kept as given
-  bool set_sub_levels_[2] = {false, false}; // -fact_*_sub_pc_factor_levels set here (parallel)
-  std::vector<PetscInt> its_window_;      // the last GMRES counts per Newton step (-comp_ilu_window)
-  int its_count_ = 0;                     // entries of its_window_ filled since the last raise
-  PetscInt newton_seen_ = 0;              // Newton steps the rule has seen
-  std::vector<PetscInt> raise_steps_;     // newton_seen_ at each raise
-  PetscErrorCode AdaptIluFill(PC pc);
-  PetscErrorCode InnerSolveKeepingSum(KSP ksp, PetscScalar sx, Vec x, Vec y) const;
+  Mat mixed_ = nullptr; // mixed: [[shift I, -M* L], [-B, I]] interleaved
+  KSP mixed_ksp_ = nullptr;            // its exact solve
+  ChFactorPreconditioner factored_;
+  PetscErrorCode SetUpMixedSolver(PC pc);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i
   PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)
   Vec rw_ = nullptr;           // relative weights w_i = W_i / mean W (nullptr: all 1)
   double total_weight_ = 0.0;  // sum_i w_i
-  bool refactor_ = false;                // L changed since the factored P was made
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
   bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation
   PetscErrorCode AssembleMixed();

@@ -230,9 +230,7 @@ TEST(Parallel, OperatorsAfterLargeMotionMatchSerial) {
 
 // CH and LG on two ranks against one: fixed steps, so both runs take the same steps; the states
 // agree to the linear solver's tolerance.
-// ilu: when not null, -comp_ilu_target 1 with a cap of 4 (else fixed levels, target 0), and the
-// nonzeros of the two incomplete factors after the run.
-static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0, PetscInt *ilu = nullptr, bool raise = false) {
+static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   GeometryParams g = test::Sphere(600, 2.0, Surface::Rough, 100);
   g.bumps = 20;
   SpamParams sp;
@@ -241,12 +239,8 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0, PetscIn
   FreeEnergyParams fe;
   CompositionParams comp;
   comp.dynamics = dyn;
-  comp.newton_tol = 0.0; // solves converged far below the comparison, so that the preconditioners
-                         // that differ with the rank count (ILU against block Jacobi, AMG) do not show
-  if (ilu) {
-    comp.ilu_target = raise ? 1 : 0;
-    comp.ilu_levels_max = 4;
-  }
+  comp.newton_tol = 0.0; // solves converged far below the comparison, so that the preconditioner,
+                         // whose AMG smoother differs with the rank count, does not show
   ParticleSet ps;
   SpamSurface s;
   CompositionProblem problem;
@@ -275,12 +269,6 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0, PetscIn
   PetscCall(TSGetAdapt(ts, &adapt));
   PetscCall(TSAdaptSetType(adapt, TSADAPTNONE));
   PetscCall(TSSolve(ts, phi));
-  if (ilu) {
-    PetscCall(problem.IluNonzeros(0, &ilu[0]));
-    PetscCall(problem.IluNonzeros(1, &ilu[1]));
-    ilu[2] = problem.IluLevel(0);
-    ilu[3] = problem.IluLevel(1);
-  }
   VecScatter sc;
   PetscCall(VecScatterCreateToZero(phi, &sc, out_x0));
   PetscCall(VecScatterBegin(sc, phi, *out_x0, INSERT_VALUES, SCATTER_FORWARD));
@@ -318,24 +306,3 @@ TEST(Parallel, CompositionDynamicsMatchSerial) {
   }
 }
 
-// On two ranks the factors are additive Schwarz with ILU on each block: raising the levels
-// (-comp_ilu_target) remakes those blocks with more fill, and the answer is that of one rank.
-TEST(Parallel, AdaptiveIluFillOnTwoRanks) {
-  PetscInt fixed[4], raised[4];
-  Vec a, b, ser;
-  ASSERT_EQ(EvolveOn(PETSC_COMM_WORLD, Dynamics::CahnHilliard, &a, fixed, false), 0);
-  ASSERT_EQ(EvolveOn(PETSC_COMM_WORLD, Dynamics::CahnHilliard, &b, raised, true), 0);
-  ASSERT_EQ(EvolveOn(PETSC_COMM_SELF, Dynamics::CahnHilliard, &ser), 0);
-  EXPECT_EQ(fixed[2], 2);
-  EXPECT_EQ(fixed[3], 0);
-  EXPECT_EQ(raised[2], 4);
-  EXPECT_EQ(raised[3], 1); // (4 - 1) / 2 under -comp_ilu_raise large
-  for (int k = 0; k < 2; ++k) {
-    EXPECT_GT(fixed[k], 0);
-    EXPECT_GT(raised[k], fixed[k]) << "factor " << k;
-  }
-  EXPECT_LT(DifferenceOnZero(ser, b), 1e-8);
-  VecDestroy(&a);
-  VecDestroy(&b);
-  VecDestroy(&ser);
-}

@@ -223,9 +223,10 @@ TEST(LinearStability, SphericalModeFollowsTheDispersionRelation) {
   }
 }
 
-// The factored preconditioner with its defaults (local roots; ILU(2) and ILU(0), raised by
-// -comp_ilu_target when GMRES needs more than 15 per Newton step) keeps GMRES at or below 15
-// iterations per Newton step over a 4x range of N and four decades of dt (measured at most 6.4),
+// On the seed's operator the factored preconditioner (local roots, ILU(2) and ILU(0)) keeps GMRES
+// at or below 15 iterations per Newton step over a 4x range of N and four decades of dt
+// (measured 2.0-13.3, the most at N = 2400 and dt = 10 us; the symmetric operator's bound is
+// the test ch_solver_bound),
 // each dt taken at a state of the run where the adaptive BDF takes such steps:
 // 1e-3 us on the seed's random state, 0.1 us after 10 us, 10 us after 200 us (three fixed BDF
 // steps from the state the adaptive run reached).
@@ -283,110 +284,6 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
     }
     VecDestroy(&phi);
   }
-}
-
-// The runs of the adaptive-ILU tests below: the N = 1200 sphere from its random state to
-// t = 50 us with adaptive BDF, the rule at the given target, window and sharing, capped at 5.
-// Gives the total composition before the run, the run's Newton and GMRES totals and its reason.
-static void RunIluRule(DynRun &r, PetscInt target, PetscInt window, IluRaise raise, double *total0, PetscInt *newton, PetscInt *krylov,
-                       TSConvergedReason *reason) {
-  r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
-  r.sp.sigma = test::SigmaFor(r.g);
-  r.comp.ilu_target = target;
-  r.comp.ilu_levels_max = 5;
-  r.comp.ilu_window = window;
-  r.comp.ilu_raise = raise;
-  ASSERT_EQ(r.Build(), 0);
-  InitialParams ip;
-  ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
-  ASSERT_EQ(r.problem.TotalComposition(r.phi, total0), 0);
-  std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"},
-                                                             {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"}, {"-ts_max_time", "50"}};
-  SetOptions(opts);
-  TS ts;
-  ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
-  ASSERT_EQ(TSSolve(ts, r.phi), 0);
-  TSGetSNESIterations(ts, newton);
-  TSGetKSPIterations(ts, krylov);
-  TSGetConvergedReason(ts, reason);
-  TSDestroy(&ts);
-  ClearOptions(opts);
-}
-
-// -comp_ilu_target: when GMRES needs more iterations per Newton step than the target, the ILU
-// levels rise (here to the cap of 5, with a target of 1): by default (-comp_ilu_raise large) the
-// large root's by one each time and the small root's to (large - 1) / 2, so 2/0 -> 5/2; with
-// -comp_ilu_raise both both by one, 2/0 -> 5/3. The factors are made again with the new fill
-// (more nonzeros in both incomplete factors) and the total composition is kept as before. With
-// a target of 0 the levels stay at their defaults (2 and 0). (At this N both fills are close to
-// exact: GMRES needs about 4 iterations per Newton step either way.) Each raise comes as soon as
-// the window's mean must exceed the target.
-TEST(CahnHilliard, AdaptiveIluFillRaisesTheLevels) {
-  PetscInt nz[3][2];
-  for (int adapt = 0; adapt < 3; ++adapt) { // fixed, raised (large), raised (both)
-    DynRun r;
-    double total0, total;
-    PetscInt newton, krylov;
-    TSConvergedReason reason;
-    // the early decision below is tested on a window longer than the default 4
-    RunIluRule(r, adapt ? 1 : 0, 16, adapt == 2 ? IluRaise::Both : IluRaise::Large, &total0, &newton, &krylov, &reason);
-    ASSERT_FALSE(::testing::Test::HasFatalFailure());
-    ASSERT_EQ(r.problem.TotalComposition(r.phi, &total), 0);
-    for (int k = 0; k < 2; ++k) ASSERT_EQ(r.problem.IluNonzeros(k, &nz[adapt][k]), 0);
-    std::printf("  -comp_ilu_target %d, -comp_ilu_raise %s: ILU levels %d and %d after %d raises (%d and %d nonzeros), %.2f GMRES iterations per Newton step\n",
-                adapt ? 1 : 0, adapt == 2 ? "both" : "large",
-                (int)r.problem.IluLevel(0), (int)r.problem.IluLevel(1), (int)r.problem.ilu_raises(), (int)nz[adapt][0], (int)nz[adapt][1],
-                (double)krylov / newton);
-    EXPECT_EQ(reason, TS_CONVERGED_TIME);
-    EXPECT_EQ(r.problem.IluLevel(0), adapt ? 5 : 2);
-    EXPECT_EQ(r.problem.IluLevel(1), adapt == 0 ? 0 : adapt == 1 ? 2 : 3);
-    EXPECT_EQ(r.problem.ilu_raises(), adapt ? 3 : 0);
-    // GMRES needs several times the target of 1 here, so each raise comes within a few Newton
-    // steps of the one before: the rule decides once the window's sum must exceed 16 x 1,
-    // not after all 16 steps have been seen
-    const auto &at = r.problem.ilu_raise_steps();
-    ASSERT_EQ((PetscInt)at.size(), r.problem.ilu_raises());
-    for (size_t k = 0; k < at.size(); ++k) {
-      const PetscInt gap = at[k] - (k ? at[k - 1] : 0);
-      std::printf("  raise %zu after %d Newton steps at the previous levels\n", k + 1, (int)gap);
-      EXPECT_LT(gap, r.comp.ilu_window) << "raise " << k + 1;
-    }
-    EXPECT_LT(std::abs(total - total0), 1e-10 * 1200);
-  }
-  for (int k = 0; k < 2; ++k) {
-    EXPECT_GT(nz[0][k], 0);
-    EXPECT_GT(nz[1][k], nz[0][k]) << "factor " << k;
-  }
-  EXPECT_EQ(nz[2][0], nz[1][0]); // the same large-root level
-  EXPECT_GT(nz[2][1], nz[1][1]); // the small root's 3 against 2
-}
-
-// -comp_ilu_window w: a raise comes once the GMRES iterations since the last one pass
-// target x w. With a target of 1 (GMRES needs about 4 per Newton step here) each raise then
-// comes within fewer than w Newton steps of the one before, and a shorter window raises sooner:
-// the first raise, and the last of the three, come earlier with w = 4 than with w = 16.
-TEST(CahnHilliard, AdaptiveIluWindowSetsWhenTheLevelsRise) {
-  std::vector<PetscInt> steps[2];
-  const PetscInt windows[2] = {4, 16};
-  for (int k = 0; k < 2; ++k) {
-    DynRun r;
-    double total0;
-    PetscInt newton, krylov;
-    TSConvergedReason reason;
-    RunIluRule(r, 1, windows[k], IluRaise::Large, &total0, &newton, &krylov, &reason);
-    ASSERT_FALSE(::testing::Test::HasFatalFailure());
-    EXPECT_EQ(reason, TS_CONVERGED_TIME);
-    steps[k] = r.problem.ilu_raise_steps();
-    ASSERT_EQ(steps[k].size(), 3u) << "window " << windows[k];
-    EXPECT_EQ(r.problem.IluLevel(0), 5);
-    for (size_t j = 0; j < steps[k].size(); ++j) {
-      const PetscInt gap = steps[k][j] - (j ? steps[k][j - 1] : 0);
-      std::printf("  window %d: raise %zu at Newton step %d (%d after the one before)\n", (int)windows[k], j + 1, (int)steps[k][j], (int)gap);
-      EXPECT_LT(gap, windows[k]) << "window " << windows[k] << ", raise " << j + 1;
-    }
-  }
-  EXPECT_LT(steps[0].front(), steps[1].front());
-  EXPECT_LT(steps[0].back(), steps[1].back());
 }
 
 // Newton's initial guess is clipped to the last state's phi range (-comp_clip_guess) and its
