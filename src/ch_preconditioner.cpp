@@ -189,8 +189,10 @@ PetscErrorCode ChFactorPreconditioner::Update(double shift, double mobility, dou
                     std::sqrt(all[0] / n) < std::log(reuse_) &&
                     std::sqrt(all[1] / n) < std::log(reuse_);
   for (int k = 0; k < (single ? 1 : 2) && !keep; ++k) {
+    PetscCall(PetscLogEventBegin(kEvents.ch_factor_make, 0, 0, 0, 0));
     PetscCall(VecCopy(snew_[k], s_[k]));
     PetscCall(MakeFactor(k));
+    PetscCall(PetscLogEventEnd(kEvents.ch_factor_make, 0, 0, 0, 0));
     made = true;
   }
   if (single) PetscCall(VecCopy(s_[0], s_[1]));
@@ -210,6 +212,7 @@ PetscErrorCode ChFactorPreconditioner::Apply(Vec x, Vec y) {
   PetscFunctionBeginUser;
   PetscCheck(shift_ > 0, PetscObjectComm((PetscObject)x), PETSC_ERR_ORDER,
              "The CH preconditioner is applied before it was made");
+  PetscCall(PetscLogEventBegin(kEvents.ch_factor_apply, 0, 0, 0, 0));
   PetscCall(WeightedSum(x, w_, &sx));
   if (w_)
     PetscCall(VecPointwiseMult(t_, w_, x));
@@ -223,6 +226,7 @@ PetscErrorCode ChFactorPreconditioner::Apply(Vec x, Vec y) {
   PetscCall(VecScale(y, 1.0 / shift_));
   PetscCall(WeightedSum(y, w_, &sy));
   PetscCall(VecShift(y, (sx / shift_ - sy) / total_weight_));
+  PetscCall(PetscLogEventEnd(kEvents.ch_factor_apply, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }
 

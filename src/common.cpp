@@ -31,6 +31,8 @@ PetscErrorCode RegisterLogEvents() {
   PetscCall(PetscLogEventRegister("SpamRefill", id, &kEvents.refill));
   PetscCall(PetscLogEventRegister("SpamTriangulate", id, &kEvents.triangulate));
   PetscCall(PetscLogEventRegister("CoupledStep", id, &kEvents.coupled));
+  PetscCall(PetscLogEventRegister("ChFactorMake", id, &kEvents.ch_factor_make));
+  PetscCall(PetscLogEventRegister("ChFactorApply", id, &kEvents.ch_factor_apply));
   done = true;
   PetscFunctionReturn(0);
 }

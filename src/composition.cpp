@@ -74,6 +74,10 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-comp_dt_min",
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
+  PetscCall(PetscOptionsReal("-comp_imex_stab",
+                             "IMEX splitting: the implicit part is the linearisation with V*'' = S (negative: S = max(0, max V*'') "
+                             "of the initial state; 0: unstabilised) [-]",
+                             nullptr, imex_stab, &imex_stab, nullptr));
   PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
                              nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
@@ -93,6 +97,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   if (!(std::isinf(factor_amg_above) && factor_amg_above > 0)) // inf (the default): always ILU
     PetscCall(CheckRange(comm, "-ch_factor_amg_above", factor_amg_above, 0.0, INFINITY, true, true, "(or inf: always ILU)"));
+  PetscCall(CheckRange(comm, "-comp_imex_stab", imex_stab, -INFINITY, INFINITY, false, false, "(negative: automatic)"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
   PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false, "(negative: unbounded)"));
   PetscCall(CheckIntRange(comm, "-comp_newton_bound_its", newton_bound_its, 0, 1000));
@@ -152,7 +157,7 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
     PetscCall(MatCreateVecs(mixed_, &mixed_x_, &mixed_b_));
   }
   const PetscScalar *f2 = nullptr;
-  if (!imex_b_) PetscCall(VecGetArrayRead(d2v_, &f2)); // V*'' at the linearisation point
+  PetscCall(VecGetArrayRead(d2v_, &f2)); // V*'' at the linearisation point (IMEX: S)
   std::vector<PetscInt> c2;
   std::vector<PetscScalar> v2;
   for (PetscInt i = rstart; i < rend; ++i) {
@@ -197,8 +202,7 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
     PetscCall(p->SetUpMixedSolver(pc));
     PetscFunctionReturn(0);
   }
-  // V*'' is 0 in the IMEX implicit part
-  PetscCall(p->factored_.Update(p->shift_, p->cp_.mobility, p->fe_.kappa, p->imex_b_ ? nullptr : p->d2v_));
+  PetscCall(p->factored_.Update(p->shift_, p->cp_.mobility, p->fe_.kappa, p->d2v_)); // IMEX: S
   PetscFunctionReturn(0);
 }
 
@@ -367,16 +371,28 @@ PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
 }
 
 // The stiff linear part K of R (IMEX): CH -M* kappa L^2, LG Gamma* kappa L.
+// The implicit part of the IMEX splitting: the equation's linearisation with V*'' replaced by the
+// constant S, CH M* L (S - kappa L), LG -Gamma* (S - kappa L). With S at least half the largest
+// V*'' of the state the explicit remainder M* L (V*'(phi) - S phi) no longer limits the step
+// (the stabilised semi-implicit scheme of Shen and Yang; docs/theory.md 7.3).
+PetscErrorCode CompositionProblem::ScaleStiff() {
+  PetscFunctionBeginUser;
+  if (cp_.dynamics == Dynamics::CahnHilliard) {
+    PetscCall(MatScale(stiff_, -cp_.mobility * fe_.kappa)); // -M* kappa L^2
+    if (stab_ != 0.0) PetscCall(MatAXPY(stiff_, cp_.mobility * stab_, lap_, SUBSET_NONZERO_PATTERN));
+  } else {
+    PetscCall(MatScale(stiff_, cp_.gamma * fe_.kappa)); // Gamma* kappa L
+    if (stab_ != 0.0) PetscCall(MatShift(stiff_, -cp_.gamma * stab_));
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::StiffMatrix(Mat *k) {
   PetscFunctionBeginUser;
   if (!stiff_) {
-    if (cp_.dynamics == Dynamics::CahnHilliard) {
-      PetscCall(MatMatMult(lap_, lap_, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &stiff_));
-      PetscCall(MatScale(stiff_, -cp_.mobility * fe_.kappa));
-    } else {
-      PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &stiff_));
-      PetscCall(MatScale(stiff_, cp_.gamma * fe_.kappa));
-    }
+    if (cp_.dynamics == Dynamics::CahnHilliard) PetscCall(MatMatMult(lap_, lap_, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &stiff_));
+    else PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &stiff_));
+    PetscCall(ScaleStiff());
   }
   *k = stiff_;
   PetscFunctionReturn(0);
@@ -844,6 +860,14 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
       PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
       if (!set) PetscCall(KSPSetTolerances(ksp, 1e-10, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
     }
+    stab_ = cp_.imex_stab;
+    if (stab_ < 0) { // the largest V*'' of the state, at least 0
+      PetscReal dmax;
+      PetscCall(LocalTerms(phi, d2v_, true));
+      PetscCall(VecMax(d2v_, nullptr, &dmax));
+      stab_ = std::max((double)dmax, 0.0);
+    }
+    PetscCall(VecSet(d2v_, stab_)); // the preconditioners' V*'' of the implicit part
     Mat k;
     PetscCall(StiffMatrix(&k));
     if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
@@ -877,7 +901,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   } else if (stiff_) { // same pattern, new values
     if (cp_.dynamics == Dynamics::CahnHilliard) PetscCall(MatMatMult(lap_, lap_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &stiff_));
     else PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
-    PetscCall(MatScale(stiff_, cp_.dynamics == Dynamics::CahnHilliard ? -cp_.mobility * fe_.kappa : cp_.gamma * fe_.kappa));
+    PetscCall(ScaleStiff());
   }
   PetscCall(RefreshProducts());
   PetscCall(factored_.SetOperators(lap_, rw_)); // made again at its next set-up

@@ -113,6 +113,13 @@ endforeach()
 add_test(NAME ch_solver_bound COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_solver_bound.py --min-decades 5 ${bound_csvs})
 set_tests_properties(ch_solver_bound PROPERTIES LABELS "regression" FIXTURES_REQUIRED ch_solver_bound PASS_REGULAR_EXPRESSION "PASS"
   FAIL_REGULAR_EXPRESSION "FAIL")
+# The stabilised IMEX splitting (docs/theory.md 7.3): adaptive ARK IMEX on smooth-static-ch over
+# 10 us never raises the free energy between accepted steps (unstabilised it did, 35 times)
+add_test(NAME imex_stabilised_energy COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -ts_type arkimex -ts_max_time 10
+  -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/imex_stabilised.csv -options_left)
+set_tests_properties(imex_stabilised_energy PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL};free-energy increases between accepted steps: [1-9]"
+  PASS_REGULAR_EXPRESSION "reached t = 10\\. us \\(CONVERGED_TIME\\)")
 # a CH run on an operator that is not self-adjoint in the particle weights says so at start-up
 add_test(NAME ch_not_energy_stable_note COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 5 -ts_max_time 0.1
   -spam_laplacian corrected -mon_progress 0 -options_left)

@@ -59,6 +59,10 @@ struct CompositionParams {
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
+  /// Stabilisation S of the IMEX splitting: the implicit part is the linear operator of the
+  /// potential V*'' = S (CH: -M* kappa L^2 + M* S L, LG: Gamma* (kappa L - S)), the explicit part
+  /// the rest. Negative: S = max(0, max_i V*''(phi_i)) of the initial state; 0: unstabilised [-]
+  double imex_stab = -1.0;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -128,6 +132,8 @@ public:
   const FreeEnergyParams &free_energy() const { return fe_; }
   Mat laplacian() const { return lap_; }
   PetscInt size() const { return n_; }
+  /// The IMEX stabilisation S in use (0 outside the IMEX formulation)
+  double imex_stabilisation() const { return stab_; }
   /// Why ts stopped, with a remedy: the step fell below -comp_dt_min, or the TS's own reason
   /// (DivergenceAdvice; "" when it did not fail).
   std::string StopReason(TS ts) const;
@@ -158,6 +164,7 @@ private:
   PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
   PetscErrorCode ExplicitPart(Vec phi, Vec r) const;              // R minus its stiff linear part
   PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
+  PetscErrorCode ScaleStiff();                                    // stiff_ = its operator, from L (or L^2)
   PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
   PetscErrorCode AttachFunctions(TS ts, Vec phi); // Jacobian and functions for the formulation used
   PetscErrorCode FillCoupling();                  // dC/dphi(H) from the curvature field
@@ -189,7 +196,8 @@ private:
   Vec rw_ = nullptr;           // relative weights w_i = W_i / mean W (nullptr: all 1)
   double total_weight_ = 0.0;  // sum_i w_i
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
-  bool imex_b_ = false; // B = -kappa L (IMEX implicit part) rather than the full linearisation
+  bool imex_b_ = false; // B = S - kappa L (IMEX implicit part) rather than the full linearisation
+  double stab_ = 0.0;    // the IMEX stabilisation S in use
   PetscErrorCode AssembleMixed();
   PetscInt n_ = 0;
   double dt_floor_ = 0.0;  // -comp_dt_min in effect
