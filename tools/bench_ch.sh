@@ -6,6 +6,7 @@
 # Usage: tools/bench_ch.sh [path/to/spamguv] [N list] [end time for the N series, us] [rank list, default 1,2]
 #   [end time of the PFHub 1(d) series, default 1000 us] [N list of that series, default the N list]
 #   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
+#   BENCH_SCENE=0 tools/bench_ch.sh build/spamguv "" 20 1,2 1000 2562,10242,40962,163842   # PFHub 1(d) series only
 set -euo pipefail
 exe="${1:-build/spamguv}"
 list="${2:-}"
@@ -34,7 +35,8 @@ row() { # ranks N T label options... (the scene is smooth-static-ch unless the o
 }
 echo "| solver | ranks | N | T [us] | steps | rejected | Newton | Krylov | Krylov/Newton | TS wall [s] | total wall [s] | s/step | peak mem/rank [MiB] |"
 echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
-for np in ${nps//,/ }; do
+# BENCH_SCENE=0 leaves out the N = 3990 rows (for the N series alone)
+[ "${BENCH_SCENE:-1}" = 0 ] || for np in ${nps//,/ }; do
   row "$np" 3990 700 "scene default (seed operator: local roots, ILU(2) and ILU(0), SELL products)"
   row "$np" 3990 700 "CSR products (-comp_lap_format aij)" -comp_lap_format aij
   row "$np" 3990 700 "exact mixed solve (-comp_ch_pc mixed)" -comp_ch_pc mixed
