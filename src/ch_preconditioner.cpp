@@ -96,9 +96,11 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
     PetscCall(MatCopy(lap_, factor_[k], SAME_NONZERO_PATTERN));
   PetscCall(MatScale(factor_[k], -1.0));
   if (w_) PetscCall(MatDiagonalScale(factor_[k], w_, nullptr));
-  PetscCall(VecCopy(w_ ? w_ : s_[k], t_));
-  if (!w_) PetscCall(VecSet(t_, 1.0));
-  PetscCall(VecPointwiseDivide(t_, t_, s_[k]));
+  if (w_)
+    PetscCall(VecCopy(w_, t_));
+  else
+    PetscCall(VecSet(t_, 1.0));
+  PetscCall(VecPointwiseDivide(t_, t_, s_[k])); // W S_k^-1
   PetscCall(MatDiagonalSet(factor_[k], t_, ADD_VALUES));
   PetscCall(VecMax(s_[k], nullptr, &smax));
   const bool amg = smax * lap_norm_ > amg_above_;
@@ -136,11 +138,11 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
 }
 
 // The roots of particle i solve s0 s1 = M kappa / shift, s0 + s1 = max(2 sqrt(s0 s1), M V''_i /
-// shift): P is then the Jacobian itself wherever V'' is locally constant (local roots: 1.7-2.6
-// times fewer GMRES iterations than the roots of the mean of V'' at N = 4e3-6.6e5). A factor is
-// kept while its roots stay, in the root mean square of log(s / s_made), within a factor `reuse` of
-// those it was made for: P^-1 J then stays within that factor of its bounds, and a factor (an AMG
-// hierarchy) is made once per several steps instead of once per Newton iteration.
+// shift): P is then the Jacobian itself wherever V'' is locally constant (fewer GMRES iterations
+// than the roots of the mean of V'' on every case measured; docs/theory.md 7.3). Both factors are
+// kept while their roots stay, in the root mean square of log(s / s_made), within a factor
+// kReuse of those they were made for: P^-1 J then stays within that factor of its bounds, and
+// the BDF shift, which changes at every step, does not make new factors at every step.
 PetscErrorCode ChFactorPreconditioner::Update(double shift, double mobility, double kappa,
                                               Vec d2v) {
   PetscInt nl;
@@ -183,22 +185,19 @@ PetscErrorCode ChFactorPreconditioner::Update(double shift, double mobility, dou
   PetscCall(VecGetSize(t_, &n));
   const bool single = all[2] < 1e-6; // every particle at the double root: one factor
   shift_ = shift;
-  bool made = false;
   // both factors together: P's roots stay a pair (s0 s1 = M kappa / shift at the shift made for)
   const bool keep = factor_[0] && (single || factor_[1]) && !remake_ && single == single_ &&
-                    std::sqrt(all[0] / n) < std::log(reuse_) &&
-                    std::sqrt(all[1] / n) < std::log(reuse_);
+                    std::sqrt(all[0] / n) < std::log(kReuse) &&
+                    std::sqrt(all[1] / n) < std::log(kReuse);
   for (int k = 0; k < (single ? 1 : 2) && !keep; ++k) {
     PetscCall(PetscLogEventBegin(kEvents.ch_factor_make, 0, 0, 0, 0));
     PetscCall(VecCopy(snew_[k], s_[k]));
     PetscCall(MakeFactor(k));
     PetscCall(PetscLogEventEnd(kEvents.ch_factor_make, 0, 0, 0, 0));
-    made = true;
   }
   if (single) PetscCall(VecCopy(s_[0], s_[1]));
   single_ = single;
   remake_ = false;
-  if (made) ++setups_;
   PetscFunctionReturn(0);
 }
 

@@ -33,8 +33,8 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                               "TS formulation: auto (from -ts_type), implicit, imex (stiff linear part implicit) or explicit",
                               kFormulationNames, &f, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
-                              "CH linear solves: factored (shift (I - g0 L)(I - g1 L), one AMG V-cycle per factor, -ch_factor_ "
-                              "KSP), mixed (exact (phi, mu) block solve, -mixed_ KSP) or assembled (-pc_type on the Jacobian)",
+                              "CH linear solves: factored (shift (I - L S0)(I - S1 L), ILU per factor, -ch_factor_large_ and "
+                              "-ch_factor_small_ KSPs), mixed (exact (phi, mu) block solve, -mixed_ KSP) or assembled (-pc_type on the Jacobian)",
                               {"mixed", "factored", "assembled"}, &pcv, nullptr));
   PetscCall(PetscOptionsReal("-ch_factor_amg_above",
                              "A factor I - S L of the factored CH preconditioner gets one AMG V-cycle instead of ILU when "
@@ -975,7 +975,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PCShellSetContext(pc, this));
     PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
     PetscCall(PCShellSetApply(pc, ChPcApply));
-    PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - g0 L)(I - g1 L), AMG"));
+    PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - L S0)(I - S1 L)"));
   } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
     PetscCall(KSPSetType(ksp, KSPPREONLY));
     PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it

@@ -1,8 +1,8 @@
 // The Cahn-Hilliard Newton preconditioner (after Bosch, Kay, Stoll and Wathen's Schur-complement
 // approximation; docs/theory.md 7.3). The Jacobian of a stage, J = shift I - M L (D - kappa L)
 // with D = diag(V''), is approximated by
-//   P = shift (I - L S0)(I - S1 L),   s0_i s1_i = M kappa / shift,   s0_i + s1_i = max(2 sqrt(s0_i
-//   s1_i), M V''_i / shift),
+//   P = shift (I - L S0)(I - S1 L),  s0_i s1_i = b = M kappa / shift,
+//   s0_i + s1_i = max(2 sqrt(b), M V''_i / shift),
 // which is J itself where V'' is constant. Each factor is solved through W S_k^-1 + A (A = -W L;
 // symmetric positive definite for the cotangent Laplacian, where W L is symmetric) by ILU, or by
 // one algebraic multigrid V-cycle when it is far from its diagonal (-ch_factor_amg_above).
@@ -25,39 +25,34 @@ public:
   /// with new operators makes P again at the next Update.
   PetscErrorCode SetOperators(Mat lap, Vec weights);
   /// Makes P for this shift (1/dt scaled by the scheme) and d2v (V'' at the linearisation point;
-  /// nullptr: 0, the IMEX implicit part). A factor is kept while its roots stay within a factor
-  /// `reuse` of those it was made for.
+  /// the IMEX implicit part's S; nullptr: 0). The factors are kept while their roots stay within
+  /// a factor 1.5 of those they were made for.
   PetscErrorCode Update(double shift, double mobility, double kappa, Vec d2v);
   /// y = P^-1 x, with sum_i w_i y_i = sum_i w_i x_i / shift exactly (as for J^-1 when 1^T W L = 0).
   PetscErrorCode Apply(Vec x, Vec y);
 
-  /// How many times P was made (each makes one or two AMG hierarchies)
-  PetscInt setups() const { return setups_; }
-  void set_reuse(double r) { reuse_ = r; }
+  /// Factors whose Gershgorin bound max s ||L||_inf is above c get one AMG V-cycle, not ILU
   void set_amg_above(double c) { amg_above_ = c; }
-  /// Whether factor k (0: the large root) has a multigrid solver
-  bool multigrid(int k) const { return amg_[k]; }
 
 private:
   PetscErrorCode MakeFactor(int k);
   PetscErrorCode SetMultigrid(PC pc);
 
-  Mat lap_ = nullptr;                  // L (not owned)
-  Vec w_ = nullptr;                    // weights (not owned; nullptr: all 1)
-  double total_weight_ = 0.0;          // sum_i w_i
-  Mat factor_[2] = {nullptr, nullptr}; // W S_k^-1 + A
-  KSP ksp_[2] = {nullptr, nullptr};    // one V-cycle on each
-  Vec t_ = nullptr, z_ = nullptr;      // work
-  Vec s_[2] = {nullptr, nullptr};      // the roots the factors were made for
-  Vec snew_[2] = {nullptr, nullptr};   // the roots of the current Update
-  double shift_ = 0.0;                 // the shift in use (0: P not made yet)
-  double reuse_ = 1.5;                 // factors kept while their roots stay within this factor
-  bool remake_ = true;                 // the operators changed since the factors were made
-  PetscReal lap_norm_ = 0.0;           // ||L||_inf
-  double amg_above_ = INFINITY;        // factors with max s ||L||_inf above this get multigrid
-  bool amg_[2] = {false, false};       // the kind of solver ksp_[k] is
-  bool single_ = false;                // s0 = s1 everywhere: one factor
-  PetscInt setups_ = 0;
+  Mat lap_ = nullptr;                   // L (not owned)
+  Vec w_ = nullptr;                     // weights (not owned; nullptr: all 1)
+  double total_weight_ = 0.0;           // sum_i w_i
+  Mat factor_[2] = {nullptr, nullptr};  // W S_k^-1 + A
+  KSP ksp_[2] = {nullptr, nullptr};     // one V-cycle on each
+  Vec t_ = nullptr, z_ = nullptr;       // work
+  Vec s_[2] = {nullptr, nullptr};       // the roots the factors were made for
+  Vec snew_[2] = {nullptr, nullptr};    // the roots of the current Update
+  double shift_ = 0.0;                  // the shift in use (0: P not made yet)
+  static constexpr double kReuse = 1.5; // factors kept while their roots stay within this factor
+  bool remake_ = true;                  // the operators changed since the factors were made
+  PetscReal lap_norm_ = 0.0;            // ||L||_inf
+  double amg_above_ = INFINITY;         // factors with max s ||L||_inf above this get multigrid
+  bool amg_[2] = {false, false};        // the kind of solver ksp_[k] is
+  bool single_ = false;                 // s0 = s1 everywhere: one factor
 };
 
 } // namespace spamguv

@@ -28,7 +28,7 @@ struct CompositionParams {
   double gamma = 2.0;         ///< Gamma* (Table 1) [um^2/us]
   CompositionStat stat = CompositionStat::Feedback;
   double stat_gain = 1.0;     ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
-  /// CH linear solves: factored (P = shift (I - g0 L)(I - g1 L), one AMG V-cycle per factor;
+  /// CH linear solves: factored (P = shift (I - L S0)(I - S1 L), ILU per factor;
   /// ch_preconditioner.hpp), mixed (exact, through the sparse (phi, mu) block system) or
   /// assembled (-pc_type on the Jacobian)
   ChPreconditioner ch_pc = ChPreconditioner::Factored;
@@ -98,8 +98,6 @@ public:
   /// curvature field (refilled in place) changed. Remakes what depends on them and, for a new
   /// pattern, gives ts the new Jacobian; the preconditioner is set up again at its next use.
   PetscErrorCode OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi);
-  /// The factored CH preconditioner (its set-ups and roots)
-  const ChFactorPreconditioner &factored() const { return factored_; }
   /// Particles whose value in Newton's initial guess was clipped (-comp_clip_guess), summed
   /// over the solves, and likewise for the iterates (-comp_newton_bound)
   PetscInt guess_clips() const { return clipped_; }
@@ -132,8 +130,6 @@ public:
   const FreeEnergyParams &free_energy() const { return fe_; }
   Mat laplacian() const { return lap_; }
   PetscInt size() const { return n_; }
-  /// The IMEX stabilisation S in use (0 outside the IMEX formulation)
-  double imex_stabilisation() const { return stab_; }
   /// Why ts stopped, with a remedy: the step fell below -comp_dt_min, or the TS's own reason
   /// (DivergenceAdvice; "" when it did not fail).
   std::string StopReason(TS ts) const;
