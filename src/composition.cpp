@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <cstring>
 #if defined(__GLIBC__)
-#include <malloc.h>
 #endif
 
 namespace spamguv {
@@ -14,6 +13,7 @@ namespace spamguv {
 static const std::vector<std::string> kDynamicsNames = {"ch", "lg"};
 static const std::vector<std::string> kStatNames = {"feedback", "projection", "none"};
 static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "imex", "explicit"};
+const std::string &FormulationName(Formulation f) { return kFormulationNames[(int)f]; }
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
@@ -26,7 +26,7 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-comp_mobility", "CH mobility M* (Table 1) [um^4/us]", nullptr, mobility, &mobility, nullptr));
   PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr, gamma, &gamma, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_stat",
-                              "LG composition-stat: feedback (integral, Eq 41), projection (exact) or none", kStatNames, &s, nullptr));
+                              "LG composition-stat: projection (exact, the default), feedback (the seed's integral feedback, Eq 41) or none", kStatNames, &s, nullptr));
   PetscCall(PetscOptionsReal("-comp_stat_gain", "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]", nullptr,
                              stat_gain, &stat_gain, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_formulation",
@@ -74,6 +74,10 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-comp_dt_min",
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
+  PetscCall(PetscOptionsReal("-comp_range_margin",
+                             "A stage or step whose phi leaves the wells of V* widened by this fraction of their separation "
+                             "on either side is rejected and retried with a smaller step (negative: no range check) [-]",
+                             nullptr, range_margin, &range_margin, nullptr));
   PetscCall(PetscOptionsReal("-comp_imex_stab",
                              "IMEX splitting: the implicit part is the linearisation with V*'' = S (negative: S = max(0, max V*'') "
                              "of the initial state; 0: unstabilised) [-]",
@@ -97,6 +101,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   if (!(std::isinf(factor_amg_above) && factor_amg_above > 0)) // inf (the default): always ILU
     PetscCall(CheckRange(comm, "-ch_factor_amg_above", factor_amg_above, 0.0, INFINITY, true, true, "(or inf: always ILU)"));
+  PetscCall(CheckRange(comm, "-comp_range_margin", range_margin, -INFINITY, INFINITY, false, false, "(negative: no range check)"));
   PetscCall(CheckRange(comm, "-comp_imex_stab", imex_stab, -INFINITY, INFINITY, false, false, "(negative: automatic)"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
   PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false, "(negative: unbounded)"));
@@ -112,6 +117,7 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&jac_);
   MatDestroy(&shell_);
   VecDestroy(&newton_prev_);
+  VecDestroy(&step_prev_);
   MatDestroy(&stiff_);
   MatDestroy(&lrc_);
   MatDestroy(&u_);
@@ -292,7 +298,33 @@ PetscErrorCode CompositionProblem::FillCoupling() {
   for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
   PetscCall(VecRestoreArray(coupling_, &c));
   PetscCall(VecRestoreArrayRead(h_, &hh));
+  PetscCall(VecNorm(coupling_, NORM_INFINITY, &coupling_max_));
   PetscFunctionReturn(0);
+}
+
+// Beyond the outer roots of V*'(phi) = +-max_i |dC/dphi_i| the local force V*' + dC/dphi points
+// back towards the wells at every particle: no state of the free energy lies further out. The
+// range is that interval widened by range_margin of the wells' separation (V*' grows monotonically
+// outside the wells of both potentials, so bisection finds the roots).
+void CompositionProblem::PhysicalRange(double *lo, double *hi) const {
+  double w0, w1;
+  fe_.Wells(&w0, &w1);
+  const double width = w1 - w0, c = coupling_max_;
+  auto outer = [&](double from, double dir) {
+    double a = from, b = from + dir * width;
+    for (int k = 0; dir * fe_.dV(b) < c; ++k) { // dV grows outward, unless V* is flat (a* = 0)
+      if (k == 60) return dir * INFINITY;
+      a = b;
+      b = from + (b - from) * 2;
+    }
+    for (int k = 0; k < 100; ++k) {
+      const double mid = 0.5 * (a + b);
+      (dir * fe_.dV(mid) < c ? a : b) = mid;
+    }
+    return b;
+  };
+  *lo = outer(w0, -1.0) - cp_.range_margin * width;
+  *hi = outer(w1, 1.0) + cp_.range_margin * width;
 }
 
 PetscErrorCode CompositionProblem::LocalTerms(Vec phi, Vec out, bool second) const {
@@ -441,7 +473,19 @@ static PetscErrorCode ShiftMinus(Mat x, PetscReal shift, Mat out) {
   PetscFunctionReturn(0);
 }
 
-std::string CompositionProblem::StopReason(TS ts) const { return floor_note_.empty() ? DivergenceAdvice(ts) : floor_note_; }
+std::string CompositionProblem::StopReason(TS ts) const {
+  if (!floor_note_.empty()) return floor_note_;
+  std::string s;
+  if (range_rejections_ > 0) {
+    double lo, hi;
+    PhysicalRange(&lo, &hi);
+    char buf[256];
+    std::snprintf(buf, sizeof(buf), "phi left the physical range [%.4g, %.4g] (-comp_range_margin) in %d stage(s) or step(s). ", lo, hi,
+                  (int)range_rejections_);
+    s = buf;
+  }
+  return s + DivergenceAdvice(ts);
+}
 
 // Before every stage, retries included: a step below -comp_dt_min (unless it is the last one,
 // which meets the end time) stops the run with the reason, instead of crawling on ever smaller
@@ -499,135 +543,6 @@ PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
   PetscCall(VecAXPY(p->work_, 1.0, p->work2_)); // B x
   PetscCall(MatMult(p->Products(), p->work_, y));
   PetscCall(VecAXPBY(y, p->shift_, -p->cp_.mobility, x));
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count, Vec weights) {
-  PetscScalar *a;
-  const PetscScalar *w = nullptr;
-  PetscInt nl, local = 0, n;
-  double removed[2] = {0.0, 0.0}, total[2];
-  PetscFunctionBeginUser;
-  PetscCall(VecGetLocalSize(x, &nl));
-  PetscCall(VecGetSize(x, &n));
-  PetscCall(VecGetArray(x, &a));
-  if (weights) PetscCall(VecGetArrayRead(weights, &w));
-  for (PetscInt i = 0; i < nl; ++i) {
-    const PetscReal v = PetscRealPart(a[i]), wi = w ? PetscRealPart(w[i]) : 1.0;
-    removed[1] += wi;
-    if (v < lo || v > hi) {
-      a[i] = std::min(std::max(v, lo), hi);
-      removed[0] += wi * (v - PetscRealPart(a[i]));
-      ++local;
-    }
-  }
-  if (weights) PetscCall(VecRestoreArrayRead(weights, &w));
-  PetscCall(VecRestoreArray(x, &a));
-  const MPI_Comm comm = PetscObjectComm((PetscObject)x);
-  PetscCallMPI(MPIU_Allreduce(&local, count, 1, MPIU_INT, MPI_SUM, comm));
-  PetscCallMPI(MPIU_Allreduce(removed, total, 2, MPI_DOUBLE, MPI_SUM, comm));
-  if (*count && keep_sum) PetscCall(VecShift(x, weights ? total[0] / total[1] : total[0] / n));
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) const {
-  Vec u;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetSolution(ts_, &u));
-  PetscCall(VecMin(u, nullptr, lo));
-  PetscCall(VecMax(u, nullptr, hi));
-  PetscFunctionReturn(0);
-}
-
-// The BDF predictor extrapolates each particle's phi through the last order + 1 states. Where an
-// interface crossed a particle in those steps, the extrapolated value lies far outside the wells
-// (up to 3 |phi| for BDF2 at equal steps), and through the cubic V*' the first residual is then
-// 1e4-1e9 times that of the previous state's guess: at N = 1e6 Newton then diverged from it at
-// dt ~ 2-8 us. Values inside the range of the last accepted state are kept.
-PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
-  auto *p = static_cast<CompositionProblem *>(ctx);
-  Vec u;
-  PetscReal lo, hi;
-  PetscInt count;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetSolution(p->ts_, &u));
-  if (u == x) PetscFunctionReturn(0);
-  PetscCall(p->StateRange(&lo, &hi));
-  PetscCall(ClipToRange(x, lo, hi, p->cp_.dynamics == Dynamics::CahnHilliard, &count, p->rw_));
-  p->clipped_ += count;
-  if (count) PetscCall(PetscInfo(p->ts_, "Newton's initial guess clipped to [%g, %g] at %" PetscInt_FMT " particles\n", (double)lo, (double)hi, count));
-  PetscFunctionReturn(0);
-}
-
-// After each Newton update: for CH the iterate's sum is set to that of the last accepted state,
-// which every stage must keep. GMRES keeps the mean of its right-hand side only as well as its
-// residual polynomial treats the mean mode, and a sum error of round-off size can then grow from
-// one Newton iteration to the next: on the shortened last step of smooth-static-ch it grew
-// twelvefold per iteration, to 5.7e-8 (2.9e-11 of sum |phi0|).
-// With newton_bound >= 0 the iterate is also kept within the range of the last accepted state
-// widened by newton_bound of its width (at least 1) on either side. Far outside the wells the
-// cubic V*' makes Newton crawl back by 2/3 per iteration; at N = 1e6 single particles were left
-// at phi = -4 when the RMS test stopped. A stage whose last iterate was clipped has not converged.
-PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec w, PetscBool *, PetscBool *changed_w, void *ctx) {
-  auto *p = static_cast<CompositionProblem *>(ctx);
-  PetscFunctionBeginUser;
-  p->newton_clipped_ = false;
-  const bool ch = p->cp_.dynamics == Dynamics::CahnHilliard;
-  if (p->cp_.newton_bound >= 0) {
-    PetscReal lo, hi;
-    PetscInt count;
-    PetscCall(p->StateRange(&lo, &hi));
-    // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
-    // counts as 1, so that phi can leave it as fast as the dynamics need
-    const PetscReal m = p->cp_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
-    PetscCall(ClipToRange(w, lo - m, hi + m, false, &count)); // for CH the sum is set below
-    p->newton_clipped_ = count > 0;
-    p->iterate_clipped_ += count;
-    if (count) {
-      *changed_w = PETSC_TRUE;
-      PetscCall(PetscInfo(p->ts_, "Newton iterate clipped to [%g, %g] at %" PetscInt_FMT " particles\n", (double)(lo - m), (double)(hi + m), count));
-    }
-  }
-  if (ch) {
-    Vec u;
-    PetscScalar su, sw;
-    PetscCall(TSGetSolution(p->ts_, &u));
-    PetscCall(p->WeightedSum(u, &su));
-    PetscCall(p->WeightedSum(w, &sw));
-    PetscCall(VecShift(w, (su - sw) / p->total_weight_));
-    *changed_w = PETSC_TRUE;
-  }
-  PetscFunctionReturn(0);
-}
-
-// The update x_k - x_{k-1} of Newton's last iteration, in the TS's weighted RMS norm (or its
-// largest weighted entry, -comp_newton_max_norm), is an estimate of the error left in the stage:
-// below newton_tol of the error tolerance it cannot spoil the step's error estimate (the
-// criterion of the BDF codes of Hindmarsh and Brown). After an iterate was clipped
-// (NewtonPostCheck) the stage has not converged, however small the update.
-PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm, PetscReal fnorm,
-                                                   SNESConvergedReason *reason, void *ctx) {
-  auto *p = static_cast<CompositionProblem *>(ctx);
-  Vec x;
-  PetscFunctionBeginUser;
-  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, nullptr));
-  PetscCall(SNESGetSolution(snes, &x));
-  if (!p->newton_prev_) PetscCall(VecDuplicate(x, &p->newton_prev_));
-  if (it == 0) p->clipped_its_ = 0;
-  else if (p->newton_clipped_) ++p->clipped_its_;
-  if (it > 0 && *reason == SNES_CONVERGED_ITERATING) {
-    PetscReal wrms, wa, wr;
-    PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_, p->cp_.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms, &wa, &wr));
-    if (wrms < p->cp_.newton_tol && !p->newton_clipped_) *reason = SNES_CONVERGED_SNORM_RELATIVE;
-    else if (p->cp_.newton_bound_its > 0 && p->clipped_its_ >= p->cp_.newton_bound_its) {
-      // Newton came back to the bound: at N = 1e6 such stages cycled, the same few particles
-      // clipped every sixth iteration, ||F|| jumping 600-fold each time, until -snes_max_it
-      *reason = SNES_DIVERGED_FUNCTION_DOMAIN;
-      ++p->bound_failures_;
-      PetscCall(PetscInfo(snes, "%d Newton iterates clipped by -comp_newton_bound: the stage fails\n", p->clipped_its_));
-    }
-  }
-  PetscCall(VecCopy(x, p->newton_prev_));
   PetscFunctionReturn(0);
 }
 
@@ -696,33 +611,6 @@ PetscErrorCode CompositionProblem::RHSJacobianFull(TS, PetscReal, Vec u, Mat, Ma
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::PostStep(TS ts) {
-  CompositionProblem *p;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetApplicationContext(ts, &p));
-  if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Feedback) {
-    PetscReal t, t0;
-    Vec u;
-    double total = 0.0;
-    PetscCall(TSGetTime(ts, &t));
-    PetscCall(TSGetPrevTime(ts, &t0));
-    PetscCall(TSGetSolution(ts, &u));
-    PetscCall(p->TotalComposition(u, &total));
-    p->alpha_ += p->cp_.stat_gain * (t - t0) * (total / p->total_weight_ - p->mean0_); // integral feedback (Eq 41)
-  }
-  PetscFunctionReturn(0);
-}
-
-// A stage with Inf or NaN (a failed linear solve, an explicit scheme past its limit) is outside the
-// domain: TSAdapt rejects the step and retries with a smaller one instead of propagating it.
-PetscErrorCode CompositionProblem::FiniteStage(TS, PetscReal, Vec y, PetscBool *accept) {
-  PetscReal norm;
-  PetscFunctionBeginUser;
-  PetscCall(VecNorm(y, NORM_INFINITY, &norm));
-  *accept = PetscIsInfOrNanReal(norm) ? PETSC_FALSE : PETSC_TRUE;
-  PetscFunctionReturn(0);
-}
-
 PetscErrorCode CompositionProblem::TotalComposition(Vec phi, double *total) const {
   PetscScalar s;
   PetscFunctionBeginUser;
@@ -785,247 +673,5 @@ PetscErrorCode CompositionProblem::Energy(Vec phi, FreeEnergy *e) const {
   PetscFunctionReturn(0);
 }
 
-static bool IsExplicitType(TSType t) {
-  for (const char *e : {TSEULER, TSRK, TSSSP, TSMPRK})
-    if (!std::strcmp(t, e)) return true;
-  return false;
-}
-
-// Types whose Newton unknown is a state of phi (a step or stage value): ClipGuess and
-// NewtonPostCheck apply there. Not to rosw (stage increments) or irk (all stages in one vector).
-static bool SolvesForStates(TSType t) {
-  for (const char *e : {TSBDF, TSBEULER, TSCN, TSTHETA, TSARKIMEX})
-    if (!std::strcmp(t, e)) return true;
-  return false;
-}
-
-PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
-  TSType type;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetType(ts, &type));
-  Mat jr;
-  MPI_Comm comm = PetscObjectComm((PetscObject)ts);
-  KSP ksp;
-  {
-    SNES snes;
-    PetscCall(TSGetSNES(ts, &snes));
-    PetscCall(SNESGetKSP(snes, &ksp));
-  }
-  if (!res_) PetscCall(VecDuplicate(phi, &res_));
-  if (!res2_) PetscCall(VecDuplicate(phi, &res2_));
-  if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
-  switch (used_) {
-  case Formulation::Implicit: {
-    if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
-      // the shell preconditioners never look at the assembled Jacobian (with L B's wider stencil)
-      PetscInt nl;
-      PetscCall(VecGetLocalSize(phi, &nl));
-      if (!shell_) {
-        PetscCall(MatCreateShell(comm, nl, nl, n_, n_, this, &shell_));
-        PetscCall(MatShellSetOperation(shell_, MATOP_MULT, (void (*)(void))ChJacobianMult));
-      }
-      PetscCall(LocalTerms(phi, d2v_, true));
-      PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
-      PetscCall(TSSetIJacobian(ts, shell_, shell_, IJacobianImplicit, this));
-      if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
-      break;
-    }
-    PetscCall(Linearisation(phi, &jr));
-    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
-    Mat amat = jac_;
-    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
-      PetscCall(ProjectionCorrection(jac_, &amat));
-    PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
-    PetscCall(TSSetIJacobian(ts, amat, jac_, IJacobianImplicit, this));
-    if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
-    break;
-  }
-  case Formulation::Imex: {
-    imex_b_ = true;
-    {
-      TSAdapt adapt;
-      TSAdaptType atype;
-      PetscCall(TSGetAdapt(ts, &adapt));
-      PetscCall(TSAdaptGetType(adapt, &atype));
-      if (!std::strcmp(type, TSARKIMEX) && std::strcmp(atype, TSADAPTNONE))
-        PetscCall(PetscPrintf(comm, "Warning: -comp_formulation imex with -ts_adapt_type %s: PETSc's ARKIMEX roll-back of a rejected "
-                                    "step does not keep the total composition (fixed steps do); use -ts_adapt_type none or the "
-                                    "implicit formulation for conservation\n",
-                              atype));
-    }
-    { // the stage equation is linear: one Newton step with a tight linear solve, unless -ksp_rtol is given
-      const char *prefix;
-      PetscBool set;
-      PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
-      PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
-      if (!set) PetscCall(KSPSetTolerances(ksp, 1e-10, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
-    }
-    stab_ = cp_.imex_stab;
-    if (stab_ < 0) { // the largest V*'' of the state, at least 0
-      PetscReal dmax;
-      PetscCall(LocalTerms(phi, d2v_, true));
-      PetscCall(VecMax(d2v_, nullptr, &dmax));
-      stab_ = std::max((double)dmax, 0.0);
-    }
-    PetscCall(VecSet(d2v_, stab_)); // the preconditioners' V*'' of the implicit part
-    Mat k;
-    PetscCall(StiffMatrix(&k));
-    if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
-    PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
-    PetscCall(TSSetIJacobian(ts, jac_, jac_, IJacobianImex, this));
-    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionImex, this));
-    break;
-  }
-  case Formulation::Explicit:
-    PetscCall(Linearisation(phi, &jr));
-    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
-    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionFull, this));
-    PetscCall(TSSetRHSJacobian(ts, jac_, jac_, RHSJacobianFull, this));
-    break;
-  default: SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP, "Unknown formulation");
-  }
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi) {
-  PetscFunctionBeginUser;
-  PetscCheck(h == h_, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE, "The curvature field is refilled in place");
-  PetscCall(FillCoupling()); // dC/dphi follows the new curvature
-  PetscCall(UseWeights(surface_->lumped_areas()));
-  if (lap != lap_) { // a new pattern: every matrix made from L is made again
-    for (Mat *m : {&b_, &jr_, &stiff_, &mixed_, &jac_, &lrc_}) PetscCall(MatDestroy(m));
-    PetscCall(VecDestroy(&mixed_x_));
-    PetscCall(VecDestroy(&mixed_b_));
-    lap_ = lap;
-    PetscCall(AttachFunctions(ts, phi));
-  } else if (stiff_) { // same pattern, new values
-    if (cp_.dynamics == Dynamics::CahnHilliard) PetscCall(MatMatMult(lap_, lap_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &stiff_));
-    else PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
-    PetscCall(ScaleStiff());
-  }
-  PetscCall(RefreshProducts());
-  PetscCall(factored_.SetOperators(lap_, rw_)); // made again at its next set-up
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode FitTimeSpan(TS ts) {
-  PetscInt n;
-  const PetscReal *times;
-  PetscReal t0, tmax;
-  PetscBool set;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetTimeSpan(ts, &n, &times));
-  if (n == 0) PetscFunctionReturn(0);
-  PetscCall(TSGetTime(ts, &t0));
-  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &tmax, &set));
-  if (!set || tmax > times[n - 1]) tmax = times[n - 1];
-  std::vector<PetscReal> kept(1, t0);
-  for (PetscInt k = 0; k < n; ++k)
-    if (times[k] > t0 && times[k] < tmax) kept.push_back(times[k]);
-  if (tmax > t0) kept.push_back(tmax);
-  if (kept.size() >= 2) PetscCall(TSSetTimeSpan(ts, (PetscInt)kept.size(), kept.data()));
-  PetscCall(TSSetMaxTime(ts, tmax));
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
-  MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
-  SNES snes;
-  KSP ksp;
-  PC pc;
-  PetscMPIInt size;
-  TSType type;
-  double total = 0.0;
-  PetscFunctionBeginUser;
-  PetscCallMPI(MPI_Comm_size(comm, &size));
-  PetscCall(TotalComposition(phi0, &total));
-  mean0_ = total / total_weight_;
-  if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Feedback) {
-    PetscCall(ChemicalPotential(phi0, work_)); // start with d<phi>/dt = 0
-    PetscScalar s;
-    PetscCall(WeightedSum(work_, &s));
-    alpha_ = -cp_.gamma * s / total_weight_;
-  }
-  PetscCall(TSCreate(comm, ts));
-  PetscCall(TSSetApplicationContext(*ts, this));
-  PetscCall(TSSetProblemType(*ts, TS_NONLINEAR));
-  PetscCall(TSSetType(*ts, TSBDF));
-  PetscCall(TSSetMaxTime(*ts, 700.0));
-  PetscCall(TSSetTimeStep(*ts, 1e-3));
-  PetscCall(TSSetExactFinalTime(*ts, TS_EXACTFINALTIME_MATCHSTEP));
-  PetscCall(TSSetMaxSNESFailures(*ts, -1));
-  PetscCall(TSGetSNES(*ts, &snes));
-  PetscCall(SNESGetKSP(snes, &ksp));
-  PetscCall(KSPGetPC(ksp, &pc));
-  if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
-    PetscCall(KSPSetType(ksp, KSPGMRES));
-    PetscCall(KSPSetTolerances(ksp, 1e-2, 1e-50, PETSC_DEFAULT, 500)); // inexact Newton
-    // full Newton steps: GMRES (left-preconditioned, rtol 1e-2) need not give a descent direction
-    // for ||F||, and the backtracking line search then fails the stage. At N = 1e6 from t = 6 to
-    // 8 us that cost 29 steps (12 rejected, 10 of them by the line search) and 226 s, against 5
-    // steps and 62 s with full steps; right preconditioning also avoids the failures but needs
-    // 2.6x the GMRES iterations there. The TS error control rejects a step Newton got wrong.
-    {
-      SNESLineSearch ls;
-      PetscCall(SNESGetLineSearch(snes, &ls));
-      PetscCall(SNESLineSearchSetType(ls, SNESLINESEARCHBASIC));
-    }
-    PetscCall(KSPGMRESSetRestart(ksp, 100));
-    PetscCall(PCSetType(pc, PCSHELL));
-    PetscCall(PCShellSetContext(pc, this));
-    PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
-    PetscCall(PCShellSetApply(pc, ChPcApply));
-    PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed ? "exact (phi, mu) block solve" : "shift (I - L S0)(I - S1 L)"));
-  } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
-    PetscCall(KSPSetType(ksp, KSPPREONLY));
-    PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it
-    if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-  }
-  PetscCall(TSSetFromOptions(*ts));
-  PetscCall(FitTimeSpan(*ts));
-  {
-    PetscReal tmax, dt, atol, rtol;
-    PetscCall(TSGetMaxTime(*ts, &tmax));
-    PetscCall(TSGetTimeStep(*ts, &dt));
-    PetscCall(TSGetTolerances(*ts, &atol, nullptr, &rtol, nullptr));
-    PetscCall(CheckRange(comm, "-ts_max_time", tmax, 0.0, INFINITY, false, false, "us"));
-    PetscCall(CheckRange(comm, "-ts_dt", dt, 0.0, tmax, false, true, "us (up to -ts_max_time)"));
-    PetscCall(CheckRange(comm, "-ts_atol", atol, 0.0, INFINITY, false, false, ""));
-    PetscCall(CheckRange(comm, "-ts_rtol", rtol, 0.0, INFINITY, true, false, ""));
-  }
-  PetscCall(TSGetType(*ts, &type));
-  used_ = cp_.formulation;
-  if (used_ == Formulation::Auto)
-    used_ = IsExplicitType(type) ? Formulation::Explicit : !std::strcmp(type, TSARKIMEX) ? Formulation::Imex : Formulation::Implicit;
-  PetscCheck(used_ != Formulation::Explicit || IsExplicitType(type), comm, PETSC_ERR_USER_INPUT,
-             "-comp_formulation explicit needs an explicit -ts_type (euler, rk, ssp, mprk), not %s", type);
-  PetscCheck(used_ == Formulation::Explicit || !IsExplicitType(type), comm, PETSC_ERR_USER_INPUT,
-             "-ts_type %s is explicit: use -comp_formulation explicit or auto", type);
-  PetscCheck(used_ != Formulation::Imex || !std::strcmp(type, TSARKIMEX) || !std::strcmp(type, TSROSW), comm,
-             PETSC_ERR_USER_INPUT, "-comp_formulation imex needs -ts_type arkimex or rosw, not %s", type);
-  {
-    PetscReal tmax;
-    PetscCall(TSGetMaxTime(*ts, &tmax));
-    dt_floor_ = cp_.dt_min >= 0 ? cp_.dt_min : 1e-12 * tmax;
-    floor_note_.clear();
-    if (dt_floor_ > 0) PetscCall(TSSetPreStage(*ts, StepFloor));
-  }
-  PetscCall(AttachFunctions(*ts, phi0));
-  ts_ = *ts;
-  newton_clipped_ = false;
-  const bool states = used_ != Formulation::Explicit && SolvesForStates(type);
-  if (states && cp_.clip_guess) PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
-  if (states && (cp_.newton_bound >= 0 || cp_.dynamics == Dynamics::CahnHilliard)) {
-    SNESLineSearch ls;
-    PetscCall(SNESGetLineSearch(snes, &ls));
-    PetscCall(SNESLineSearchSetPostCheck(ls, NewtonPostCheck, this));
-  }
-  if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
-    PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));
-  }
-  PetscCall(TSSetPostStep(*ts, PostStep));
-  PetscCall(TSSetFunctionDomainError(*ts, FiniteStage));
-  PetscFunctionReturn(0);
-}
 
 } // namespace spamguv

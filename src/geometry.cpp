@@ -1,6 +1,7 @@
 #include "spamguv/geometry.hpp"
 
 #include "spamguv/checks.hpp"
+#include "spamguv/geometry_cache.hpp"
 #include "spamguv/kernel.hpp"
 #include "spamguv/neighbours.hpp"
 
@@ -12,12 +13,21 @@ static const std::vector<std::string> kShapeNames = {"sphere", "ellipsoid", "pat
 static const std::vector<std::string> kSurfaceNames = {"smooth", "rough", "raw"};
 static const std::vector<std::string> kOrderNames = {"lattice", "bands"};
 
+const std::vector<std::string> &ShapeNames() { return kShapeNames; }
+const std::vector<std::string> &SurfaceNames() { return kSurfaceNames; }
+const std::vector<std::string> &OrderNames() { return kOrderNames; }
+
 PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
   PetscBool set;
   int shape_i = (int)shape, surface_i = (int)surface, order_i = (int)order;
   PetscInt naxes = 3;
   PetscReal ax[3] = {axes[0], axes[1], axes[2]};
+  std::string cache_source;
+  char cache_dir[PETSC_MAX_PATH_LEN];
+  PetscBool cache_set;
   PetscFunctionBeginUser;
+  PetscCall(PetscStrncpy(cache_dir, DefaultVesicleCache(&cache_source).c_str(),
+                         sizeof(cache_dir)));
   PetscOptionsBegin(comm, nullptr, "Vesicle geometry", "spamguv");
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-geom_shape",
                               "Membrane shape: sphere, ellipsoid or patch (flat, periodic)",
@@ -57,7 +67,15 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsInt("-geom_bumps", "Number of seeded Gaussian dents and bulges added after the anneal [-]", nullptr, bumps, &bumps, nullptr));
   PetscCall(PetscOptionsReal("-geom_bump_amplitude", "Largest height of a dent or bulge [um]", nullptr, bump_amplitude, &bump_amplitude, nullptr));
   PetscCall(PetscOptionsReal("-geom_bump_width", "Width (standard deviation) of a dent or bulge [um]", nullptr, bump_width, &bump_width, nullptr));
+  PetscCall(PetscOptionsString("-geom_cache",
+                               "Directory of the annealed-vesicle cache, made when missing, or "
+                               "none (default: $SPAMGUV_CACHE, else $XDG_CACHE_HOME/spamguv, "
+                               "else $HOME/.cache/spamguv)",
+                               nullptr, cache_dir, cache_dir, sizeof(cache_dir), &cache_set));
   PetscOptionsEnd();
+  const std::string cache_option =
+      cache_set ? "-geom_cache" : "-geom_cache (default from " + cache_source + ")";
+  PetscCall(ResolveVesicleCache(comm, cache_dir, cache_option, &cache));
   shape = (Shape)shape_i;
   axes = Vec3(ax[0], ax[1], ax[2]);
   PetscFunctionReturn(0);
@@ -247,6 +265,13 @@ PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma
   Periodicity per;
   if (g.shape == Shape::Patch) per = {true, g.patch_side, g.patch_side};
   PetscCall(ps.Create(comm, n, 1.0, per));
+  const bool cached = VesicleCacheApplies(g, sigma);
+  bool hit = false;
+  if (cached) PetscCall(LoadCachedVesicle(g, sigma, ps, report, &hit));
+  if (hit) {
+    PetscCall(PetscLogEventEnd(kEvents.geometry, 0, 0, 0, 0));
+    PetscFunctionReturn(0);
+  }
   if (g.order == ParticleOrder::Bands) ps.SetSites(BandOrderSites(g, n, ps.begin(), ps.end())); // closed shapes (Check)
   for (PetscInt i = 0; i < ps.owned(); ++i) ps.pos()[i] = InitialSite(g, n, ps.site(i));
   ps.WrapOwned();
@@ -304,6 +329,8 @@ PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma
     rep.kinetic = glob[0] / n;
     rep.max_offset = glob[1];
     rep.neighbour_builds = nl.builds();
+    PetscCallMPI(MPIU_Allreduce(MPI_IN_PLACE, &rep.projections, 1, MPIU_INT, MPI_SUM, comm));
+    PetscCall(ps.DropGhostLayer()); // the same particle set as one read from the cache
     PetscCall(PetscLogEventEnd(kEvents.anneal, 0, 0, 0, 0));
   }
   if (g.bumps > 0 && g.bump_amplitude > 0) {
@@ -312,6 +339,7 @@ PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma
     for (PetscInt i = 0; i < ps.owned(); ++i) loc = std::max(loc, std::abs(SurfaceOffset(g, ps.pos()[i])));
     PetscCallMPI(MPIU_Allreduce(&loc, &rep.max_offset, 1, MPI_DOUBLE, MPI_MAX, comm));
   }
+  if (cached) PetscCall(StoreCachedVesicle(g, sigma, ps, rep));
   if (report) *report = rep;
   PetscFunctionReturn(0);
 }

@@ -21,14 +21,14 @@ int main(int argc, char **argv) {
   PetscCall(RegisterLogEvents());
   char study[64] = "none";
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "spamguv", "spamguv");
-  PetscCall(PetscOptionsString("-study", "Study to run instead of a scene: none, laplacian, bench, workprecision, temporal, stiffness or spatial", nullptr, study, study, sizeof(study), nullptr));
+  PetscCall(PetscOptionsString("-study", "Study to run instead of a scene: none, laplacian, bench, workprecision, temporal, stiffness, spatial or tstypes", nullptr, study, study, sizeof(study), nullptr));
   PetscOptionsEnd();
   if (std::string(study) == "laplacian") {
     PetscCall(RunLaplacianStudy(PETSC_COMM_WORLD));
   } else if (std::string(study) == "bench") {
     PetscCall(RunSpamBenchmark(PETSC_COMM_WORLD));
   } else if (std::string(study) == "workprecision" || std::string(study) == "temporal" || std::string(study) == "stiffness" ||
-             std::string(study) == "spatial") {
+             std::string(study) == "spatial" || std::string(study) == "tstypes") {
     SceneSpec scene; // these studies run on a composition scene's options, smooth-static-ch by default
     PetscBool has_scene;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, "-scene", &has_scene));
@@ -39,10 +39,11 @@ int main(int argc, char **argv) {
     if (std::string(study) == "workprecision") PetscCall(RunWorkPrecisionStudy(PETSC_COMM_WORLD));
     else if (std::string(study) == "temporal") PetscCall(RunTemporalStudy(PETSC_COMM_WORLD));
     else if (std::string(study) == "stiffness") PetscCall(RunStiffnessStudy(PETSC_COMM_WORLD));
+    else if (std::string(study) == "tstypes") PetscCall(RunTsTypesStudy(PETSC_COMM_WORLD));
     else PetscCall(RunSpatialStudy(PETSC_COMM_WORLD));
   } else {
     PetscCheck(std::string(study) == "none", PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
-               "Unknown study '%s' (option -study); known studies: none, laplacian, bench, workprecision, temporal, stiffness, spatial", study);
+               "Unknown study '%s' (option -study); known studies: none, laplacian, bench, workprecision, temporal, stiffness, spatial, tstypes", study);
     SceneSpec scene;
     PetscCall(LoadScene(PETSC_COMM_WORLD, &scene));
     PetscCall(RunScene(PETSC_COMM_WORLD, scene));

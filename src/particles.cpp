@@ -135,6 +135,16 @@ PetscErrorCode ParticleSet::BuildGhostLayer(double halo) {
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode ParticleSet::DropGhostLayer() {
+  PetscFunctionBeginUser;
+  PetscCall(DestroyScatters());
+  ghost_gid_.clear();
+  pos_.resize(owned());
+  halo_ = -1.0;
+  ++epoch_;
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode ParticleSet::RefreshGhosts() {
   PetscFunctionBeginUser;
   PetscCall(PositionsToVec(template3_));

@@ -232,10 +232,17 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
                         e.demixing, e.coupling, e.seed_eq46));
   PetscCall(PetscPrintf(comm, "  total composition %.3e (drift %.2e of sum |phi0|), phi in [%.4f, %.4f]\n", total,
                         std::abs(total - monitor.initial_total()) / monitor.total_scale(), pmin, pmax));
-  if (comp.dynamics == Dynamics::CahnHilliard)
-    PetscCall(PetscPrintf(comm, "  free-energy increases between accepted steps: %" PetscInt_FMT " (largest relative %.2e)\n",
-                          monitor.energy_increases(), monitor.largest_increase()));
-  else PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.alpha()));
+  {
+    double lo, hi;
+    problem.PhysicalRange(&lo, &hi);
+    PetscCall(PetscPrintf(comm, "  phi over the accepted steps in [%.4f, %.4f]; physical range [%.4g, %.4g] (-comp_range_margin), %" PetscInt_FMT
+                                " stages or steps rejected outside it\n",
+                          problem.seen_min(), problem.seen_max(), lo, hi, problem.range_rejections()));
+  }
+  PetscCall(PetscPrintf(comm, "  free-energy increases between accepted steps: %" PetscInt_FMT " (largest relative %.2e)\n",
+                        monitor.energy_increases(), monitor.largest_increase()));
+  if (comp.dynamics == Dynamics::LandauGinzburg && comp.stat == CompositionStat::Feedback)
+    PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.alpha()));
   if (problem.guess_clips() > 0 || problem.iterate_clips() > 0)
     PetscCall(PetscPrintf(comm, "  Newton's initial guesses clipped to the last state's phi range at %" PetscInt_FMT
                                 " particle-solves, iterates to its widened range at %" PetscInt_FMT "\n",

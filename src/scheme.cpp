@@ -222,15 +222,19 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
     PetscCall(TSGetKSPIterations(ts, &r->krylov));
     PetscCall(TSGetConvergedReason(ts, &reason));
     r->reason = TSConvergedReasons[reason];
-    r->ok = !ierr && reason > 0 && std::abs(r->t_final - ctx.t_end) <= 1e-9 * std::max(1.0, ctx.t_end) && !blow.blown;
+    // glle leaves the reason at CONVERGED_ITERATING when it reaches the end time
+    r->ok = !ierr && reason >= 0 && std::abs(r->t_final - ctx.t_end) <= 1e-9 * std::max(1.0, ctx.t_end) && !blow.blown;
     if (blow.blown) r->reason = "blow-up (max |phi| above the bound or not finite)";
     else if (reason < 0) r->reason = problem.StopReason(ts);
   }
+  if (ts) r->formulation = FormulationName(problem.formulation());
+  r->refused = ierr == PETSC_ERR_USER_INPUT;
   if (ierr) {
     const char *text = nullptr;
-    PetscErrorMessage(ierr, &text, nullptr);
+    char *specific = nullptr;
+    PetscErrorMessage(ierr, &text, &specific);
     r->ok = false;
-    r->reason = std::string("PETSc error: ") + (text ? text : "unknown");
+    r->reason = specific && *specific ? specific : std::string("PETSc error: ") + (text ? text : "unknown");
   }
   if (r->ok) {
     PetscReal norm;
@@ -310,6 +314,16 @@ PetscErrorCode SceneProblem::Build(MPI_Comm comm) {
   PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
   PetscCall(ps.CreateField("phi", &phi0));
   PetscCall(SetInitialComposition(ps, ip, phi0));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SceneProblem::Reference(MPI_Comm comm, const char opt[], const SchemeSpec &ref, const SchemeContext &ctx, Vec *phi_ref,
+                                       SchemeResult *rr, double *change) const {
+  PetscFunctionBeginUser;
+  PetscCall(VecDuplicate(phi0, phi_ref));
+  PetscCall(RunScheme(ctx, ref, phi0, *phi_ref, rr));
+  PetscCheck(rr->ok, comm, PETSC_ERR_NOT_CONVERGED, "The reference %s (option %s) failed: %s", ref.text.c_str(), opt, rr->reason.c_str());
+  PetscCall(RelativeDistance(phi0, *phi_ref, change));
   PetscFunctionReturn(0);
 }
 

@@ -44,13 +44,10 @@ PetscErrorCode RunTemporalStudy(MPI_Comm comm) {
   PetscCall(sc.Build(comm));
   SchemeContext ctx = sc.Context(t_end);
   Vec phi_ref, phi;
-  PetscCall(VecDuplicate(sc.phi0, &phi_ref));
-  PetscCall(VecDuplicate(sc.phi0, &phi));
   SchemeResult rr;
-  PetscCall(RunScheme(ctx, ref, sc.phi0, phi_ref, &rr));
-  PetscCheck(rr.ok, comm, PETSC_ERR_NOT_CONVERGED, "The reference %s (option -tc_ref) failed: %s", ref_text, rr.reason.c_str());
   double change;
-  PetscCall(RelativeDistance(sc.phi0, phi_ref, &change));
+  PetscCall(sc.Reference(comm, "-tc_ref", ref, ctx, &phi_ref, &rr, &change));
+  PetscCall(VecDuplicate(sc.phi0, &phi));
   PetscCall(PetscPrintf(comm, "Temporal convergence: N = %" PetscInt_FMT ", %s, end time %g us; reference %s in %" PetscInt_FMT
                               " steps (||phi(T) - phi0|| / ||phi(T)|| = %.3e)\n",
                         sc.ps.size(), sc.comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", t_end, ref_text, rr.steps, change));

@@ -19,12 +19,13 @@ endfunction()
 spamguv_gtest(unit_tests unit
   unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
   unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp unit/test_output.cpp
-  unit/test_membrane.cpp unit/test_cotangent.cpp)
+  unit/test_membrane.cpp unit/test_cotangent.cpp unit/test_geometry_cache.cpp)
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
 spamguv_gtest(time_space_convergence_tests convergence convergence/test_time_space_convergence.cpp)
 
 # the same binary under two ranks: parallel results against a serial build inside the run
-add_executable(mpi_tests mpi/test_parallel.cpp mpi/test_parallel_membrane.cpp $<TARGET_OBJECTS:spamguv_test_main>)
+add_executable(mpi_tests mpi/test_parallel.cpp mpi/test_parallel_membrane.cpp mpi/test_parallel_cache.cpp
+  $<TARGET_OBJECTS:spamguv_test_main>)
 target_link_libraries(mpi_tests PRIVATE spamguv_core GTest::gtest)
 target_include_directories(mpi_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 add_test(NAME mpi_tests COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:mpi_tests> -options_left)
@@ -136,6 +137,22 @@ set_tests_properties(pfhub1a_span_checkpoint PROPERTIES FIXTURES_SETUP pfhub1a_s
 set_tests_properties(pfhub1a_span_restart PROPERTIES FIXTURES_REQUIRED pfhub1a_span)
 set_tests_properties(pfhub1a_span_checkpoint pfhub1a_span_restart PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = [0-9]+\\. us \\(CONVERGED_TIME\\)")
+# the vesicle cache through whole runs: a run on one rank anneals, stores the vesicle and writes
+# a checkpoint; a restart on two ranks reads the vesicle from the cache, and the restart's check
+# of the positions' checksum passes only if the particles read are bitwise those annealed
+set(SPAMGUV_CACHE_RUN -scene smooth-static-ch -geom_radius 5 -mon_progress 0 -geom_cache ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache)
+add_test(NAME vesicle_cache_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache)
+add_test(NAME vesicle_cache_cold COMMAND $<TARGET_FILE:spamguv> ${SPAMGUV_CACHE_RUN} -ts_max_time 1
+  -checkpoint_file ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache_ck.h5 -info :sys -options_left)
+add_test(NAME vesicle_cache_warm_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>
+  ${SPAMGUV_CACHE_RUN} -ts_max_time 2 -restart ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache_ck.h5 -info :sys -options_left)
+set_tests_properties(vesicle_cache_clean PROPERTIES FIXTURES_SETUP vesicle_cache_clean)
+set_tests_properties(vesicle_cache_cold PROPERTIES FIXTURES_REQUIRED vesicle_cache_clean FIXTURES_SETUP vesicle_cache
+  PASS_REGULAR_EXPRESSION "Vesicle cache: wrote")
+set_tests_properties(vesicle_cache_warm_np2 PROPERTIES FIXTURES_REQUIRED vesicle_cache PASS_REGULAR_EXPRESSION "Vesicle cache: read")
+set_tests_properties(vesicle_cache_clean vesicle_cache_cold vesicle_cache_warm_np2 PROPERTIES LABELS "regression;mpi")
+set_tests_properties(vesicle_cache_cold vesicle_cache_warm_np2 PROPERTIES ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}|PETSC ERROR|annealing again|not stored")
 spamguv_pfhub(pfhub1a 1000 100,1000 "regression;mpi")
 spamguv_pfhub(pfhub1d 1000 100,1000 "regression;mpi")
 spamguv_pfhub(pfhub1a 10000 100,1000,10000 "expensive;benchmark")
@@ -180,6 +197,9 @@ spamguv_bad_input(unknown_order "Unknown value 'hilbert' for option -geom_order;
 spamguv_bad_input(bands_on_patch "Option -geom_order bands applies to closed shapes" -scene patch -geom_order bands)
 spamguv_bad_input(band_rows_zero "Option -geom_band_rows = 0 is out of range: allowed \\[0.25, 1000\\]" -geom_order bands -geom_band_rows 0)
 spamguv_bad_input(bench_mat_type "Unknown value 'csr' for option -bench_mat_type; known values: aij, sell" -study bench -bench_mat_type sell,csr)
+spamguv_bad_input(cache_not_a_directory "Option -geom_cache = [^ ]*/README.md is not a directory; allowed: a directory \\(made when missing\\) or none"
+  -geom_cache ${CMAKE_SOURCE_DIR}/README.md)
+spamguv_bad_input(cache_empty "Option -geom_cache has an empty value; allowed: a directory \\(made when missing\\) or none" -geom_cache "")
 spamguv_bad_input(axes_count "Option -geom_axes needs exactly 3 values" -geom_shape ellipsoid -geom_axes 1,2)
 spamguv_bad_input(degree_range "Option -spam_corrected_degree = 7 is out of range" -spam_corrected_degree 7)
 spamguv_bad_input(corrected_too_few "The corrected operator of degree 4 needs at least 16 neighbours" -spam_laplacian corrected -spam_corrected_neighbours 8)
@@ -191,7 +211,13 @@ spamguv_bad_input(n_not_above_m "Options -fe_n = 2 and -fe_m = 2 need n > m" -sc
 spamguv_bad_input(negative_mobility "Option -comp_mobility = -1 is out of range" -scene smooth-static-ch -comp_mobility -1)
 spamguv_bad_input(bad_expression "Option -init_expression 'z \\+\\* 2' does not parse" -scene smooth-static-ch -init_type expression -init_expression "z +* 2")
 spamguv_bad_input(missing_init_file "Option -init_file: cannot read /nonexistent/phi.h5" -scene smooth-static-ch -init_type file -init_file /nonexistent/phi.h5)
-spamguv_bad_input(explicit_with_implicit_type "-comp_formulation explicit needs an explicit -ts_type" -scene smooth-static-ch -comp_formulation explicit -ts_type bdf)
+spamguv_bad_input(implicit_with_explicit_type "-ts_type rk cannot step -comp_formulation implicit" -scene smooth-static-ch -comp_formulation implicit -ts_type rk)
+spamguv_bad_input(ts_type_other_form "-ts_type alpha2 is refused: a scheme for second-order systems" -scene smooth-static-ch -ts_type alpha2)
+spamguv_bad_input(ts_type_no_end_time "-ts_type eimex is refused: with an IFunction: it does not keep to the given steps and end time" -scene smooth-static-ch -ts_type eimex)
+spamguv_bad_input(ts_type_needs_assembled "-ts_type irk needs an assembled Jacobian" -scene smooth-static-ch -ts_type irk)
+spamguv_bad_input(ts_type_no_error_estimate "-ts_type rk gives -ts_adapt_type basic no error estimate" -scene smooth-static-ch -ts_type rk -ts_rk_type 4)
+spamguv_bad_input(ts_type_unknown "-ts_type nosuch is refused" -scene smooth-static-ch -ts_type nosuch)
+spamguv_bad_input(range_margin_nan "-comp_range_margin" -scene smooth-static-ch -comp_range_margin nan)
 spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dynamics" -scene smooth-static-ch -comp_dynamics ginzburg)
 spamguv_bad_input(unknown_scheme "Option -wp_schemes: unknown scheme 'nosuch' in 'nosuch:1e-3'; known: beuler" -study workprecision -wp_schemes nosuch:1e-3)
 spamguv_bad_input(scheme_without_value "Option -wp_schemes: scheme 'bdf' needs NAME\\[/TYPE\\]:TOL" -study workprecision -wp_schemes bdf)
@@ -281,7 +307,7 @@ spamguv_gtest(stiff_cases_tests regression regression/test_stiff_cases.cpp)
 set(SPAMGUV_SMALL -geom_n 600 -spam_sigma 2.58 -fe_coupling none)
 add_test(NAME study_workprecision COMMAND $<TARGET_FILE:spamguv> -study workprecision ${SPAMGUV_SMALL} -ts_max_time 5
   -wp_ref bdf:1e-6 -wp_schemes bdf:1e-3,rk/3bs:1e-3,euler@1 -wp_file ${CMAKE_CURRENT_BINARY_DIR}/wp.csv -options_left)
-set_tests_properties(study_workprecision PROPERTIES PASS_REGULAR_EXPRESSION "euler@1 +FAILED .*blow-up")
+set_tests_properties(study_workprecision PROPERTIES PASS_REGULAR_EXPRESSION "euler@1 +FAILED .*phi left the physical range")
 add_test(NAME study_temporal COMMAND $<TARGET_FILE:spamguv> -study temporal ${SPAMGUV_SMALL} -init_type expression
   -init_expression "0.3*z/12.6" -ts_max_time 1 -tc_dt 0.2,0.1 -tc_schemes beuler,cn -tc_file ${CMAKE_CURRENT_BINARY_DIR}/tc.csv -options_left)
 set_tests_properties(study_temporal PROPERTIES PASS_REGULAR_EXPRESSION "cn +2 .* 2\\.0[0-9]")
@@ -304,6 +330,41 @@ set_tests_properties(study_stiffness_pfhub1d PROPERTIES FIXTURES_SETUP stiff_pfh
 add_test(NAME study_stiffness_pfhub1d_check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_stiffness.py
   ${CMAKE_CURRENT_BINARY_DIR}/stiff_pfhub1d.csv --tol 1e-3)
 set_tests_properties(study_stiffness_pfhub1d_check PROPERTIES LABELS "regression" FIXTURES_REQUIRED stiff_pfhub1d PASS_REGULAR_EXPRESSION "PASS")
+# Landau-Ginzburg at the scenes' defaults (exact composition-stat, Newton with the TS-tied test,
+# physical-range guard), 20 us: the energy never exceeds its value at t = 1 us, the composition
+# drifts by at most 1e-10 of sum |phi0|, phi stays within [-1.35, 1.35] on the static scenes. On
+# the dented scenes the coupling's own equilibrium at the dent lies beyond it (phi = -1.48 at
+# 20 us, towards -1.499, the outer root of V*'(phi) = -Lambda* H^2 there, docs/scenes.md): their
+# bound is the program's physical range without its margin, 1.5.
+foreach(scene rough-static-lg smooth-static-lg smooth-dent-lg smooth-dent-lg-l4)
+  set(bound 1.35)
+  if(scene MATCHES "dent")
+    set(bound 1.5)
+  endif()
+  add_test(NAME lg_physical_${scene} COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 20 -mon_progress 0
+    -mon_file ${CMAKE_CURRENT_BINARY_DIR}/lg_${scene}.csv -options_left)
+  set_tests_properties(lg_physical_${scene} PROPERTIES FIXTURES_SETUP lg_${scene} LABELS "regression"
+    ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
+  add_test(NAME lg_physical_${scene}_check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_lg_run.py
+    ${CMAKE_CURRENT_BINARY_DIR}/lg_${scene}.csv --phi-bound ${bound})
+  set_tests_properties(lg_physical_${scene}_check PROPERTIES LABELS "regression" FIXTURES_REQUIRED lg_${scene}
+    PASS_REGULAR_EXPRESSION "PASS")
+endforeach()
+# a deliberately poor solve (one Newton iteration per stage, which the TS-tied test cannot pass at
+# the first step) is rejected and retried smaller, never accepted: rejections, and no energy rise
+add_test(NAME lg_poor_solve_rejected COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-lg -geom_radius 5 -ts_max_time 2
+  -ts_max_steps 40 -snes_max_it 1 -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/lg_poor.csv -options_left)
+set_tests_properties(lg_poor_solve_rejected PROPERTIES FIXTURES_SETUP lg_poor LABELS "regression"
+  ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
+add_test(NAME lg_poor_solve_rejected_check COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/regression/check_lg_run.py
+  ${CMAKE_CURRENT_BINARY_DIR}/lg_poor.csv --after 0 --min-rejections 10)
+set_tests_properties(lg_poor_solve_rejected_check PROPERTIES LABELS "regression" FIXTURES_REQUIRED lg_poor
+  PASS_REGULAR_EXPRESSION "PASS")
+# every type in PETSc's TSList on smooth-static-ch to 10 us: the right answer (within 10 tol of
+# bdf:1e-8) or a refusal before the first step; the study exits non-zero otherwise
+add_test(NAME study_tstypes COMMAND $<TARGET_FILE:spamguv> -study tstypes -scene smooth-static-ch -ts_max_time 10 -tt_tol 1e-4
+  -tt_file ${CMAKE_CURRENT_BINARY_DIR}/tstypes.csv)
+set_tests_properties(study_tstypes PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}")
 set_tests_properties(study_workprecision study_temporal study_stiffness study_spatial study_bench PROPERTIES LABELS "regression"
   ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}")
 
@@ -336,4 +397,7 @@ set_tests_properties(${SPAMGUV_EVERY_TEST} PROPERTIES TIMEOUT ${SPAMGUV_TEST_TIM
 # orted daemon it would otherwise start, and which then holds the process's output pipes open
 # until it exits itself; no test spawns processes through MPI.
 set_property(TEST ${SPAMGUV_EVERY_TEST} APPEND PROPERTY ENVIRONMENT "OMPI_MCA_ess_singleton_isolated=1")
+# No test reads or writes the user's vesicle cache (-geom_cache): every run anneals, so that the
+# runs on 1 and 2 ranks each anneal their own; the cache tests give directories of their own.
+set_property(TEST ${SPAMGUV_EVERY_TEST} APPEND PROPERTY ENVIRONMENT "SPAMGUV_CACHE=none")
 set_tests_properties(scene_smooth-dent-ch_full PROPERTIES TIMEOUT 7200)

@@ -1,11 +1,14 @@
 // GoogleTest entry point that initialises PETSc and SLEPc around the tests.
 #include "spamguv/common.hpp"
 
+#include <cstdlib>
 #include <gtest/gtest.h>
 #include <slepcsys.h>
 
 int main(int argc, char **argv) {
   ::testing::InitGoogleTest(&argc, argv);
+  // the tests never use the user's vesicle cache; the cache tests give directories of their own
+  setenv("SPAMGUV_CACHE", "none", 1);
   PetscCall(SlepcInitialize(&argc, &argv, nullptr, nullptr));
   PetscCall(spamguv::RegisterLogEvents());
   PetscMPIInt rank;

@@ -12,6 +12,7 @@
 #include "spamguv/ch_preconditioner.hpp"
 #include "spamguv/free_energy.hpp"
 #include "spamguv/operators.hpp"
+#include "spamguv/ts_types.hpp"
 
 #include <petscts.h>
 
@@ -21,12 +22,14 @@ enum class Dynamics { CahnHilliard, LandauGinzburg };
 enum class CompositionStat { Feedback, Projection, None };
 enum class Formulation { Auto, Implicit, Imex, Explicit };
 enum class ChPreconditioner { Mixed, Factored, Assembled };
+/// The -comp_formulation value of f.
+const std::string &FormulationName(Formulation f);
 
 struct CompositionParams {
   Dynamics dynamics = Dynamics::CahnHilliard;
   double mobility = 20.0;     ///< M* (Table 1) [um^4/us]
   double gamma = 2.0;         ///< Gamma* (Table 1) [um^2/us]
-  CompositionStat stat = CompositionStat::Feedback;
+  CompositionStat stat = CompositionStat::Projection;
   double stat_gain = 1.0;     ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
   /// CH linear solves: factored (P = shift (I - L S0)(I - S1 L), ILU per factor;
   /// ch_preconditioner.hpp), mixed (exact, through the sparse (phi, mu) block system) or
@@ -63,6 +66,11 @@ struct CompositionParams {
   /// potential V*'' = S (CH: -M* kappa L^2 + M* S L, LG: Gamma* (kappa L - S)), the explicit part
   /// the rest. Negative: S = max(0, max_i V*''(phi_i)) of the initial state; 0: unstabilised [-]
   double imex_stab = -1.0;
+  /// Physical range of phi: the interval outside which V*' + dC/dphi points back at every particle
+  /// (the wells of V* without a coupling), widened by this fraction of the wells' separation on
+  /// either side ([-1.5, 1.5] for the Landau potential without a coupling). A stage or step
+  /// outside it is rejected (retried with a smaller step); negative: only non-finite values are [-]
+  double range_margin = 0.25;
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -104,6 +112,14 @@ public:
   PetscInt iterate_clips() const { return iterate_clipped_; }
   /// Stages failed by -comp_newton_bound_its
   PetscInt bound_failures() const { return bound_failures_; }
+  /// Stages and steps rejected for leaving the physical range (-comp_range_margin)
+  PetscInt range_rejections() const { return range_rejections_; }
+  /// The physical range of phi (-comp_range_margin): the outer roots of V*'(phi) = -+max |dC/dphi|
+  /// (the wells of V* without a coupling), widened by range_margin of the wells' separation.
+  void PhysicalRange(double *lo, double *hi) const;
+  /// The smallest and largest phi of the accepted steps so far
+  double seen_min() const { return seen_lo_; }
+  double seen_max() const { return seen_hi_; }
 
   PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
   /// Full right-hand side R(phi) with the current alpha.
@@ -142,6 +158,7 @@ public:
   static PetscErrorCode RHSFunctionImex(TS, PetscReal, Vec, Vec, void *);
   static PetscErrorCode RHSFunctionFull(TS, PetscReal, Vec, Vec, void *);
   static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
+  static PetscErrorCode PreStep(TS);
   static PetscErrorCode PostStep(TS);
   static PetscErrorCode FiniteStage(TS, PetscReal, Vec, PetscBool *);
   static PetscErrorCode StepFloor(TS, PetscReal);
@@ -163,7 +180,12 @@ private:
   PetscErrorCode ScaleStiff();                                    // stiff_ = its operator, from L (or L^2)
   PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
   PetscErrorCode AttachFunctions(TS ts, Vec phi); // Jacobian and functions for the formulation used
+  /// The formulation for the TS's type (ts_types.hpp), or a refusal naming -ts_type.
+  PetscErrorCode ChooseFormulation(MPI_Comm comm, TSType type, TsTypeTraits *traits);
+  /// Without -ts_dt, an explicit run starts at the stability limit of its linearisation at phi.
+  PetscErrorCode ExplicitDefaultStep(TS ts, Vec phi);
   PetscErrorCode FillCoupling();                  // dC/dphi(H) from the curvature field
+  PetscErrorCode CheckStepMoved(TS ts, Vec u, PetscReal t0, PetscReal t);
 
   const SpamSurface *surface_ = nullptr;
   FreeEnergyParams fe_;
@@ -179,8 +201,12 @@ private:
   bool newton_clipped_ = false; // NewtonPostCheck clipped Newton's last iterate
   int clipped_its_ = 0;         // iterates of this Newton solve that NewtonPostCheck clipped
   PetscInt bound_failures_ = 0; // stages failed by -comp_newton_bound_its
+  PetscInt range_rejections_ = 0; // stages and steps outside -comp_range_margin
+  PetscReal coupling_max_ = 0.0;  // max_i |dC/dphi_i|
+  double seen_lo_ = INFINITY, seen_hi_ = -INFINITY; // phi range over the accepted steps
   PetscInt clipped_ = 0, iterate_clipped_ = 0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
   Vec newton_prev_ = nullptr;
+  Vec step_prev_ = nullptr; // the state before the last step: a step that leaves it unchanged is an error
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   Mat mixed_ = nullptr; // mixed: [[shift I, -M* L], [-B, I]] interleaved
   KSP mixed_ksp_ = nullptr;            // its exact solve

@@ -28,6 +28,11 @@ struct FreeEnergyParams {
   double V(double phi) const;
   double dV(double phi) const;
   double d2V(double phi) const;
+  /// The minima of V*: -1 and 1 (Landau), c_alpha and c_beta (quartic).
+  void Wells(double *lo, double *hi) const {
+    *lo = potential == Potential::Landau ? -1.0 : c_alpha;
+    *hi = potential == Potential::Landau ? 1.0 : c_beta;
+  }
   /// Coupling density C(phi, H) and dC/dphi (linear in phi for both forms).
   double C(double phi, double h) const;
   double dC(double h) const;

@@ -35,6 +35,9 @@ struct GeometryParams {
   PetscInt bumps = 0;                      ///< seeded Gaussian dents and bulges added after the anneal [-]
   double bump_amplitude = 0.15;            ///< largest height of a bump [um]
   double bump_width = 1.5;                 ///< standard deviation of a bump [um]
+  /// Directory of the annealed-vesicle cache (geometry_cache.hpp); "" for none. Empty unless
+  /// set here or by SetFromOptions (-geom_cache, whose default comes from the environment).
+  std::string cache;
 
   /// Reads -geom_* options (after the preset chosen by -geom_surface); sigma [um] is the kernel
   /// cutoff the density refers to.
@@ -46,6 +49,11 @@ struct GeometryParams {
   /// Radius of the sphere of equal area [um].
   double EquivalentRadius() const;
 };
+
+/// Option names of the shapes, surface presets and orders, in the order of their enums.
+const std::vector<std::string> &ShapeNames();
+const std::vector<std::string> &SurfaceNames();
+const std::vector<std::string> &OrderNames();
 
 /// Sites per latitude band of the band order: about `rows` rows of particles at the equator.
 PetscInt BandSize(PetscInt n, double rows);
@@ -60,13 +68,16 @@ double SurfaceBumps(const GeometryParams &g, const Vec3 &x);
 double SurfaceOffset(const GeometryParams &g, const Vec3 &x);
 
 struct AnnealReport {
-  PetscInt steps = 0, neighbour_builds = 0, projections = 0;
+  PetscInt steps = 0, neighbour_builds = 0, projections = 0; ///< projections: over all ranks
   double kinetic = 0.0;    ///< final kinetic energy per particle [m_u um^2/us^2]
   double max_offset = 0.0; ///< largest distance off the ideal surface [um]
 };
 
 /// Places the particles (deterministically from the seed: the same vesicle on any number of
-/// ranks) and anneals them. sigma [um] is the kernel cutoff of the annealing pressure.
+/// ranks) and anneals them. sigma [um] is the kernel cutoff of the annealing pressure. With
+/// g.cache set, an annealed vesicle is read from the cache when a valid file is there (bitwise
+/// the particles of the anneal, report included) and stored after an anneal otherwise
+/// (geometry_cache.hpp). ps holds the owned particles only: no ghost layer either way.
 PetscErrorCode BuildVesicle(MPI_Comm comm, const GeometryParams &g, double sigma, ParticleSet &ps,
                             AnnealReport *report);
 

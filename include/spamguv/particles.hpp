@@ -53,6 +53,8 @@ public:
   /// Decides which particles of other ranks each rank needs (those within halo of its own
   /// particles' bounding box) and builds the scatters. Collective.
   PetscErrorCode BuildGhostLayer(double halo);
+  /// Removes the ghost layer: the owned particles only, as after Create. Collective.
+  PetscErrorCode DropGhostLayer();
   /// Halo of the current ghost layer [um] and a counter that changes whenever the layer does.
   double halo() const { return halo_; }
   PetscInt epoch() const { return epoch_; }

@@ -48,6 +48,8 @@ PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::strin
 struct SchemeResult {
   bool ok = false;
   std::string reason; ///< TS converged reason, or the error that stopped the run
+  std::string formulation; ///< -comp_formulation the run used
+  bool refused = false;    ///< the run refused its options before its first step (PETSC_ERR_USER_INPUT)
   double t_final = 0.0, wall = 0.0, cpu = 0.0; ///< wall and process CPU time of TSSolve [s]
   PetscInt steps = 0, rejections = 0, newton = 0, krylov = 0;
   FreeEnergy energy{};
@@ -100,6 +102,10 @@ struct SceneProblem {
   PetscErrorCode Read(MPI_Comm comm);
   PetscErrorCode Build(MPI_Comm comm);
   SchemeContext Context(double t_end) const;
+  /// Runs the reference ref (of option opt) from phi0 into a new *phi_ref; fails if it fails.
+  /// *change = ||phi_ref - phi0|| / ||phi0||.
+  PetscErrorCode Reference(MPI_Comm comm, const char opt[], const SchemeSpec &ref, const SchemeContext &ctx, Vec *phi_ref,
+                           SchemeResult *rr, double *change) const;
 };
 
 /// Relative L2 distance ||a - b|| / ||b||.

@@ -63,6 +63,9 @@ double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &cp, 
 /// deflated. sphere gets SphereRightmost.
 PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const CompositionParams &cp, double phi_u, Mat j, Vec ones,
                                  double *right, double *right_i, double *sphere);
+/// -study tstypes: every type in TSList on the scene's problem against a tight BDF reference;
+/// fails unless each ends in the right answer or a refusal.
+PetscErrorCode RunTsTypesStudy(MPI_Comm comm);
 /// -study spatial: N-refinement of a mode's linear CH decay rate and of the scene's final state.
 PetscErrorCode RunSpatialStudy(MPI_Comm comm);
 

@@ -170,7 +170,8 @@ TEST(StiffCases, ImplicitRunsStayBoundedAndConservative) {
   }
 }
 
-// Explicit Euler far past its limit (about 0.1 us here) is stopped by the blow-up check, with finite values.
+// Explicit Euler far past its limit (about 0.1 us here) is stopped, with finite values, by the
+// physical-range check of its first stage (-comp_range_margin), before the blow-up check sees it.
 TEST(StiffCases, ExplicitPastItsLimitIsStopped) {
   SchemeResult r;
   double drift, pmax;
@@ -179,7 +180,7 @@ TEST(StiffCases, ExplicitPastItsLimitIsStopped) {
   ASSERT_EQ(RunExtreme(x, &r, &drift, &pmax), 0);
   std::printf("  euler@1: %s after %d steps (t = %g us), max |phi| %.3g\n", r.reason.c_str(), (int)r.steps, r.t_final, pmax);
   EXPECT_FALSE(r.ok);
-  EXPECT_NE(r.reason.find("blow-up"), std::string::npos);
+  EXPECT_NE(r.reason.find("phi left the physical range"), std::string::npos);
   EXPECT_TRUE(std::isfinite(pmax));
   EXPECT_LT(r.t_final, 10.0);
 }
