@@ -13,6 +13,7 @@ namespace spamguv {
 static const std::vector<std::string> kDynamicsNames = {"ch", "lg"};
 static const std::vector<std::string> kStatNames = {"feedback", "projection", "none"};
 static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "imex", "explicit"};
+static const std::vector<std::string> kImexSplitNames = {"linearised", "stabilised"};
 const std::string &FormulationName(Formulation f) { return kFormulationNames[(int)f]; }
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
@@ -78,6 +79,14 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "A stage or step whose phi leaves the wells of V* widened by this fraction of their separation "
                              "on either side is rejected and retried with a smaller step (negative: no range check) [-]",
                              nullptr, range_margin, &range_margin, nullptr));
+  {
+    int k = (int)imex_split;
+    PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_imex_split",
+                                "IMEX implicit part: linearised (the Jacobian at the start of each step) or stabilised "
+                                "(V*'' = S constant, -comp_imex_stab)",
+                                kImexSplitNames, &k, nullptr));
+    imex_split = (ImexSplit)k;
+  }
   PetscCall(PetscOptionsReal("-comp_imex_stab",
                              "IMEX splitting: the implicit part is the linearisation with V*'' = S (negative: S = max(0, max V*'') "
                              "of the initial state; 0: unstabilised) [-]",
@@ -118,6 +127,8 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&shell_);
   VecDestroy(&newton_prev_);
   VecDestroy(&step_prev_);
+  VecDestroy(&imex_d_);
+  MatDestroy(&imex_ld_);
   MatDestroy(&stiff_);
   MatDestroy(&lrc_);
   MatDestroy(&u_);
@@ -409,12 +420,38 @@ PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
 // (the stabilised semi-implicit scheme of Shen and Yang; docs/theory.md 7.3).
 PetscErrorCode CompositionProblem::ScaleStiff() {
   PetscFunctionBeginUser;
+  if (imex_d_) PetscCall(VecSet(imex_d_, 0.0)); // the linearised split's V*'' is added again
   if (cp_.dynamics == Dynamics::CahnHilliard) {
     PetscCall(MatScale(stiff_, -cp_.mobility * fe_.kappa)); // -M* kappa L^2
     if (stab_ != 0.0) PetscCall(MatAXPY(stiff_, cp_.mobility * stab_, lap_, SUBSET_NONZERO_PATTERN));
   } else {
     PetscCall(MatScale(stiff_, cp_.gamma * fe_.kappa)); // Gamma* kappa L
     if (stab_ != 0.0) PetscCall(MatShift(stiff_, -cp_.gamma * stab_));
+  }
+  PetscFunctionReturn(0);
+}
+
+// The linearised split: K = dR/dphi at the start of the step, CH M* L (diag(V*'') - kappa L), LG
+// -Gamma* (diag(V*'') - kappa L), so that the explicit remainder R(phi) - K phi changes only with
+// phi - phi_n and no longer limits the step. Any K gives the same equation (IFunction and RHS share
+// it), so K is updated by the change of V*'' since its last update.
+PetscErrorCode CompositionProblem::RelineariseImex(Vec phi) {
+  PetscFunctionBeginUser;
+  if (!imex_d_) {
+    PetscCall(VecDuplicate(d2v_, &imex_d_));
+    PetscCall(VecSet(imex_d_, 0.0));
+  }
+  PetscCall(LocalTerms(phi, d2v_, true)); // also the preconditioners' V*''
+  PetscCall(VecWAXPY(work2_, -1.0, imex_d_, d2v_));
+  PetscCall(VecCopy(d2v_, imex_d_));
+  if (cp_.dynamics == Dynamics::CahnHilliard) {
+    if (!imex_ld_) PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &imex_ld_));
+    else PetscCall(MatCopy(lap_, imex_ld_, SAME_NONZERO_PATTERN));
+    PetscCall(MatDiagonalScale(imex_ld_, nullptr, work2_));
+    PetscCall(MatAXPY(stiff_, cp_.mobility, imex_ld_, SUBSET_NONZERO_PATTERN));
+  } else {
+    PetscCall(VecScale(work2_, -cp_.gamma));
+    PetscCall(MatDiagonalSet(stiff_, work2_, ADD_VALUES));
   }
   PetscFunctionReturn(0);
 }
@@ -527,6 +564,7 @@ PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
 PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal t, Vec u, Vec udot, Vec f, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
+  ++p->function_calls_;
   PetscCall(p->RightHandSide(u, f));
   PetscCall(p->InjectFault(t, f));
   PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - R(u)
@@ -573,6 +611,7 @@ PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, 
 PetscErrorCode CompositionProblem::IFunctionImex(TS, PetscReal, Vec u, Vec udot, Vec f, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
+  ++p->function_calls_;
   PetscCall(MatMult(p->stiff_, u, f));
   PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - K u
   PetscFunctionReturn(0);
@@ -589,6 +628,7 @@ PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscR
 PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal t, Vec u, Vec g, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
+  ++p->function_calls_;
   PetscCall(p->ExplicitPart(u, g));
   PetscCall(p->InjectFault(t, g));
   PetscFunctionReturn(0);
@@ -597,6 +637,7 @@ PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal t, Vec u, Vec g
 PetscErrorCode CompositionProblem::RHSFunctionFull(TS, PetscReal t, Vec u, Vec g, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
+  ++p->function_calls_;
   PetscCall(p->RightHandSide(u, g));
   PetscCall(p->InjectFault(t, g));
   PetscFunctionReturn(0);

@@ -19,38 +19,28 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   PetscCall(TSGetSolution(ts, &u));
   if (!p->step_prev_) PetscCall(VecDuplicate(u, &p->step_prev_));
   PetscCall(VecCopy(u, p->step_prev_));
+  p->step_calls_ = p->function_calls_;
+  p->step_range_rejections_ = p->range_rejections_;
+  if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised) PetscCall(p->RelineariseImex(u));
   PetscFunctionReturn(0);
 }
 
-// A step that leaves phi bitwise unchanged while dt max |R| is far above round-off: the type
-// stepped a function this formulation does not set (glee on an IFunction reports success so).
+// A step that leaves phi bitwise unchanged without one call of the formulation's function: the
+// type stepped a function this formulation does not set (glee on an IFunction reports success so).
 PetscErrorCode CompositionProblem::CheckStepMoved(TS ts, Vec u, PetscReal t0, PetscReal t) {
   PetscBool same;
   TSConvergedReason reason;
   PetscFunctionBeginUser;
   PetscCall(TSGetConvergedReason(ts, &reason));
-  if (!step_prev_ || reason < 0)
-    PetscFunctionReturn(0); // a failed step (StepFloor) ends the run unchanged
+  if (!step_prev_ || reason < 0) PetscFunctionReturn(0); // a failed step (StepFloor) ends the run unchanged
   PetscCall(VecEqual(u, step_prev_, &same));
-  if (!same) PetscFunctionReturn(0);
-  Vec r;
-  PetscReal rate, size;
+  if (!same || function_calls_ > step_calls_) PetscFunctionReturn(0);
   TSType type;
-  PetscCall(VecDuplicate(u, &r));
-  PetscCall(RightHandSide(u, r));
-  PetscCall(VecNorm(r, NORM_INFINITY, &rate));
-  PetscCall(VecNorm(u, NORM_INFINITY, &size));
-  PetscCall(VecDestroy(&r));
-  if (PetscIsInfOrNanReal(rate) || PetscIsInfOrNanReal(size))
-    PetscFunctionReturn(0); // the blow-up check's case
   PetscCall(TSGetType(ts, &type));
-  PetscCheck((t - t0) * rate <= 1e3 * PETSC_MACHINE_EPSILON * std::max(size, (PetscReal)1),
-             PetscObjectComm((PetscObject)ts), PETSC_ERR_NOT_CONVERGED,
-             "-ts_type %s: the step from t = %g to %g us left phi unchanged although max |dphi/dt| "
-             "= %g: the type does not call "
-             "the function of -comp_formulation %s",
-             type, (double)t0, (double)t, (double)rate, FormulationName(used_).c_str());
-  PetscFunctionReturn(0);
+  SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
+          "-ts_type %s: the step from t = %g to %g us left phi unchanged without calling the function of "
+          "-comp_formulation %s",
+          type, (double)t0, (double)t, FormulationName(used_).c_str());
 }
 
 PetscErrorCode CompositionProblem::PostStep(TS ts) {
@@ -63,6 +53,13 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
   PetscCall(TSGetPrevTime(ts, &t0));
   PetscCall(TSGetSolution(ts, &u));
   PetscCall(p->CheckStepMoved(ts, u, t0, t));
+  { // fixed steps: a stage rejected for its range was retried at a quarter of dt; stop instead
+    TSAdapt adapt;
+    PetscBool none;
+    PetscCall(TSGetAdapt(ts, &adapt));
+    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
+    if (none && p->range_rejections_ > p->step_range_rejections_) PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+  }
   {
     PetscReal lo, hi;
     PetscCall(VecMin(u, nullptr, &lo));
@@ -85,14 +82,17 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
 // by orders of magnitude per stage, until its error norm overflows).
 PetscErrorCode CompositionProblem::FiniteStage(TS ts, PetscReal, Vec y, PetscBool *accept) {
   CompositionProblem *p;
-  PetscReal lo, hi;
+  PetscReal norm;
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &p));
-  PetscCall(VecMin(y, nullptr, &lo));
-  PetscCall(VecMax(y, nullptr, &hi));
-  *accept = PetscIsInfOrNanReal(lo) || PetscIsInfOrNanReal(hi) ? PETSC_FALSE : PETSC_TRUE;
-  if (*accept && p->cp_.range_margin >= 0) {
+  PetscCall(VecNorm(y, NORM_INFINITY, &norm)); // VecMin and VecMax skip NaN
+  *accept = PetscIsInfOrNanReal(norm) ? PETSC_FALSE : PETSC_TRUE;
+  // rosw and irk pass stage increments or stacked stages here, not states
+  if (*accept && p->cp_.range_margin >= 0 && p->range_on_stages_) {
+    PetscReal lo, hi;
     double r0, r1;
+    PetscCall(VecMin(y, nullptr, &lo));
+    PetscCall(VecMax(y, nullptr, &hi));
     p->PhysicalRange(&r0, &r1);
     if (lo < r0 || hi > r1) {
       *accept = PETSC_FALSE;
@@ -145,30 +145,21 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
   }
   case Formulation::Imex: {
     imex_b_ = true;
-    {
-      TSAdapt adapt;
-      TSAdaptType atype;
-      PetscCall(TSGetAdapt(ts, &adapt));
-      PetscCall(TSAdaptGetType(adapt, &atype));
-      if (!std::strcmp(type, TSARKIMEX) && std::strcmp(atype, TSADAPTNONE))
-        PetscCall(PetscPrintf(comm,
-                              "Warning: -comp_formulation imex with -ts_adapt_type %s: PETSc's "
-                              "ARKIMEX roll-back of a rejected "
-                              "step does not keep the total composition (fixed steps do); use "
-                              "-ts_adapt_type none or the "
-                              "implicit formulation for conservation\n",
-                              atype));
-    }
-    { // the stage equation is linear: one Newton step with a tight linear solve, unless -ksp_rtol
-      // is given
+    { // the stage equation is linear: one linear solve (ksponly), to newton_tol of the TS
+      // tolerance (1e-10 with fixed steps) unless -ksp_rtol is given
       const char *prefix;
       PetscBool set;
+      SNES snes;
+      PetscReal atol, rtol;
+      PetscCall(TSGetSNES(ts, &snes));
+      PetscCall(SNESSetType(snes, SNESKSPONLY));
       PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
       PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
-      if (!set)
-        PetscCall(KSPSetTolerances(ksp, 1e-10, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
+      PetscCall(TSGetTolerances(ts, &atol, nullptr, &rtol, nullptr));
+      const double tol = cp_.newton_tol > 0 ? cp_.newton_tol * std::min(atol, rtol) : 1e-10;
+      if (!set) PetscCall(KSPSetTolerances(ksp, std::max(tol, 1e-12), PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
     }
-    stab_ = cp_.imex_stab;
+    stab_ = cp_.imex_split == ImexSplit::Linearised ? 0.0 : cp_.imex_stab;
     if (stab_ < 0) { // the largest V*'' of the state, at least 0
       PetscReal dmax;
       PetscCall(LocalTerms(phi, d2v_, true));
@@ -178,6 +169,7 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
     PetscCall(VecSet(d2v_, stab_)); // the preconditioners' V*'' of the implicit part
     Mat k;
     PetscCall(StiffMatrix(&k));
+    if (cp_.imex_split == ImexSplit::Linearised) PetscCall(RelineariseImex(phi));
     if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
     PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
     PetscCall(TSSetIJacobian(ts, jac_, jac_, IJacobianImex, this));
@@ -241,28 +233,24 @@ PetscErrorCode FitTimeSpan(TS ts) {
   PetscFunctionReturn(0);
 }
 
-// glle has an adaptor of its own that reads -ts_adapt_type too (none, size or both): a scene's
-// -ts_adapt_type basic, meant for the TS's adaptor, is set aside while glle reads its options.
+// glle chooses its steps with an adaptor of its own (TSGLLEAdapt), and TSSetFromOptions reads
+// -ts_adapt_type for both adaptors, where only none is a type of each: a -ts_adapt_type (a
+// scene's basic) is set aside while a glle TS reads its options.
 static PetscErrorCode SetFromOptionsGlle(TS ts, const char type[]) {
   char adapt[64];
   PetscBool set = PETSC_FALSE;
   PetscFunctionBeginUser;
   if (!std::strcmp(type, TSGLLE))
-    PetscCall(
-        PetscOptionsGetString(nullptr, nullptr, "-ts_adapt_type", adapt, sizeof(adapt), &set));
-  const bool own =
-      set && (!std::strcmp(adapt, TSGLLEADAPT_NONE) || !std::strcmp(adapt, TSGLLEADAPT_SIZE) ||
-              !std::strcmp(adapt, TSGLLEADAPT_BOTH));
-  if (set && !own) {
-    PetscCall(PetscPrintf(
-        PetscObjectComm((PetscObject)ts),
-        "Note: -ts_type glle steps with its own adaptor (-ts_adapt_type none, size or both; "
-        "default size): -ts_adapt_type %s is not used\n",
-        adapt));
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_adapt_type", adapt, sizeof(adapt), &set));
+  if (set) {
+    PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts),
+                          "Note: -ts_type glle chooses its steps with its own adaptor "
+                          "(TSGLLEAdapt): -ts_adapt_type %s is not used\n",
+                          adapt));
     PetscCall(PetscOptionsClearValue(nullptr, "-ts_adapt_type"));
   }
   const PetscErrorCode ierr = TSSetFromOptions(ts);
-  if (set && !own) PetscCall(PetscOptionsSetValue(nullptr, "-ts_adapt_type", adapt));
+  if (set) PetscCall(PetscOptionsSetValue(nullptr, "-ts_adapt_type", adapt));
   PetscCall(ierr);
   PetscFunctionReturn(0);
 }
@@ -311,7 +299,7 @@ PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type,
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_set));
   PetscCheck(used_ == Formulation::Explicit || shell || tr->lu || pc_set, comm,
              PETSC_ERR_USER_INPUT,
-             "-ts_type %s cannot factor its Jacobian by LU (%s): give a -pc_type, e.g. pbjacobi",
+             "-ts_type %s cannot factor its Jacobian by LU (%s): give a -ksp_type and -pc_type, e.g. -ksp_type gmres -pc_type pbjacobi",
              type, tr->lu_failure.c_str());
   PetscFunctionReturn(0);
 }
@@ -330,7 +318,10 @@ PetscErrorCode CompositionProblem::ExplicitDefaultStep(TS ts, Vec phi) {
   if (set) PetscFunctionReturn(0);
   double c, wells[2], lam = 0.0;
   PetscCall(ExplicitStabilityBoundary(ts, &c));
-  if (c <= 0) PetscFunctionReturn(0);
+  if (c <= 0) { // no bounded real stability interval below 100 (an implicit type on the RHS)
+    PetscCall(PetscPrintf(comm, "Note: no explicit stability limit found for this type: the first step is the default\n"));
+    PetscFunctionReturn(0);
+  }
   fe_.Wells(&wells[0], &wells[1]);
   Vec u;
   PetscCall(VecDuplicate(phi, &u));
@@ -344,9 +335,10 @@ PetscErrorCode CompositionProblem::ExplicitDefaultStep(TS ts, Vec phi) {
   }
   PetscCall(VecDestroy(&u));
   const double dt = kExplicitSafety * c / lam;
-  PetscReal tmax;
+  PetscReal tmax, t;
   PetscCall(TSGetMaxTime(ts, &tmax));
-  PetscCall(TSSetTimeStep(ts, std::min((PetscReal)dt, tmax)));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSSetTimeStep(ts, std::min((PetscReal)dt, tmax - t)));
   PetscCall(PetscPrintf(
       comm,
       "Explicit step without -ts_dt: %.4g us = %.2g x the stability limit c / |lambda_max| = %.4g "
@@ -450,6 +442,21 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     dt_floor_ = cp_.dt_min >= 0 ? cp_.dt_min : 1e-12 * tmax;
     floor_note_.clear();
     if (dt_floor_ > 0) PetscCall(TSSetPreStage(*ts, StepFloor));
+  }
+  range_on_stages_ = used_ == Formulation::Explicit || traits.solves_states;
+  range_rejections_ = 0;
+  seen_lo_ = INFINITY;
+  seen_hi_ = -INFINITY;
+  if (cp_.range_margin >= 0) {
+    double r0, r1;
+    PetscReal lo, hi;
+    PhysicalRange(&r0, &r1);
+    PetscCall(VecMin(phi0, nullptr, &lo));
+    PetscCall(VecMax(phi0, nullptr, &hi));
+    PetscCheck(lo >= r0 && hi <= r1, comm, PETSC_ERR_USER_INPUT,
+               "The initial phi, in [%g, %g], leaves the physical range [%g, %g] of -comp_range_margin %g: "
+               "give a larger margin, or -comp_range_margin -1 for no range check",
+               (double)lo, (double)hi, r0, r1, cp_.range_margin);
   }
   PetscCall(AttachFunctions(*ts, phi0));
   if (used_ == Formulation::Explicit) PetscCall(ExplicitDefaultStep(*ts, phi0));

@@ -228,13 +228,19 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
     else if (reason < 0) r->reason = problem.StopReason(ts);
   }
   if (ts) r->formulation = FormulationName(problem.formulation());
-  r->refused = ierr == PETSC_ERR_USER_INPUT;
   if (ierr) {
     const char *text = nullptr;
     char *specific = nullptr;
     PetscErrorMessage(ierr, &text, &specific);
     r->ok = false;
     r->reason = specific && *specific ? specific : std::string("PETSc error: ") + (text ? text : "unknown");
+    // CreateTS refuses a type before its first step with a message naming -ts_type
+    r->refused = ierr == PETSC_ERR_USER_INPUT && r->reason.rfind("-ts_type ", 0) == 0;
+  }
+  // fixed steps: a rejected stage (outside the physical range) would go on at a quarter of dt
+  if (r->ok && spec.fixed && r->rejections > 0) {
+    r->ok = false;
+    r->reason = "a fixed step was rejected (phi outside the physical range or a failed solve)";
   }
   if (r->ok) {
     PetscReal norm;

@@ -57,7 +57,7 @@ PetscErrorCode RunTsTypesStudy(MPI_Comm comm) {
   PetscCall(PetscFPrintf(comm, csv, "type,outcome,formulation,steps,rejected,wall,error,reason\n"));
   char tbuf[64];
   std::snprintf(tbuf, sizeof(tbuf), "%.17g", tol);
-  int failures = 0;
+  int failures = 0, rights = 0;
   for (const auto &type : types) {
     SchemeSpec spec;
     spec.text = spec.family = type;
@@ -71,6 +71,7 @@ PetscErrorCode RunTsTypesStudy(MPI_Comm comm) {
     const bool right = r.ok && err <= r.steps * tol && err <= 0.1 * change;
     const char *outcome = right ? "right" : r.refused ? "refused" : r.ok ? "wrong" : "failed";
     failures += !right && !r.refused;
+    rights += right;
     const std::string reason = r.ok ? "" : r.reason;
     PetscCall(PetscPrintf(comm, "%-16s %-9s %-9s %7d %7d %9.3f %11.3e %8.2f  %s\n", type.c_str(),
                           outcome, r.refused ? "-" : r.formulation.c_str(), (int)r.steps,

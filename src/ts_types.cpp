@@ -104,7 +104,7 @@ PetscErrorCode RecordIterate(SNES snes, PetscInt it) {
 
 enum class Form { Implicit, Shell, Lu, Rhs, Imex };
 
-// The explicit types' subtypes, so that a stability probe steps the same tableau as the run.
+// The subtypes of the types that have tableaux, so that a probe steps the same tableau as the run.
 PetscErrorCode CopySubtype(TS from, TS to) {
   TSType type;
   PetscBool match;
@@ -130,6 +130,18 @@ PetscErrorCode CopySubtype(TS from, TS to) {
     TSGLEEType sub;
     PetscCall(TSGLEEGetType(from, &sub));
     PetscCall(TSGLEESetType(to, sub));
+  }
+  PetscCall(PetscStrcmp(type, TSROSW, &match));
+  if (match) {
+    TSRosWType sub;
+    PetscCall(TSRosWGetType(from, &sub));
+    PetscCall(TSRosWSetType(to, sub));
+  }
+  PetscCall(PetscStrcmp(type, TSARKIMEX, &match));
+  if (match) {
+    TSARKIMEXType sub;
+    PetscCall(TSARKIMEXGetType(from, &sub));
+    PetscCall(TSARKIMEXSetType(to, sub));
   }
   PetscFunctionReturn(0);
 }
@@ -336,7 +348,7 @@ PetscErrorCode ExplicitStabilityBoundary(TS ts, double *c) {
     return 0;
   };
   double lo = 0.0, hi = 0.0, g = 0.0;
-  for (double z = 0.05; z <= 100.0; z += 0.05) {
+  for (double z = 0.05; z <= 100.0; z *= 1.1) { // at most 80 probes, then 25 bisections
     PetscCall(amplification(z, &g));
     if (!(g <= 1.0 + 1e-12)) {
       hi = z;
@@ -345,7 +357,7 @@ PetscErrorCode ExplicitStabilityBoundary(TS ts, double *c) {
     lo = z;
   }
   if (hi == 0.0 || std::isnan(g)) PetscFunctionReturn(0);
-  for (int k = 0; k < 40; ++k) {
+  for (int k = 0; k < 25; ++k) {
     const double mid = 0.5 * (lo + hi);
     PetscCall(amplification(mid, &g));
     (g <= 1.0 + 1e-12 ? lo : hi) = mid;

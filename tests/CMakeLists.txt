@@ -360,8 +360,8 @@ add_test(NAME lg_poor_solve_rejected_check COMMAND /usr/bin/python3 ${CMAKE_CURR
   ${CMAKE_CURRENT_BINARY_DIR}/lg_poor.csv --after 0 --min-rejections 10)
 set_tests_properties(lg_poor_solve_rejected_check PROPERTIES LABELS "regression" FIXTURES_REQUIRED lg_poor
   PASS_REGULAR_EXPRESSION "PASS")
-# every type in PETSc's TSList on smooth-static-ch to 10 us: the right answer (within 10 tol of
-# bdf:1e-8) or a refusal before the first step; the study exits non-zero otherwise
+# every type in PETSc's TSList on smooth-static-ch to 10 us: the right answer (error within
+# steps x tol of bdf:1e-8) or a refusal before the first step; the study exits non-zero otherwise
 add_test(NAME study_tstypes COMMAND $<TARGET_FILE:spamguv> -study tstypes -scene smooth-static-ch -ts_max_time 10 -tt_tol 1e-4
   -tt_file ${CMAKE_CURRENT_BINARY_DIR}/tstypes.csv)
 set_tests_properties(study_tstypes PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}")

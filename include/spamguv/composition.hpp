@@ -22,6 +22,9 @@ enum class Dynamics { CahnHilliard, LandauGinzburg };
 enum class CompositionStat { Feedback, Projection, None };
 enum class Formulation { Auto, Implicit, Imex, Explicit };
 enum class ChPreconditioner { Mixed, Factored, Assembled };
+/// The IMEX splitting's implicit part: the linearisation at the start of each step
+/// (linearised), or the linearisation with V*'' = S constant (stabilised)
+enum class ImexSplit { Linearised, Stabilised };
 /// The -comp_formulation value of f.
 const std::string &FormulationName(Formulation f);
 
@@ -66,6 +69,7 @@ struct CompositionParams {
   /// potential V*'' = S (CH: -M* kappa L^2 + M* S L, LG: Gamma* (kappa L - S)), the explicit part
   /// the rest. Negative: S = max(0, max_i V*''(phi_i)) of the initial state; 0: unstabilised [-]
   double imex_stab = -1.0;
+  ImexSplit imex_split = ImexSplit::Linearised;
   /// Physical range of phi: the interval outside which V*' + dC/dphi points back at every particle
   /// (the wells of V* without a coupling), widened by this fraction of the wells' separation on
   /// either side ([-1.5, 1.5] for the Landau potential without a coupling). A stage or step
@@ -202,11 +206,18 @@ private:
   int clipped_its_ = 0;         // iterates of this Newton solve that NewtonPostCheck clipped
   PetscInt bound_failures_ = 0; // stages failed by -comp_newton_bound_its
   PetscInt range_rejections_ = 0; // stages and steps outside -comp_range_margin
+  bool range_on_stages_ = true;   // the type passes states to FiniteStage (not rosw's increments)
+  mutable PetscInt function_calls_ = 0; // calls of the TS functions (CheckStepMoved)
+  PetscInt step_calls_ = 0;             // ... at the start of the step
+  PetscInt step_range_rejections_ = 0;  // range_rejections_ at the start of the step
   PetscReal coupling_max_ = 0.0;  // max_i |dC/dphi_i|
   double seen_lo_ = INFINITY, seen_hi_ = -INFINITY; // phi range over the accepted steps
   PetscInt clipped_ = 0, iterate_clipped_ = 0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
   Vec newton_prev_ = nullptr;
   Vec step_prev_ = nullptr; // the state before the last step: a step that leaves it unchanged is an error
+  Vec imex_d_ = nullptr;    // the V*'' in the IMEX implicit part now (linearised split)
+  Mat imex_ld_ = nullptr;   // work: L diag(change of V*'')
+  PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   Mat mixed_ = nullptr; // mixed: [[shift I, -M* L], [-B, I]] interleaved
   KSP mixed_ksp_ = nullptr;            // its exact solve

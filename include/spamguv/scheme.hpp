@@ -49,7 +49,7 @@ struct SchemeResult {
   bool ok = false;
   std::string reason; ///< TS converged reason, or the error that stopped the run
   std::string formulation; ///< -comp_formulation the run used
-  bool refused = false;    ///< the run refused its options before its first step (PETSC_ERR_USER_INPUT)
+  bool refused = false;    ///< CreateTS refused the -ts_type before the first step
   double t_final = 0.0, wall = 0.0, cpu = 0.0; ///< wall and process CPU time of TSSolve [s]
   PetscInt steps = 0, rejections = 0, newton = 0, krylov = 0;
   FreeEnergy energy{};

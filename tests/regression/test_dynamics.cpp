@@ -110,13 +110,19 @@ TEST(CahnHilliard, RosenbrockConserves) {
   EXPECT_LT(o.drift, 1e-10);
 }
 
-// The IMEX split at fixed steps (its explicit part limits the step): conservation to 1e-10 over
-// 50 us. With adaptive steps PETSc 3.18's ARKIMEX loses composition at rejected steps (about 1e-11
-// per rejection); see docs/studies.md.
+// The IMEX formulation at fixed steps conserves the composition to 1e-10 over 50 us, with the
+// stabilised split (whose explicit part limits the step) and the linearised one. IMEX Euler (1bee)
+// is run with the stabilised split only: with the linearised one it is linearly implicit Euler,
+// whose (I - dt J)^-1 amplifies the seed operator's growing modes at this fixed dt (the energy
+// reached 1e9 by 0.6 us; error control, which the fixed step lacks, keeps the adaptive runs right).
 TEST(CahnHilliard, ImexConservesAtFixedSteps) {
-  for (const char *scheme : {"1bee", "2c", "3"}) {
+  const std::vector<std::pair<ImexSplit, const char *>> cases = {
+      {ImexSplit::Stabilised, "1bee"}, {ImexSplit::Stabilised, "2c"}, {ImexSplit::Stabilised, "3"},
+      {ImexSplit::Linearised, "2c"}, {ImexSplit::Linearised, "3"}};
+  for (const auto &[split, scheme] : cases) {
     DynRun r;
     r.comp.formulation = Formulation::Imex;
+    r.comp.imex_split = split;
     test::SmallRoughVesicle(r);
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
@@ -126,9 +132,10 @@ TEST(CahnHilliard, ImexConservesAtFixedSteps) {
                          {"-ts_dt", "0.02"}, {"-ts_max_time", "50"}},
                      &o),
               0);
-    std::printf("  arkimex %-5s IMEX, fixed dt 0.02: steps %5d drift %.2e\n", scheme, (int)o.steps, o.drift);
-    EXPECT_NEAR(o.tf, 50.0, 1e-9);
-    EXPECT_LT(o.drift, 1e-10) << scheme;
+    const char *name = split == ImexSplit::Linearised ? "linearised" : "stabilised";
+    std::printf("  arkimex %-5s IMEX %s, fixed dt 0.02: steps %5d drift %.2e\n", scheme, name, (int)o.steps, o.drift);
+    EXPECT_NEAR(o.tf, 50.0, 1e-9) << scheme << " " << name;
+    EXPECT_LT(o.drift, 1e-10) << scheme << " " << name;
   }
 }
 
