@@ -11,6 +11,25 @@ PetscErrorCode WeightedSum(Vec x, Vec w, PetscScalar *s) {
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode VecRange(Vec x, PetscReal *lo, PetscReal *hi) {
+  const PetscScalar *a;
+  PetscInt nl;
+  PetscReal local[2] = {PETSC_MAX_REAL, PETSC_MAX_REAL}, global[2]; // min x, min -x
+  PetscFunctionBeginUser;
+  PetscCall(VecGetLocalSize(x, &nl));
+  PetscCall(VecGetArrayRead(x, &a));
+  for (PetscInt i = 0; i < nl; ++i) {
+    const PetscReal v = PetscRealPart(a[i]);
+    if (v < local[0]) local[0] = v;
+    if (-v < local[1]) local[1] = -v;
+  }
+  PetscCall(VecRestoreArrayRead(x, &a));
+  PetscCallMPI(MPIU_Allreduce(local, global, 2, MPIU_REAL, MPIU_MIN, PetscObjectComm((PetscObject)x)));
+  *lo = global[0];
+  *hi = -global[1];
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode RegisterLogEvents() {
   static bool done = false;
   PetscClassId id;

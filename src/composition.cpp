@@ -5,8 +5,6 @@
 
 #include <algorithm>
 #include <cstring>
-#if defined(__GLIBC__)
-#endif
 
 namespace spamguv {
 
@@ -76,8 +74,9 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
   PetscCall(PetscOptionsReal("-comp_range_margin",
-                             "A stage or step whose phi leaves the wells of V* widened by this fraction of their separation "
-                             "on either side is rejected and retried with a smaller step (negative: no range check) [-]",
+                             "A stage whose phi leaves the physical range (the wells of V*, pushed out by the coupling's reach) "
+                             "widened by this fraction of the wells' separation is rejected and retried with a smaller step "
+                             "(negative: no range check) [-]",
                              nullptr, range_margin, &range_margin, nullptr));
   {
     int k = (int)imex_split;
@@ -311,31 +310,6 @@ PetscErrorCode CompositionProblem::FillCoupling() {
   PetscCall(VecRestoreArrayRead(h_, &hh));
   PetscCall(VecNorm(coupling_, NORM_INFINITY, &coupling_max_));
   PetscFunctionReturn(0);
-}
-
-// Beyond the outer roots of V*'(phi) = +-max_i |dC/dphi_i| the local force V*' + dC/dphi points
-// back towards the wells at every particle: no state of the free energy lies further out. The
-// range is that interval widened by range_margin of the wells' separation (V*' grows monotonically
-// outside the wells of both potentials, so bisection finds the roots).
-void CompositionProblem::PhysicalRange(double *lo, double *hi) const {
-  double w0, w1;
-  fe_.Wells(&w0, &w1);
-  const double width = w1 - w0, c = coupling_max_;
-  auto outer = [&](double from, double dir) {
-    double a = from, b = from + dir * width;
-    for (int k = 0; dir * fe_.dV(b) < c; ++k) { // dV grows outward, unless V* is flat (a* = 0)
-      if (k == 60) return dir * INFINITY;
-      a = b;
-      b = from + (b - from) * 2;
-    }
-    for (int k = 0; k < 100; ++k) {
-      const double mid = 0.5 * (a + b);
-      (dir * fe_.dV(mid) < c ? a : b) = mid;
-    }
-    return b;
-  };
-  *lo = outer(w0, -1.0) - cp_.range_margin * width;
-  *hi = outer(w1, 1.0) + cp_.range_margin * width;
 }
 
 PetscErrorCode CompositionProblem::LocalTerms(Vec phi, Vec out, bool second) const {

@@ -38,8 +38,7 @@ PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) cons
   Vec u;
   PetscFunctionBeginUser;
   PetscCall(TSGetSolution(ts_, &u));
-  PetscCall(VecMin(u, nullptr, lo));
-  PetscCall(VecMax(u, nullptr, hi));
+  PetscCall(VecRange(u, lo, hi));
   PetscFunctionReturn(0);
 }
 

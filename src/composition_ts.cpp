@@ -21,7 +21,8 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   PetscCall(VecCopy(u, p->step_prev_));
   p->step_calls_ = p->function_calls_;
   p->step_range_rejections_ = p->range_rejections_;
-  if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised) PetscCall(p->RelineariseImex(u));
+  if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised)
+    PetscCall(p->RelineariseImex(u));
   PetscFunctionReturn(0);
 }
 
@@ -32,13 +33,15 @@ PetscErrorCode CompositionProblem::CheckStepMoved(TS ts, Vec u, PetscReal t0, Pe
   TSConvergedReason reason;
   PetscFunctionBeginUser;
   PetscCall(TSGetConvergedReason(ts, &reason));
-  if (!step_prev_ || reason < 0) PetscFunctionReturn(0); // a failed step (StepFloor) ends the run unchanged
+  if (!step_prev_ || reason < 0)
+    PetscFunctionReturn(0); // a failed step (StepFloor) ends the run unchanged
   PetscCall(VecEqual(u, step_prev_, &same));
   if (!same || function_calls_ > step_calls_) PetscFunctionReturn(0);
   TSType type;
   PetscCall(TSGetType(ts, &type));
   SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
-          "-ts_type %s: the step from t = %g to %g us left phi unchanged without calling the function of "
+          "-ts_type %s: the step from t = %g to %g us left phi unchanged without calling the "
+          "function of "
           "-comp_formulation %s",
           type, (double)t0, (double)t, FormulationName(used_).c_str());
 }
@@ -58,12 +61,12 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
     PetscBool none;
     PetscCall(TSGetAdapt(ts, &adapt));
     PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
-    if (none && p->range_rejections_ > p->step_range_rejections_) PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+    if (none && p->range_rejections_ > p->step_range_rejections_)
+      PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
   }
   {
     PetscReal lo, hi;
-    PetscCall(VecMin(u, nullptr, &lo));
-    PetscCall(VecMax(u, nullptr, &hi));
+    PetscCall(VecRange(u, &lo, &hi));
     p->seen_lo_ = std::min(p->seen_lo_, (double)lo);
     p->seen_hi_ = std::max(p->seen_hi_, (double)hi);
   }
@@ -76,6 +79,31 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
   PetscFunctionReturn(0);
 }
 
+// Beyond the outer roots of V*'(phi) = +-max_i |dC/dphi_i| the local force V*' + dC/dphi points
+// back towards the wells at every particle: no state of the free energy lies further out. The
+// range is that interval widened by range_margin of the wells' separation (V*' grows monotonically
+// outside the wells of both potentials, so bisection finds the roots).
+void CompositionProblem::PhysicalRange(double *lo, double *hi) const {
+  double w0, w1;
+  fe_.Wells(&w0, &w1);
+  const double width = w1 - w0, c = coupling_max_;
+  auto outer = [&](double from, double dir) {
+    double a = from, b = from + dir * width;
+    for (int k = 0; dir * fe_.dV(b) < c; ++k) { // dV grows outward, unless V* is flat (a* = 0)
+      if (k == 60) return dir * INFINITY;
+      a = b;
+      b = from + (b - from) * 2;
+    }
+    for (int k = 0; k < 100; ++k) {
+      const double mid = 0.5 * (a + b);
+      (dir * fe_.dV(mid) < c ? a : b) = mid;
+    }
+    return b;
+  };
+  *lo = outer(w0, -1.0) - cp_.range_margin * width;
+  *hi = outer(w1, 1.0) + cp_.range_margin * width;
+}
+
 // A stage with Inf or NaN (a failed linear solve, an explicit scheme past its limit), or outside
 // the physical range (-comp_range_margin), is outside the domain: TSAdapt rejects the step and
 // retries with a smaller one instead of propagating it (an explicit scheme past its limit grows
@@ -85,14 +113,13 @@ PetscErrorCode CompositionProblem::FiniteStage(TS ts, PetscReal, Vec y, PetscBoo
   PetscReal norm;
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &p));
-  PetscCall(VecNorm(y, NORM_INFINITY, &norm)); // VecMin and VecMax skip NaN
+  PetscCall(VecNorm(y, NORM_INFINITY, &norm)); // VecRange skips NaN
   *accept = PetscIsInfOrNanReal(norm) ? PETSC_FALSE : PETSC_TRUE;
   // rosw and irk pass stage increments or stacked stages here, not states
   if (*accept && p->cp_.range_margin >= 0 && p->range_on_stages_) {
     PetscReal lo, hi;
     double r0, r1;
-    PetscCall(VecMin(y, nullptr, &lo));
-    PetscCall(VecMax(y, nullptr, &hi));
+    PetscCall(VecRange(y, &lo, &hi));
     p->PhysicalRange(&r0, &r1);
     if (lo < r0 || hi > r1) {
       *accept = PETSC_FALSE;
@@ -157,7 +184,9 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
       PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
       PetscCall(TSGetTolerances(ts, &atol, nullptr, &rtol, nullptr));
       const double tol = cp_.newton_tol > 0 ? cp_.newton_tol * std::min(atol, rtol) : 1e-10;
-      if (!set) PetscCall(KSPSetTolerances(ksp, std::max(tol, 1e-12), PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT));
+      if (!set)
+        PetscCall(KSPSetTolerances(ksp, std::max(tol, 1e-12), PETSC_DEFAULT, PETSC_DEFAULT,
+                                   PETSC_DEFAULT));
     }
     stab_ = cp_.imex_split == ImexSplit::Linearised ? 0.0 : cp_.imex_stab;
     if (stab_ < 0) { // the largest V*'' of the state, at least 0
@@ -241,7 +270,8 @@ static PetscErrorCode SetFromOptionsGlle(TS ts, const char type[]) {
   PetscBool set = PETSC_FALSE;
   PetscFunctionBeginUser;
   if (!std::strcmp(type, TSGLLE))
-    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_adapt_type", adapt, sizeof(adapt), &set));
+    PetscCall(
+        PetscOptionsGetString(nullptr, nullptr, "-ts_adapt_type", adapt, sizeof(adapt), &set));
   if (set) {
     PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts),
                           "Note: -ts_type glle chooses its steps with its own adaptor "
@@ -299,7 +329,8 @@ PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type,
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_set));
   PetscCheck(used_ == Formulation::Explicit || shell || tr->lu || pc_set, comm,
              PETSC_ERR_USER_INPUT,
-             "-ts_type %s cannot factor its Jacobian by LU (%s): give a -ksp_type and -pc_type, e.g. -ksp_type gmres -pc_type pbjacobi",
+             "-ts_type %s cannot factor its Jacobian by LU (%s): give a -ksp_type and -pc_type, "
+             "e.g. -ksp_type gmres -pc_type pbjacobi",
              type, tr->lu_failure.c_str());
   PetscFunctionReturn(0);
 }
@@ -319,7 +350,9 @@ PetscErrorCode CompositionProblem::ExplicitDefaultStep(TS ts, Vec phi) {
   double c, wells[2], lam = 0.0;
   PetscCall(ExplicitStabilityBoundary(ts, &c));
   if (c <= 0) { // no bounded real stability interval below 100 (an implicit type on the RHS)
-    PetscCall(PetscPrintf(comm, "Note: no explicit stability limit found for this type: the first step is the default\n"));
+    PetscCall(PetscPrintf(
+        comm,
+        "Note: no explicit stability limit found for this type: the first step is the default\n"));
     PetscFunctionReturn(0);
   }
   fe_.Wells(&wells[0], &wells[1]);
@@ -451,10 +484,10 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     double r0, r1;
     PetscReal lo, hi;
     PhysicalRange(&r0, &r1);
-    PetscCall(VecMin(phi0, nullptr, &lo));
-    PetscCall(VecMax(phi0, nullptr, &hi));
+    PetscCall(VecRange(phi0, &lo, &hi));
     PetscCheck(lo >= r0 && hi <= r1, comm, PETSC_ERR_USER_INPUT,
-               "The initial phi, in [%g, %g], leaves the physical range [%g, %g] of -comp_range_margin %g: "
+               "The initial phi, in [%g, %g], leaves the physical range [%g, %g] of "
+               "-comp_range_margin %g: "
                "give a larger margin, or -comp_range_margin -1 for no range check",
                (double)lo, (double)hi, r0, r1, cp_.range_margin);
   }

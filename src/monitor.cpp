@@ -137,8 +137,7 @@ PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, V
   if (m->blown_) PetscFunctionReturn(0);
   PetscCall(m->problem_.Energy(u, &e));
   PetscCall(m->problem_.TotalComposition(u, &total));
-  PetscCall(VecMin(u, nullptr, &pmin));
-  PetscCall(VecMax(u, nullptr, &pmax));
+  PetscCall(VecRange(u, &pmin, &pmax));
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(TSGetStepRejections(ts, &rej));
   PetscCall(TSGetSNESIterations(ts, &nits));

@@ -223,8 +223,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   double total = 0.0, pmin, pmax;
   PetscCall(problem.Energy(phi, &e));
   PetscCall(problem.TotalComposition(phi, &total));
-  PetscCall(VecMin(phi, nullptr, &pmin));
-  PetscCall(VecMax(phi, nullptr, &pmax));
+  PetscCall(VecRange(phi, &pmin, &pmax));
   PetscCall(PetscPrintf(comm, "  reached t = %g us (%s) in %" PetscInt_FMT " steps, %" PetscInt_FMT " rejected, %" PetscInt_FMT
                               " Newton and %" PetscInt_FMT " Krylov iterations, %.2f s wall\n",
                         tf, TSConvergedReasons[reason], steps, counts.rejections, counts.newton_its, counts.krylov_its, t2 - t1));

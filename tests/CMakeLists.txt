@@ -218,6 +218,7 @@ spamguv_bad_input(ts_type_needs_assembled "-ts_type irk needs an assembled Jacob
 spamguv_bad_input(ts_type_no_error_estimate "-ts_type rk gives -ts_adapt_type basic no error estimate" -scene smooth-static-ch -ts_type rk -ts_rk_type 4)
 spamguv_bad_input(ts_type_unknown "-ts_type nosuch is refused" -scene smooth-static-ch -ts_type nosuch)
 spamguv_bad_input(range_margin_nan "-comp_range_margin" -scene smooth-static-ch -comp_range_margin nan)
+spamguv_bad_input(imex_split_unknown "Unknown value 'exact' for option -comp_imex_split; known values: linearised, stabilised" -scene smooth-static-ch -comp_imex_split exact)
 spamguv_bad_input(unknown_dynamics "Unknown value 'ginzburg' for option -comp_dynamics" -scene smooth-static-ch -comp_dynamics ginzburg)
 spamguv_bad_input(unknown_scheme "Option -wp_schemes: unknown scheme 'nosuch' in 'nosuch:1e-3'; known: beuler" -study workprecision -wp_schemes nosuch:1e-3)
 spamguv_bad_input(scheme_without_value "Option -wp_schemes: scheme 'bdf' needs NAME\\[/TYPE\\]:TOL" -study workprecision -wp_schemes bdf)

@@ -26,6 +26,10 @@ PetscErrorCode RegisterLogEvents();
 /// sum_i w_i x_i over the ranks (w nullptr: all w_i = 1).
 PetscErrorCode WeightedSum(Vec x, Vec w, PetscScalar *s);
 
+/// min_i x_i and max_i x_i over the ranks, in one reduction (NaN entries are skipped: test
+/// finiteness with VecNorm).
+PetscErrorCode VecRange(Vec x, PetscReal *lo, PetscReal *hi);
+
 /// The source revision of this build (git describe, "-dirty" with uncommitted changes), read
 /// at build time.
 const char *Revision();
