@@ -218,6 +218,28 @@ def schedule(times, dt_min, dt_rate, dt_max, dt_scale, piece_ratio=1.5):
     return pieces
 
 
+def run_pieces(pieces, times, state, step, energy, finite, emit):
+    """Steps state through the schedule (step(state, dt) -> new state) and emits a table row at
+    t = 0 and at every output time. Returns the number of steps and the wall time."""
+    F, mc, cmin, cmax = energy(state)
+    emit(f"0 {F:.12g} {mc:.17g} {cmin:.6f} {cmax:.6f} 0 0 0")
+    wall0 = time.perf_counter()
+    steps = 0
+    for a, b, nst in pieces:
+        dt = (b - a) / nst
+        for _ in range(nst):
+            state = step(state, dt)
+        steps += nst
+        if not finite(state):
+            emit(f"# blew up in piece [{a}, {b}] dt={dt}")
+            sys.exit(1)
+        if any(abs(b - t) < 1e-9 for t in times):
+            F, mc, cmin, cmax = energy(state)
+            emit(f"{b:g} {F:.12g} {mc:.17g} {cmin:.6f} {cmax:.6f} {dt:.6g} {steps} "
+                 f"{time.perf_counter() - wall0:.1f}")
+    return steps, time.perf_counter() - wall0
+
+
 class Solver:
     def __init__(self, n, scheme, S):
         self.n = n
@@ -322,30 +344,21 @@ def main():
          f"ic_n={ic_n} ic_offset={args.ic_offset:g} ic_fine={args.ic_fine}")
     emit(f"# command: {' '.join(sys.argv)}")
     emit("# time energy mean_c min_c max_c dt_last steps wall_s")
-    F, mc, cmin, cmax = solver.energy(chat)
-    emit(f"{0:g} {F:.12g} {mc:.17g} {cmin:.6f} {cmax:.6f} 0 0 0")
-    wall0 = time.perf_counter()
-    steps = 0
-    v_old = N_old = dt_old = None
-    for a, b, nst in pieces:
-        dt = (b - a) / nst
-        for _ in range(nst):
-            if args.integrator == "etdrk4" or v_old is None:
-                new = solver.step(chat, dt)
-                if args.integrator == "sbdf2":
-                    N_old = solver.nonlinear(chat)
-            else:
-                new, N_old = solver.sbdf2_step(chat, v_old, N_old, dt, dt_old)
-            v_old, dt_old, chat = chat, dt, new
-        steps += nst
-        if not np.all(np.isfinite(chat[:4, :4])):
-            emit(f"# blew up in piece [{a}, {b}] dt={dt}")
-            sys.exit(1)
-        if any(abs(b - t) < 1e-9 for t in times):
-            F, mc, cmin, cmax = solver.energy(chat)
-            emit(f"{b:g} {F:.12g} {mc:.17g} {cmin:.6f} {cmax:.6f} {dt:.6g} {steps} "
-                 f"{time.perf_counter() - wall0:.1f}")
-    emit(f"# total steps {steps}, FFTs {solver.nfft}, wall {time.perf_counter() - wall0:.1f} s")
+    hist = {"v": None, "N": None, "dt": None}  # the last state, N(last state) and step
+
+    def step(chat, dt):
+        if args.integrator == "etdrk4" or hist["v"] is None:
+            new = solver.step(chat, dt)
+            if args.integrator == "sbdf2":
+                hist["N"] = solver.nonlinear(chat)
+        else:
+            new, hist["N"] = solver.sbdf2_step(chat, hist["v"], hist["N"], dt, hist["dt"])
+        hist["v"], hist["dt"] = chat, dt
+        return new
+
+    steps, wall = run_pieces(pieces, times, chat, step, solver.energy,
+                             lambda c: np.all(np.isfinite(c[:4, :4])), emit)
+    emit(f"# total steps {steps}, FFTs {solver.nfft}, wall {wall:.1f} s")
     if args.out:
         with open(args.out, "w") as fh:
             fh.write("\n".join(lines) + "\n")
