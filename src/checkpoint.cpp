@@ -177,6 +177,7 @@ PetscErrorCode Checkpointer::Attach(TS ts, double t0) {
   if (!enabled()) PetscFunctionReturn(0);
   schedule_.interval = cp_.interval;
   schedule_.Advance(t0);
+  PetscCall(schedule_.EndFrom(ts));
   last_ = t0;
   PetscCall(CheckWritable(PetscObjectComm((PetscObject)ts), cp_.file + ".tmp", "-checkpoint_file"));
   PetscCall(TSMonitorSet(ts, Callback, this, nullptr));

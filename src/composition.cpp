@@ -22,15 +22,22 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics", "Dynamics: ch (Cahn-Hilliard, Eq 17) or lg (Landau-Ginzburg, Eq 14)",
                               kDynamicsNames, &d, nullptr));
-  PetscCall(PetscOptionsReal("-comp_mobility", "CH mobility M* (Table 1) [um^4/us]", nullptr, mobility, &mobility, nullptr));
-  PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr, gamma, &gamma, nullptr));
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_stat",
-                              "LG composition-stat: projection (exact, the default), feedback (the seed's integral feedback, Eq 41) or none", kStatNames, &s, nullptr));
-  PetscCall(PetscOptionsReal("-comp_stat_gain", "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]", nullptr,
+  // each dynamics' own options are read only where they apply (all under -help)
+  const bool help = PetscOptionsObject->printhelp, ch = (Dynamics)d == Dynamics::CahnHilliard;
+  if (help || ch)
+    PetscCall(PetscOptionsReal("-comp_mobility", "CH mobility M* (Table 1) [um^4/us]", nullptr, mobility, &mobility, nullptr));
+  if (help || !ch) {
+    PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr, gamma, &gamma, nullptr));
+    PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_stat",
+                                "LG composition-stat: projection (exact, the default), feedback (the seed's integral feedback, Eq 41) or none", kStatNames, &s, nullptr));
+  }
+  if (help || (!ch && (CompositionStat)s == CompositionStat::Feedback))
+    PetscCall(PetscOptionsReal("-comp_stat_gain", "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]", nullptr,
                              stat_gain, &stat_gain, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_formulation",
                               "TS formulation: auto (from -ts_type), implicit, imex (stiff linear part implicit) or explicit",
                               kFormulationNames, &f, nullptr));
+  if (help || ch) {
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
                               "CH linear solves: factored (shift (I - L S0)(I - S1 L), ILU per factor, -ch_factor_large_ and "
                               "-ch_factor_small_ KSPs), mixed (exact (phi, mu) block solve, -mixed_ KSP) or assembled (-pc_type on the Jacobian)",
@@ -39,6 +46,7 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
                              "A factor I - S L of the factored CH preconditioner gets one AMG V-cycle instead of ILU when "
                              "max s ||L||_inf is above this (0: always AMG; default inf: never) [-]",
                              nullptr, factor_amg_above, &factor_amg_above, nullptr));
+  }
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
                               "Format of L in the products of the residual and the matrix-free CH Jacobian: aij (the assembled CSR matrix) or "
                               "sell (a sliced-ELLPACK copy)",

@@ -21,8 +21,32 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   PetscCall(VecCopy(u, p->step_prev_));
   p->step_calls_ = p->function_calls_;
   p->step_range_rejections_ = p->range_rejections_;
+  if (p->landing_) PetscCall(p->LandOnTime(ts));
   if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised)
     PetscCall(p->RelineariseImex(u));
+  PetscFunctionReturn(0);
+}
+
+// Outputs fall on their times exactly, not on the first step after them. A fixed step is shortened
+// once and restored in PostStep; an adaptive one is split evenly over the last two steps, so that
+// the adaptor never sees a sliver (and BDF no extreme step ratio).
+PetscErrorCode CompositionProblem::LandOnTime(TS ts) {
+  PetscReal t, dt;
+  TSAdapt adapt;
+  PetscBool fixed;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetAdapt(ts, &adapt));
+  PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &fixed));
+  const double target = landing_(t), left = target - t;
+  if (!std::isfinite(target) || left <= 1e-12 * std::max(1.0, std::abs((double)t))) PetscFunctionReturn(0);
+  if (t + dt >= target) {
+    if (fixed) unclipped_dt_ = dt;
+    PetscCall(TSSetTimeStep(ts, left));
+  } else if (!fixed && t + 2 * dt > target) {
+    PetscCall(TSSetTimeStep(ts, 0.5 * left));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -56,6 +80,10 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
   PetscCall(TSGetPrevTime(ts, &t0));
   PetscCall(TSGetSolution(ts, &u));
   PetscCall(p->CheckStepMoved(ts, u, t0, t));
+  if (p->unclipped_dt_ > 0) { // a fixed step went on after landing on an output time
+    PetscCall(TSSetTimeStep(ts, p->unclipped_dt_));
+    p->unclipped_dt_ = 0.0;
+  }
   { // fixed steps: a stage rejected for its range was retried at a quarter of dt; stop instead
     TSAdapt adapt;
     PetscBool none;

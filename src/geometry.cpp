@@ -48,25 +48,35 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
                               "(latitude bands of the lattice, each by azimuth, so that neighbours lie close in index)",
                               kOrderNames, &order_i, &set));
   order = (ParticleOrder)order_i;
-  PetscCall(PetscOptionsReal("-geom_band_rows", "Height of a band of -geom_order bands [rows of particles at the equator]", nullptr,
+  // a shape's, an order's or a preset's own options are read only where they apply (all under
+  // -help), so that a run names the ones it ignored (WarnUnusedOptions)
+  const bool help = PetscOptionsObject->printhelp;
+  if (help || order == ParticleOrder::Bands)
+    PetscCall(PetscOptionsReal("-geom_band_rows", "Height of a band of -geom_order bands [rows of particles at the equator]", nullptr,
                              band_rows, &band_rows, nullptr));
   PetscCall(PetscOptionsReal("-geom_radius", "Sphere radius R [um]", nullptr, radius, &radius, nullptr));
-  PetscCall(PetscOptionsRealArray("-geom_axes", "Ellipsoid semi-axes a,b,c [um]", nullptr, ax, &naxes, &set));
+  if (help || (Shape)shape_i == Shape::Ellipsoid)
+    PetscCall(PetscOptionsRealArray("-geom_axes", "Ellipsoid semi-axes a,b,c [um]", nullptr, ax, &naxes, &set));
   PetscCheck(!set || naxes == 3, comm, PETSC_ERR_USER_INPUT,
              "Option -geom_axes needs exactly 3 values (a,b,c in um), got %" PetscInt_FMT, naxes);
-  PetscCall(PetscOptionsReal("-geom_patch_side", "Flat patch side length L [um]", nullptr, patch_side, &patch_side, nullptr));
+  if (help || (Shape)shape_i == Shape::Patch)
+    PetscCall(PetscOptionsReal("-geom_patch_side", "Flat patch side length L [um]", nullptr, patch_side, &patch_side, nullptr));
   PetscCall(PetscOptionsReal("-geom_rho_star", "Reduced density rho* = N sigma^2 / A (Eq 44) [-]", nullptr, rho_star, &rho_star, nullptr));
   PetscCall(PetscOptionsInt("-geom_n", "Particle count N (0: from -geom_rho_star) [-]", nullptr, n_particles, &n_particles, nullptr));
   PetscCall(PetscOptionsInt("-geom_seed", "Seed of the random initial placement [-]", nullptr, seed, &seed, nullptr));
   PetscCall(PetscOptionsReal("-geom_jitter", "Random displacement of the initial lattice [lattice spacings]", nullptr, jitter, &jitter, nullptr));
-  PetscCall(PetscOptionsReal("-geom_anneal_a", "Annealing pressure constant a, P = a rho^2 (Eq 43) [um^4/(m_u us^2)]", nullptr, anneal_a, &anneal_a, nullptr));
   PetscCall(PetscOptionsInt("-geom_anneal_steps", "Annealing steps [-]", nullptr, anneal_steps, &anneal_steps, nullptr));
+  if (help || anneal_steps > 0) {
+  PetscCall(PetscOptionsReal("-geom_anneal_a", "Annealing pressure constant a, P = a rho^2 (Eq 43) [um^4/(m_u us^2)]", nullptr, anneal_a, &anneal_a, nullptr));
   PetscCall(PetscOptionsReal("-geom_anneal_cfl", "Annealing step as a fraction of sigma^2/sqrt(a m) [-]", nullptr, anneal_cfl, &anneal_cfl, nullptr));
   PetscCall(PetscOptionsReal("-geom_anneal_damping", "Annealing velocity damping rate [1/us]", nullptr, anneal_damping, &anneal_damping, nullptr));
+  }
   PetscCall(PetscOptionsReal("-geom_constraint_tol", "Distance a particle may leave the ideal surface before it is projected back [um]", nullptr, constraint_tol, &constraint_tol, nullptr));
   PetscCall(PetscOptionsInt("-geom_bumps", "Number of seeded Gaussian dents and bulges added after the anneal [-]", nullptr, bumps, &bumps, nullptr));
+  if (help || bumps > 0) {
   PetscCall(PetscOptionsReal("-geom_bump_amplitude", "Largest height of a dent or bulge [um]", nullptr, bump_amplitude, &bump_amplitude, nullptr));
   PetscCall(PetscOptionsReal("-geom_bump_width", "Width (standard deviation) of a dent or bulge [um]", nullptr, bump_width, &bump_width, nullptr));
+  }
   PetscCall(PetscOptionsString("-geom_cache",
                                "Directory of the annealed-vesicle cache, made when missing, or "
                                "none (default: $SPAMGUV_CACHE, else $XDG_CACHE_HOME/spamguv, "
@@ -85,7 +95,8 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
   PetscFunctionBeginUser;
   PetscCall(CheckPositive(comm, "-spam_sigma", sigma, "um"));
   PetscCall(CheckPositive(comm, "-geom_radius", radius, "um"));
-  for (int d = 0; d < 3; ++d) PetscCall(CheckPositive(comm, "-geom_axes", axes[d], "um"));
+  if (shape == Shape::Ellipsoid)
+    for (int d = 0; d < 3; ++d) PetscCall(CheckPositive(comm, "-geom_axes", axes[d], "um"));
   if (shape == Shape::Patch) // the patch's own option: a sphere or an ellipsoid does not read it
     PetscCall(CheckRange(comm, "-geom_patch_side", patch_side, 8.0 * sigma, INFINITY, true, false,
                          "um (at least 8 sigma, so that no kernel sees a periodic image twice)"));
@@ -99,12 +110,15 @@ PetscErrorCode GeometryParams::Check(MPI_Comm comm, double sigma) const {
              n, rho_star, sigma);
   PetscCheck(order != ParticleOrder::Bands || shape != Shape::Patch, comm, PETSC_ERR_USER_INPUT,
              "Option -geom_order bands applies to closed shapes (-geom_shape sphere or ellipsoid); the patch's lattice is numbered row by row");
-  PetscCall(CheckRange(comm, "-geom_band_rows", band_rows, 0.25, 1000.0, true, true, "rows of particles"));
+  if (order == ParticleOrder::Bands)
+    PetscCall(CheckRange(comm, "-geom_band_rows", band_rows, 0.25, 1000.0, true, true, "rows of particles"));
   PetscCall(CheckRange(comm, "-geom_jitter", jitter, 0.0, 10.0, true, true, "lattice spacings"));
-  PetscCall(CheckRange(comm, "-geom_anneal_a", anneal_a, 0.0, INFINITY, false, false, "um^4/(m_u us^2)"));
   PetscCall(CheckIntRange(comm, "-geom_anneal_steps", anneal_steps, 0, 100000000));
-  PetscCall(CheckRange(comm, "-geom_anneal_cfl", anneal_cfl, 0.0, 0.5, false, true, "(dimensionless)"));
-  PetscCall(CheckRange(comm, "-geom_anneal_damping", anneal_damping, 0.0, INFINITY, true, false, "1/us"));
+  if (anneal_steps > 0) {
+    PetscCall(CheckRange(comm, "-geom_anneal_a", anneal_a, 0.0, INFINITY, false, false, "um^4/(m_u us^2)"));
+    PetscCall(CheckRange(comm, "-geom_anneal_cfl", anneal_cfl, 0.0, 0.5, false, true, "(dimensionless)"));
+    PetscCall(CheckRange(comm, "-geom_anneal_damping", anneal_damping, 0.0, INFINITY, true, false, "1/us"));
+  }
   PetscCall(CheckIntRange(comm, "-geom_bumps", bumps, 0, 100000));
   if (bumps > 0) {
     PetscCall(CheckRange(comm, "-geom_bump_amplitude", bump_amplitude, 0.0, 0.1 * EquivalentRadius(), true, true,

@@ -5,6 +5,7 @@
 //   spamguv -scene rough-vesicle -curv_estimator quadric
 //   spamguv -study laplacian -study_n 4000,16000 -study_rho_star 2,8
 //   mpiexec -n 2 spamguv -scene vesicle -log_view
+#include "spamguv/errors.hpp"
 #include "spamguv/operators.hpp"
 #include "spamguv/report.hpp"
 #include "spamguv/scene.hpp"
@@ -12,12 +13,15 @@
 
 #include <slepcsys.h>
 
+#include <cstdio>
+#include <cstdlib>
+
 static const char help[] = "spamguv: SPAM composition dynamics on vesicles.\n"
                            "Choose a scene with -scene NAME or a study with -study NAME; -help lists all options.\n";
 
-int main(int argc, char **argv) {
+static PetscErrorCode Run() {
   using namespace spamguv;
-  PetscCall(SlepcInitialize(&argc, &argv, nullptr, help));
+  PetscFunctionBeginUser;
   PetscCall(RegisterLogEvents());
   char study[64] = "none";
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "spamguv", "spamguv");
@@ -48,6 +52,27 @@ int main(int argc, char **argv) {
     PetscCall(LoadScene(PETSC_COMM_WORLD, &scene));
     PetscCall(RunScene(PETSC_COMM_WORLD, scene));
   }
+  PetscFunctionReturn(0);
+}
+
+int main(int argc, char **argv) {
+  using namespace spamguv;
+  PetscCall(SlepcInitialize(&argc, &argv, nullptr, help));
+  PetscCall(InstallErrorReporting(argc, argv));
+  const PetscErrorCode ierr = Run();
+  if (ierr && !(InputErrorReported() && InputErrorCollective())) {
+    MPI_Abort(PETSC_COMM_WORLD, ierr); // an internal error (traceback printed) or one rank's input error
+    return (int)ierr;
+  }
+  if (ierr && FileWriteFailed()) { // finalising would close the damaged file over its outputs
+    std::fflush(stdout);
+    std::fflush(stderr);
+    std::_Exit(1);
+  }
+  if (!ierr) PetscCall(WarnUnusedOptions(PETSC_COMM_WORLD));
+  PetscBool left = PETSC_FALSE;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-options_left", &left));
+  if (!left) PetscCall(PetscOptionsSetValue(nullptr, "-options_left", "0")); // the warnings above say it better
   PetscCall(SlepcFinalize());
-  return 0;
+  return ierr ? 1 : 0;
 }

@@ -73,6 +73,17 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
   PetscCall(nl_wide_.Build(ps, std::max(fit_radius_, op_radius), skin));
   PetscCall(nl_.Build(ps, op_radius, skin));
   PetscCheck(!nl_wide_.Stale(ps), ps.comm(), PETSC_ERR_PLIB, "Neighbour lists out of step");
+  // an isolated particle has a zero row in the kernel Laplacians (its phi never moves) and makes
+  // the density estimator of the curvature divide by zero
+  if (params.laplacian == LaplacianType::Seed || params.laplacian == LaplacianType::Brookshaw) {
+    PetscInt min_nb;
+    PetscCall(MinNeighbours(s, &min_nb));
+    PetscCheck(min_nb >= kMinNeighbours, ps.comm(), PETSC_ERR_USER_INPUT,
+               "A particle has %" PetscInt_FMT " neighbours within -spam_sigma %g um; -spam_laplacian %s needs at least %d "
+               "for every particle. Remedy: more particles (-geom_n, -geom_rho_star; rho* = N sigma^2 / A = 2 gives about 6) "
+               "or a larger -spam_sigma",
+               min_nb, s, params.laplacian == LaplacianType::Seed ? "seed" : "brookshaw", (int)kMinNeighbours);
+  }
   PetscCall(VecDestroy(&rho_));
   PetscCall(ps.CreateField("rho", &rho_));
   PetscCall(VecDestroy(&normal_));
@@ -80,6 +91,15 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
   PetscCall(VecDestroy(&h_));
   if (curv) PetscCall(ps.CreateField("H", &h_));
   PetscCall(ComputeFields(geom, curv));
+  if (curv) {
+    PetscReal lo, hi;
+    PetscCall(VecMin(h_, nullptr, &lo));
+    PetscCall(VecMax(h_, nullptr, &hi));
+    PetscCheck(std::isfinite(lo) && std::isfinite(hi), ps.comm(), PETSC_ERR_USER_INPUT,
+               "The curvature estimate is not finite (H in [%g, %g] 1/um) with -curv_estimator on this vesicle; "
+               "Remedy: more particles (-geom_n, -geom_rho_star) or a wider -curv_width",
+               (double)lo, (double)hi);
+  }
   PetscFunctionReturn(0);
 }
 

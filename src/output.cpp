@@ -2,6 +2,7 @@
 
 #include "spamguv/checks.hpp"
 #include "spamguv/common.hpp"
+#include "spamguv/errors.hpp"
 
 #include <petscviewerhdf5.h>
 
@@ -56,7 +57,16 @@ PetscErrorCode Schedule::Due(TS ts, double t, double previous, bool *due) const 
   TSConvergedReason reason;
   PetscFunctionBeginUser;
   PetscCall(TSGetConvergedReason(ts, &reason));
-  *due = (t >= next - 1e-9 * interval || reason != TS_CONVERGED_ITERATING) && t > previous;
+  const bool last = reason < 0 || (reason > 0 && t >= end - 1e-9 * interval);
+  *due = (t >= next - 1e-9 * interval || last) && t > previous;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode Schedule::EndFrom(TS ts) {
+  PetscReal tmax;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetMaxTime(ts, &tmax));
+  end = tmax;
   PetscFunctionReturn(0);
 }
 
@@ -100,6 +110,7 @@ PetscErrorCode GuardedWrite(MPI_Comm comm, const char option[], const std::strin
   const PetscErrorCode ierr = write();
   PetscCall(PetscPopErrorHandler());
   if (ierr) {
+    MarkFileWriteFailed();
     const char *text = nullptr;
     PetscErrorMessage(ierr, &text, nullptr);
     SETERRQ(comm, PETSC_ERR_FILE_WRITE, "Option %s: writing %s failed (%s: is the disk full, or a file-size limit reached?); %s", option,
@@ -118,6 +129,11 @@ void OutputSeries::AddField(Vec v, bool varies) {
   fields_.push_back({v, name, bs, varies});
 }
 
+void OutputSeries::SetSurface(Triangulate triangulate, bool varies) {
+  triangulate_ = std::move(triangulate);
+  surface_varies_ = varies;
+}
+
 PetscErrorCode OutputSeries::Attach(TS ts, Prepare prepare, const OutputCursor *resume, double t0) {
   MPI_Comm comm = PetscObjectComm((PetscObject)ts);
   PetscMPIInt rank;
@@ -129,6 +145,7 @@ PetscErrorCode OutputSeries::Attach(TS ts, Prepare prepare, const OutputCursor *
   n_ /= fields_[0].bs;
   prepare_ = std::move(prepare);
   schedule_.interval = op_.interval;
+  PetscCall(schedule_.EndFrom(ts));
   if (resume) {
     PetscCall(ReadTimes(comm, resume->count));
     schedule_.next = resume->next;
@@ -151,7 +168,7 @@ PetscErrorCode OutputSeries::Attach(TS ts, Prepare prepare, const OutputCursor *
 // The output times already in the file (rank 0 reads them, every rank gets them).
 PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
   PetscMPIInt rank;
-  long long have = -1;
+  long long have = -1, mesh[2] = {-1, -1}; // triangles, points in the file (-1: none)
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   times_.clear();
@@ -162,6 +179,16 @@ PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
     H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
     const hid_t f = H5Fopen(op_.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     const hid_t d = f >= 0 ? H5Dopen2(f, "/time", H5P_DEFAULT) : -1;
+    for (int k = 0; k < 2 && f >= 0; ++k) { // the topology the series was started with
+      const hid_t m = H5Dopen2(f, k ? "/static/connectivity" : "/static/triangles", H5P_DEFAULT);
+      if (m < 0) continue;
+      const hid_t s = H5Dget_space(m);
+      hsize_t dims[2] = {0, 0};
+      if (H5Sget_simple_extent_ndims(s) == 2 && H5Sget_simple_extent_dims(s, dims, nullptr) == 2)
+        mesh[k] = (long long)dims[0];
+      H5Sclose(s);
+      H5Dclose(m);
+    }
     if (d >= 0) {
       const hid_t s = H5Dget_space(d);
       const hssize_t n = H5Sget_simple_extent_npoints(s);
@@ -180,12 +207,21 @@ PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
              op_.file.c_str(), count, have < 0 ? "has no readable /time dataset" : ("has " + std::to_string(have)).c_str());
   times_.resize(count);
   PetscCallMPI(MPI_Bcast(times_.data(), (int)count, MPI_DOUBLE, 0, comm));
+  // the series goes on with the topology it has (a restart keeps the membrane where it was)
+  PetscCallMPI(MPI_Bcast(mesh, 2, MPI_LONG_LONG, 0, comm));
+  meshes_.clear();
+  if (mesh[0] > 0)
+    meshes_.push_back({"static/triangles", (PetscInt)mesh[0]});
+  else if (mesh[1] >= 0)
+    meshes_.push_back({"static/connectivity", 0});
+  points_written_ = mesh[1] >= 0;
+  grid_mesh_.assign(count, 0);
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode OutputSeries::Callback(TS ts, PetscInt, PetscReal t, Vec u, void *ctx) {
   auto *o = static_cast<OutputSeries *>(ctx);
-  bool due;
+  bool due = false;
   PetscFunctionBeginUser;
   PetscCall(o->schedule_.Due(ts, t, o->times_.empty() ? -INFINITY : o->times_.back(), &due));
   if (!due) PetscFunctionReturn(0);
@@ -199,30 +235,94 @@ PetscErrorCode OutputSeries::Callback(TS ts, PetscInt, PetscReal t, Vec u, void 
   PetscFunctionReturn(0);
 }
 
+// The topology of the output about to be written: the last one on a static membrane, else the
+// triangles made now (the last ones again when they did not change). *dataset and *write: what
+// must be written for it ("" when the file has it).
+PetscErrorCode OutputSeries::NextMesh(MPI_Comm comm, std::vector<PetscInt> *write,
+                                      std::string *dataset) {
+  PetscFunctionBeginUser;
+  write->clear();
+  dataset->clear();
+  if (!meshes_.empty() && !surface_varies_) {
+    grid_mesh_.push_back(grid_mesh_.empty() ? 0 : grid_mesh_.back());
+    PetscFunctionReturn(0);
+  }
+  std::string why;
+  std::vector<PetscInt> tri;
+  if (triangulate_)
+    PetscCall(triangulate_(&tri, &why));
+  else
+    why = "no surface was given";
+  PetscInt mine = (PetscInt)tri.size() / 3, cells = 0;
+  PetscCallMPI(MPIU_Allreduce(&mine, &cells, 1, MPIU_INT, MPI_SUM, comm));
+  if (why.empty() && cells == 0) why = "no triangles";
+  if (why.empty()) {
+    size_t last = meshes_.size(); // the last triangle mesh, if any
+    for (size_t k = 0; k < meshes_.size(); ++k)
+      if (meshes_[k].cells > 0) last = k;
+    int same = last < meshes_.size() && meshes_[last].cells == cells && tri == triangles_, all;
+    PetscCallMPI(MPIU_Allreduce(&same, &all, 1, MPI_INT, MPI_LAND, comm));
+    if (all) {
+      grid_mesh_.push_back(last);
+      PetscFunctionReturn(0);
+    }
+    *dataset =
+        surface_varies_ ? "fields/triangles_" + std::to_string(times_.size()) : "static/triangles";
+    meshes_.push_back({*dataset, cells});
+    grid_mesh_.push_back(meshes_.size() - 1);
+    triangles_ = tri;
+    *write = std::move(tri);
+    PetscFunctionReturn(0);
+  }
+  if (!told_)
+    PetscCall(PetscPrintf(comm,
+                          "  note: -out_file: no triangulation of the particles (%s); the XDMF "
+                          "index shows them as points\n",
+                          why.c_str()));
+  told_ = true;
+  size_t points = meshes_.size();
+  for (size_t k = 0; k < meshes_.size(); ++k)
+    if (meshes_[k].cells == 0) points = k;
+  if (points == meshes_.size()) meshes_.push_back({"static/connectivity", 0});
+  grid_mesh_.push_back(points);
+  if (!points_written_) { // 0 ... N-1, each rank its own particles
+    PetscInt lo, hi;
+    PetscCall(VecGetOwnershipRange(fields_[0].v, &lo, &hi));
+    for (PetscInt i = lo / fields_[0].bs; i < hi / fields_[0].bs; ++i)
+      write->push_back(i);
+    *dataset = "static/connectivity";
+    points_written_ = true;
+  }
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode OutputSeries::Write(MPI_Comm comm, double t, Vec u) {
   PetscViewer v;
   PetscMPIInt rank;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscCall(prepare_(u));
+  std::vector<PetscInt> topo;
+  std::string dataset;
+  PetscCall(NextMesh(comm, &topo, &dataset));
   PetscCall(PetscViewerHDF5Open(comm, op_.file.c_str(), created_ ? FILE_MODE_APPEND : FILE_MODE_WRITE, &v));
+  if (!dataset.empty()) { // (M, 3) triangles or (N, 1) points, int32
+    const size_t slash = dataset.rfind('/');
+    IS is;
+    PetscCall(ISCreateGeneral(comm, (PetscInt)topo.size(), topo.data(), PETSC_COPY_VALUES, &is));
+    PetscCall(ISSetBlockSize(is, meshes_[grid_mesh_.back()].cells > 0 ? 3 : 1));
+    PetscCall(PetscObjectSetName((PetscObject)is, dataset.substr(slash + 1).c_str()));
+    PetscCall(PetscViewerHDF5PushGroup(v, ("/" + dataset.substr(0, slash)).c_str()));
+    PetscCall(ISView(is, v));
+    PetscCall(PetscViewerHDF5PopGroup(v));
+    PetscCall(ISDestroy(&is));
+  }
   if (!created_) {
     PetscCall(prov_.Write(v));
-    PetscInt lo, hi;
-    PetscCall(VecGetOwnershipRange(fields_[0].v, &lo, &hi));
-    lo /= fields_[0].bs;
-    hi /= fields_[0].bs;
-    std::vector<PetscInt> ids(hi - lo);
-    for (PetscInt i = lo; i < hi; ++i) ids[i - lo] = i;
-    IS conn;
-    PetscCall(ISCreateGeneral(comm, hi - lo, ids.data(), PETSC_COPY_VALUES, &conn));
-    PetscCall(PetscObjectSetName((PetscObject)conn, "connectivity"));
     PetscCall(PetscViewerHDF5PushGroup(v, "/static"));
-    PetscCall(ISView(conn, v));
     for (const Field &f : fields_)
       if (!f.varies) PetscCall(VecView(f.v, v));
     PetscCall(PetscViewerHDF5PopGroup(v));
-    PetscCall(ISDestroy(&conn));
   } else if (resumed_) { // a restart continues the series: say so beside the first run's provenance
     PetscInt restarts = 0;
     PetscCall(PetscViewerHDF5ReadAttribute(v, "/", "restarts", PETSC_INT, &restarts, &restarts));
@@ -267,19 +367,36 @@ PetscErrorCode OutputSeries::WriteXdmf(MPI_Comm comm) const {
       if (!f.varies)
         return "<DataItem Dimensions=\"" + n + comp + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + dset + "</DataItem>";
       const std::string rank = f.bs > 1 ? "3" : "2";
-      std::string slab = "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " + n + comp + "\">\n          <DataItem Dimensions=\"3 " +
-                         rank + "\" Format=\"XML\">" + std::to_string(k) + " 0" + (f.bs > 1 ? " 0" : "") + "  1 1" +
-                         (f.bs > 1 ? " 1" : "") + "  1 " + n + comp + "</DataItem>\n          <DataItem Dimensions=\"" + nt + " " + n +
-                         comp + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + dset + "</DataItem>\n        </DataItem>";
+      // The comment is the key under which ParaView's XDMF reader caches a grid's geometry (the
+      // text that opens its DataItem): without one it logs an error for each moving grid, and one
+      // the same for every output would show the positions of the first output at every time.
+      const std::string key =
+          f.name == "position" ? "<!-- output " + std::to_string(k) + " -->" : "";
+      std::string slab = "<DataItem ItemType=\"HyperSlab\" Dimensions=\"1 " + n + comp + "\">" +
+                         key + "\n          <DataItem Dimensions=\"3 " + rank +
+                         "\" Format=\"XML\">" + std::to_string(k) + " 0" + (f.bs > 1 ? " 0" : "") +
+                         "  1 1" + (f.bs > 1 ? " 1" : "") + "  1 " + n + comp +
+                         "</DataItem>\n          <DataItem Dimensions=\"" + nt + " " + n + comp +
+                         "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + dset +
+                         "</DataItem>\n        </DataItem>";
       return slab;
     };
     x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
       << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (size_t k = 0; k < times_.size(); ++k) {
-      x << "    <Grid Name=\"t" << k << "\" GridType=\"Uniform\">\n      <Time Value=\"" << times_[k] << "\"/>\n"
-        << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n << "\" NodesPerElement=\"1\">\n"
-        << "        <DataItem Dimensions=\"" << n << " 1\" NumberType=\"Int\" Precision=\"" << sizeof(PetscInt) << "\" Format=\"HDF\">" << h5
-        << ":/static/connectivity</DataItem>\n      </Topology>\n";
+      const Mesh &m = meshes_[grid_mesh_[k]];
+      const std::string cells = std::to_string(m.cells);
+      x << "    <Grid Name=\"t" << k << "\" GridType=\"Uniform\">\n      <Time Value=\""
+        << times_[k] << "\"/>\n";
+      if (m.cells > 0)
+        x << "      <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << cells
+          << "\">\n        <DataItem Dimensions=\"" << cells << " 3\"";
+      else
+        x << "      <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"" << n
+          << "\" NodesPerElement=\"1\">\n"
+          << "        <DataItem Dimensions=\"" << n << " 1\"";
+      x << " NumberType=\"Int\" Precision=\"" << sizeof(PetscInt) << "\" Format=\"HDF\">" << h5
+        << ":/" << m.dataset << "</DataItem>\n      </Topology>\n";
       for (const Field &f : fields_) {
         if (f.name == "position") x << "      <Geometry GeometryType=\"XYZ\">\n        " << item(f, k) << "\n      </Geometry>\n";
         else

@@ -7,6 +7,7 @@
 #include "spamguv/scheme.hpp"
 #include "spamguv/initial.hpp"
 #include "spamguv/report.hpp"
+#include "spamguv/triangulation.hpp"
 
 namespace spamguv {
 
@@ -36,6 +37,36 @@ static PetscErrorCode Correlation(Vec a, Vec b, double *r) {
 }
 
 // The run's parameters beside the options database, for the provenance of its files.
+// The header's one line of what the run solves, from the options in use (not the scene's text).
+static std::string RunDescription(const SceneSpec &scene, const FreeEnergyParams &fe, const CompositionParams &comp,
+                                  bool probe, TS ts) {
+  char buf[512];
+  std::string d;
+  if (comp.dynamics == Dynamics::CahnHilliard) std::snprintf(buf, sizeof(buf), "Cahn-Hilliard (M* = %g)", comp.mobility);
+  else
+    std::snprintf(buf, sizeof(buf), "Landau-Ginzburg (Gamma* = %g, composition-stat %s)", comp.gamma,
+                  comp.stat == CompositionStat::Projection ? "projection" : comp.stat == CompositionStat::Feedback ? "feedback" : "none");
+  d = buf;
+  if (fe.potential == Potential::Landau)
+    std::snprintf(buf, sizeof(buf), ", Landau potential a* = %g, n = %" PetscInt_FMT ", m = %" PetscInt_FMT, fe.a_star, fe.n, fe.m);
+  else
+    std::snprintf(buf, sizeof(buf), ", quartic potential rho_s = %g, c in [%g, %g]", fe.rho_s, fe.c_alpha, fe.c_beta);
+  d += buf;
+  std::snprintf(buf, sizeof(buf), ", kappa = %g", fe.kappa);
+  d += buf;
+  if (fe.coupling == Coupling::None) d += ", no curvature coupling";
+  else {
+    std::snprintf(buf, sizeof(buf), ", %s coupling Lambda* = %g", fe.coupling == Coupling::Quadratic ? "quadratic" : "linear",
+                  fe.lambda_star);
+    d += buf;
+  }
+  if (scene.membrane) d += probe ? ", moving membrane dented by the probe" : ", moving membrane (no probe)";
+  PetscReal tmax = 0.0;
+  TSGetMaxTime(ts, &tmax);
+  std::snprintf(buf, sizeof(buf), ", to t = %g us", (double)tmax);
+  return d + buf;
+}
+
 static Provenance RunProvenance(const SceneSpec &scene, const ParticleSet &ps, const SpamParams &sp, const FreeEnergyParams &fe,
                                 const CompositionParams &comp, const GeometryParams &g, TSType type) {
   Provenance p;
@@ -143,10 +174,14 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(ps.PositionsToVec(x));
   PetscCall(ps.CreateField("mu", &mu));
   output.AddField(x, scene.membrane); // a series of positions when the membrane moves
-  output.AddField(surf.density(), false);
-  if (curved) output.AddField(surf.curvature(), false);
+  output.AddField(surf.density(), scene.membrane); // density and curvature move with the membrane
+  if (curved) output.AddField(surf.curvature(), scene.membrane);
   output.AddField(phi, true);
   output.AddField(mu, true);
+  // drawn as the particles' triangulation, made again at each output when the membrane moves
+  output.SetSurface(
+      [&](std::vector<PetscInt> *tri, std::string *why) { return SurfaceTriangles(ps, tri, why); },
+      scene.membrane);
   const bool resume = restart && !op.file.empty() && op.file == state.output_file;
   PetscCall(output.Attach(
       ts,
@@ -157,6 +192,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
         PetscFunctionReturn(0);
       },
       resume ? &state.output : nullptr, state.time));
+  if (output.enabled()) problem.SetLandingTimes([&output](double) { return output.cursor().next; });
   RunState identity;
   identity.particles = ps.size();
   PetscCall(PositionsChecksum(ps, &identity.positions_checksum));
@@ -168,15 +204,14 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(checkpointer.Attach(ts, state.time));
   const double t1 = MPI_Wtime();
   PetscCall(PetscPrintf(comm, "spamguv %s (%s): scene %s on %d rank(s)\n  %s\n", SPAMGUV_VERSION, Revision(), scene.name.c_str(),
-                        size, scene.description.c_str()));
+                        size, RunDescription(scene, fe, comp, pp.on, ts).c_str()));
   if (restart)
     PetscCall(PetscPrintf(comm, "  restart from %s at t = %g us, step %" PetscInt_FMT ", dt %g us (saved with -ts_type %s)%s\n", ckp.restart.c_str(),
                           state.time, state.step, state.dt, state.ts_type.c_str(),
                           resume ? "; the output series continues" : ""));
   const char *form[] = {"auto", "implicit", "imex", "explicit"};
-  PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, %s dynamics, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
-                        sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), comp.dynamics == Dynamics::CahnHilliard ? "CH" : "LG", type,
-                        form[(int)problem.formulation()], t1 - t0));
+  PetscCall(PetscPrintf(comm, "  N = %" PetscInt_FMT ", sigma = %g um, Laplacian %s, -ts_type %s (%s), set-up %.2f s\n", ps.size(),
+                        sp.sigma, LaplacianNames()[(int)sp.laplacian].c_str(), type, form[(int)problem.formulation()], t1 - t0));
   if (sp.laplacian == LaplacianType::Seed || sp.laplacian == LaplacianType::Corrected)
     PetscCall(PetscPrintf(comm, "  note: the %s Laplacian is not self-adjoint in the particle weights, so the discrete free energy is not "
                                 "guaranteed to fall and spurious growing modes may exist (docs/theory.md); -spam_laplacian cotangent is "
@@ -255,7 +290,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(Correlation(phi, surf.curvature(), &r));
     PetscCall(PetscPrintf(comm, "  correlation of phi with H: %.3f (mean H %.4f 1/um)\n", r, surf.curvature_report().mean_h));
   }
-  if (g.shape != Shape::Patch) {
+  if (g.shape != Shape::Patch && fe.potential == Potential::Landau) { // the seed's vesicles (Fig 3)
     double pm = 0.0, pn = 0.0;
     PetscCall(PolarComposition(ps, phi, 5.0, &pm, &pn));
     PetscCall(PetscPrintf(comm, "  within 5 um of the x axis (the dented poles): mean phi %.4f, fraction with phi < 0 %.3f\n", pm, pn));

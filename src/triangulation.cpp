@@ -10,14 +10,15 @@
 namespace spamguv {
 
 // Facets of Qhull's triangulated output ('Qt') as triples of input point ids. For a Delaunay
-// triangulation ('d') the upper-hull facets are not triangles of it and are left out.
-static PetscErrorCode QhullTriangles(int dim, std::vector<double> &coords, const char flags[],
-                                     std::vector<std::array<int, 3>> *out) {
+// triangulation ('d') the upper-hull facets are not triangles of it and are left out. Returns
+// Qhull's message when it fails, "" otherwise: the caller makes the failure collective, so that a
+// rank whose points Qhull rejects does not leave the others waiting.
+static std::string QhullTriangles(int dim, std::vector<double> &coords, const char flags[],
+                                  std::vector<std::array<int, 3>> *out) {
   qhT qh_qh;
   qhT *qh = &qh_qh;
   FILE *err = std::tmpfile();
   const int npoints = (int)(coords.size() / dim);
-  PetscFunctionBeginUser;
   qh_zero(qh, err);
   std::string command = std::string("qhull ") + flags;
   const int code =
@@ -25,10 +26,13 @@ static PetscErrorCode QhullTriangles(int dim, std::vector<double> &coords, const
   std::string message;
   if (code) {
     char buf[512] = "";
-    std::rewind(err);
-    const size_t len = std::fread(buf, 1, sizeof(buf) - 1, err);
-    buf[len] = '\0';
-    message = buf;
+    if (err) {
+      std::rewind(err);
+      const size_t len = std::fread(buf, 1, sizeof(buf) - 1, err);
+      buf[len] = '\0';
+    }
+    message = "Qhull could not triangulate " + std::to_string(npoints) + " particles (code " +
+              std::to_string(code) + "): " + buf;
   } else {
     facetT *facet;
     vertexT *vertex, **vertexp;
@@ -47,10 +51,7 @@ static PetscErrorCode QhullTriangles(int dim, std::vector<double> &coords, const
   int curlong, totlong;
   qh_memfreeshort(qh, &curlong, &totlong);
   if (err) std::fclose(err);
-  PetscCheck(!code, PETSC_COMM_SELF, PETSC_ERR_LIB,
-             "Qhull could not triangulate %d particles (code %d): %s", npoints, code,
-             message.c_str());
-  PetscFunctionReturn(0);
+  return message;
 }
 
 // Closed vesicle: hull of the particles projected onto the unit sphere about the centroid.
@@ -99,18 +100,36 @@ static void PeriodicPoints(const ParticleSet &ps, std::vector<double> &coords,
     }
 }
 
-PetscErrorCode TriangulateParticles(const ParticleSet &ps, LocalTriangulation *t) {
+// The triangulation, or in *why the reason there is none (the same on every rank) with the error
+// code TriangulateParticles raises for it. Collective.
+static PetscErrorCode Triangulate(const ParticleSet &ps, LocalTriangulation *t, std::string *why,
+                                  PetscErrorCode *code) {
   std::vector<double> coords;
   std::vector<PetscInt> local; // input point id -> local particle index
   std::vector<std::array<int, 3>> facets;
+  PetscMPIInt rank, size;
   PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(kEvents.triangulate, 0, 0, 0, 0));
+  why->clear();
+  *code = 0;
+  PetscCallMPI(MPI_Comm_rank(ps.comm(), &rank));
+  PetscCallMPI(MPI_Comm_size(ps.comm(), &size));
   const bool periodic = ps.periodicity().on;
   if (periodic)
     PeriodicPoints(ps, coords, local);
   else
     PetscCall(ClosedSurfacePoints(ps, coords, local));
-  PetscCall(QhullTriangles(periodic ? 2 : 3, coords, periodic ? "d Qt Qbb" : "Qt", &facets));
+  const std::string qhull =
+      QhullTriangles(periodic ? 2 : 3, coords, periodic ? "d Qt Qbb" : "Qt", &facets);
+  PetscMPIInt first = qhull.empty() ? size : rank, failed;
+  PetscCallMPI(MPIU_Allreduce(&first, &failed, 1, MPI_INT, MPI_MIN, ps.comm()));
+  if (failed < size) { // the first failing rank's message on every rank
+    char buf[768] = "";
+    if (rank == failed) PetscCall(PetscStrncpy(buf, qhull.c_str(), sizeof(buf)));
+    PetscCallMPI(MPI_Bcast(buf, sizeof(buf), MPI_CHAR, failed, ps.comm()));
+    *why = buf;
+    *code = PETSC_ERR_LIB;
+    PetscFunctionReturn(0);
+  }
   // keep the facets with an owned particle as such (for the patch: not as a periodic image)
   const PetscInt owned = ps.owned();
   std::vector<std::vector<PetscInt>> star(owned);
@@ -146,21 +165,84 @@ PetscErrorCode TriangulateParticles(const ParticleSet &ps, LocalTriangulation *t
   }
   PetscInt bad = open, worst;
   PetscCallMPI(MPIU_Allreduce(&bad, &worst, 1, MPIU_INT, MPI_MAX, ps.comm()));
-  PetscCheck(worst < 0, ps.comm(), PETSC_ERR_USER_INPUT,
-             "The particles' triangulation is not a closed surface around particle %" PetscInt_FMT
-             " (the cotangent Laplacian needs a star-shaped vesicle or the flat patch, with "
-             "distinct particles)",
-             worst);
+  if (worst >= 0) {
+    *why = "The particles' triangulation is not a closed surface around particle " +
+           std::to_string(worst) +
+           " (the cotangent Laplacian needs a star-shaped vesicle or the flat patch, with "
+           "distinct particles)";
+    *code = PETSC_ERR_USER_INPUT;
+    PetscFunctionReturn(0);
+  }
   double rmax;
   PetscCallMPI(MPIU_Allreduce(&t->max_circumradius, &rmax, 1, MPI_DOUBLE, MPI_MAX, ps.comm()));
   t->max_circumradius = rmax;
-  PetscMPIInt size;
-  PetscCallMPI(MPI_Comm_size(ps.comm(), &size));
   // a triangle is Delaunay in the whole set when its circumcircle, within 2 r of an owned particle,
   // holds no other particle: on one rank every particle is present
-  PetscCheck(size == 1 || 2.0 * rmax < ps.halo(), ps.comm(), PETSC_ERR_PLIB,
-             "A triangle's circumcircle (radius %g um) reaches beyond the ghost layer (%g um)",
-             rmax, ps.halo());
+  if (size > 1 && !(2.0 * rmax < ps.halo())) {
+    char buf[256];
+    std::snprintf(buf, sizeof(buf),
+                  "A triangle's circumcircle (radius %g um) reaches beyond the ghost layer (%g um)",
+                  rmax, ps.halo());
+    *why = buf;
+    *code = PETSC_ERR_PLIB;
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode TriangulateParticles(const ParticleSet &ps, LocalTriangulation *t) {
+  std::string why;
+  PetscErrorCode code;
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(kEvents.triangulate, 0, 0, 0, 0));
+  PetscCall(Triangulate(ps, t, &why, &code));
+  PetscCheck(why.empty(), ps.comm(), code, "%s", why.c_str());
+  PetscCall(PetscLogEventEnd(kEvents.triangulate, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode SurfaceTriangles(const ParticleSet &ps, std::vector<PetscInt> *triangles,
+                                std::string *why) {
+  LocalTriangulation t;
+  PetscErrorCode code;
+  Vec3 c(0, 0, 0);
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(kEvents.triangulate, 0, 0, 0, 0));
+  triangles->clear();
+  PetscCall(Triangulate(ps, &t, why, &code));
+  const Periodicity &per = ps.periodicity();
+  if (why->empty() && !per.on) PetscCall(ps.Centroid(&c));
+  std::vector<std::array<PetscInt, 3>> mine;
+  if (!why->empty()) t.triangles.clear();
+  for (const auto &f : t.triangles) {
+    const Vec3 &a = ps.pos()[f[0]], &b = ps.pos()[f[1]], &d = ps.pos()[f[2]];
+    // a triangle across a periodic edge joins particles on opposite sides of the box: drawn with
+    // the stored (wrapped) positions it would span the whole patch, so it is left out
+    if (per.on) {
+      bool wraps = false;
+      for (const Vec3 &e : {Vec3(b - a), Vec3(d - b), Vec3(a - d)})
+        wraps |= std::abs(e.x()) > 0.5 * per.lx || std::abs(e.y()) > 0.5 * per.ly;
+      if (wraps) continue;
+    }
+    std::array<PetscInt, 3> g = {ps.gid(f[0]), ps.gid(f[1]), ps.gid(f[2])};
+    const PetscInt lo = *std::min_element(g.begin(), g.end());
+    if (lo < ps.begin() || lo >= ps.end()) continue; // the rank of its lowest particle writes it
+    // turned outwards (+z on the patch), judged on the projected directions Qhull triangulated,
+    // which stay a convex hull however the membrane is dented
+    double out;
+    if (per.on)
+      out = (b - a).cross(d - a).z();
+    else {
+      const Vec3 ua = (a - c).normalized(), ub = (b - c).normalized(), ud = (d - c).normalized();
+      out = (ub - ua).cross(ud - ua).dot(ua);
+    }
+    if (out < 0) std::swap(g[1], g[2]);
+    // lowest index first, then sorted: the same list on any number of ranks
+    std::rotate(g.begin(), std::min_element(g.begin(), g.end()), g.end());
+    mine.push_back(g);
+  }
+  std::sort(mine.begin(), mine.end());
+  for (const auto &g : mine)
+    triangles->insert(triangles->end(), g.begin(), g.end());
   PetscCall(PetscLogEventEnd(kEvents.triangulate, 0, 0, 0, 0));
   PetscFunctionReturn(0);
 }

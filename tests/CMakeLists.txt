@@ -80,7 +80,7 @@ set_tests_properties(scene_smooth-dent-ch_full PROPERTIES LABELS "expensive" ENV
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 700\\. us \\(CONVERGED_TIME\\)")
 
 # PFHub benchmark 1 at the scenes' defaults on two ranks against the independent references of
-# docs/data (tools/pfhub1a_spectral.py, tools/pfhub1d_fem.py): F within 1% at t = 100 and 1000, no
+# docs/data (tools/pfhub1a_spectral.py, tools/pfhub1d_spectral.py): F within 1% at t = 100 and 1000, no
 # energy rise, composition drift below 1e-12; to t = 1e4 (minutes) in the label "benchmark", not in CI
 function(spamguv_pfhub scene tmax times labels)
   set(csv ${CMAKE_CURRENT_BINARY_DIR}/${scene}_${tmax}.csv)
@@ -251,7 +251,7 @@ spamguv_bad_input(newton_tol_range "Option -comp_newton_tol = 2 is out of range:
 spamguv_bad_input(newton_bound_nan "Option -comp_newton_bound = nan is out of range" -scene smooth-static-ch -comp_newton_bound nan)
 spamguv_bad_input(newton_bound_its_negative "Option -comp_newton_bound_its = -1 is out of range: allowed \\[0, 1000\\]" -scene smooth-static-ch -comp_newton_bound_its -1)
 spamguv_bad_input(gamma_zero "Option -comp_gamma = 0 is out of range: allowed \\(0, inf\\) um\\^2/us" -scene smooth-static-lg -comp_gamma 0)
-spamguv_bad_input(stat_gain_negative "Option -comp_stat_gain = -1 is out of range" -scene smooth-static-lg -comp_stat_gain -1)
+spamguv_bad_input(stat_gain_negative "Option -comp_stat_gain = -1 is out of range" -scene smooth-static-lg -comp_stat feedback -comp_stat_gain -1)
 spamguv_bad_input(well_depth_negative "Option -fe_a = -1 is out of range" -scene smooth-static-ch -fe_a -1)
 spamguv_bad_input(noise_amplitude_negative "Option -init_amplitude = -1 is out of range" -scene smooth-static-ch -init_type noise -init_amplitude -1)
 spamguv_bad_input(correlation_length_negative "Option -init_correlation_length = -1 is out of range: allowed \\[0, inf\\) um" -scene smooth-static-ch -init_correlation_length -1)
@@ -278,7 +278,7 @@ if(SPAMGUV_NO_H5PY)
   message(WARNING "${SPAMGUV_PYTHON} cannot import h5py, numpy, scipy and matplotlib: the output tests are not registered")
 else()
   set(SPAMGUV_OUTPUT_DRIVER ${CMAKE_CURRENT_SOURCE_DIR}/output/output_driver.py)
-  foreach(case xdmf ranks kill bdf failed-write nan disk-full files lapview)
+  foreach(case xdmf ranks kill bdf failed-write nan disk-full files lapview times)
     add_test(NAME output_${case} COMMAND ${SPAMGUV_PYTHON} ${SPAMGUV_OUTPUT_DRIVER} ${case} $<TARGET_FILE:spamguv>
       ${CMAKE_CURRENT_BINARY_DIR}/output_${case} ${MPIEXEC_EXECUTABLE})
     set_tests_properties(output_${case} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}" PASS_REGULAR_EXPRESSION "PASS")
@@ -301,6 +301,13 @@ else()
   set_tests_properties(bad_restart_truncated bad_restart_nan bad_init_file_nan bad_restart_foreign bad_restart_other_vesicle bad_out_file_exists
     PROPERTIES FIXTURES_REQUIRED restart_files)
 endif()
+# ParaView opens the XDMF index as a surface: pvpython (under xvfb-run) reads the triangles of a
+# static (2 ranks) and a moving (dented) series with its XDMF reader and renders them coloured by
+# phi; skipped where pvpython or xvfb-run is missing (Debian: python3-paraview, xvfb)
+add_test(NAME output_paraview COMMAND ${SPAMGUV_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/output/paraview_xdmf.py $<TARGET_FILE:spamguv>
+  ${CMAKE_CURRENT_BINARY_DIR}/output_paraview ${MPIEXEC_EXECUTABLE})
+set_tests_properties(output_paraview PROPERTIES LABELS "regression;mpi" ENVIRONMENT "${SPAMGUV_TEST_ENV}" SKIP_RETURN_CODE 77
+  FAIL_REGULAR_EXPRESSION "FAIL:")
 spamguv_gtest(stiff_cases_tests regression regression/test_stiff_cases.cpp)
 
 # the time-integration and stiffness studies on a small vesicle (N = 600): each prints its table,

@@ -6,6 +6,7 @@
 // stiff linear part implicit, the rest explicit) and explicit (RHSFunction).
 #pragma once
 
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -139,6 +140,9 @@ public:
   Formulation formulation() const { return used_; }
   double alpha() const { return alpha_; }
   void set_alpha(double a) { alpha_ = a; }
+  /// Steps are shortened to land exactly on the time next(t) returns after t (the next output;
+  /// INFINITY: none). An adaptive run also halves the step before, so that no sliver is left.
+  void SetLandingTimes(std::function<double(double)> next) { landing_ = std::move(next); }
   /// The composition-stat's reference mean <phi>_0 (from phi0 in CreateTS).
   double stat_reference() const { return mean0_; }
   /// Continues the composition-stat of a checkpointed run; call after CreateTS.
@@ -163,6 +167,7 @@ public:
   static PetscErrorCode RHSFunctionFull(TS, PetscReal, Vec, Vec, void *);
   static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
   static PetscErrorCode PreStep(TS);
+  PetscErrorCode LandOnTime(TS ts);
   static PetscErrorCode PostStep(TS);
   static PetscErrorCode FiniteStage(TS, PetscReal, Vec, PetscBool *);
   static PetscErrorCode StepFloor(TS, PetscReal);
@@ -215,6 +220,8 @@ private:
   PetscInt clipped_ = 0, iterate_clipped_ = 0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
   Vec newton_prev_ = nullptr;
   Vec step_prev_ = nullptr; // the state before the last step: a step that leaves it unchanged is an error
+  std::function<double(double)> landing_; // SetLandingTimes
+  double unclipped_dt_ = 0.0; // a fixed step shortened by PreStep to land on a time (0: none)
   Vec imex_d_ = nullptr;    // the V*'' in the IMEX implicit part now (linearised split)
   Mat imex_ld_ = nullptr;   // work: L diag(change of V*'')
   PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi

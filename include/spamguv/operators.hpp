@@ -33,6 +33,10 @@ struct SpamParams {
 /// assembled matrices. Rows are owned particles; column indices are global particle indices.
 class SpamSurface {
 public:
+  /// Neighbours within sigma that every particle needs under the kernel Laplacians (seed,
+  /// brookshaw): Setup refuses a vesicle with fewer. (A jittered lattice at rho* = 2 has particles
+  /// with one; the corrected and cotangent operators have supports of their own.)
+  static constexpr PetscInt kMinNeighbours = 1;
   SpamSurface() = default;
   SpamSurface(const SpamSurface &) = delete;
   SpamSurface &operator=(const SpamSurface &) = delete;

@@ -1,6 +1,7 @@
 // Particle time series of a run: the per-particle fields written to HDF5 through PETSc's viewer
 // with timestepping, and an XDMF index beside the file (run.xmf for run.h5) that ParaView and
-// VisIt open as a temporal collection of points. Fields that do not change (the positions, density
+// VisIt open as a temporal collection of surfaces: the particles' triangles, or points where no
+// triangulation can be made. Fields that do not change (the positions, density
 // and curvature of a static membrane) are written once under /static; the evolving ones under
 // /fields, one timestep per output; the output times in /time. The XDMF is rewritten after every
 // output, so it is valid while the run goes on.
@@ -8,6 +9,7 @@
 
 #include <petscts.h>
 
+#include <cmath>
 #include <functional>
 #include <string>
 #include <vector>
@@ -33,11 +35,14 @@ struct Provenance {
 /// Times that are due every interval [us], for TS monitors.
 struct Schedule {
   double interval = 1.0, next = 0.0; ///< [us]
-  /// A call at t is due at or after next, and at the end of the solve, but never at or before
-  /// previous, the time of the last write [us].
+  double end = INFINITY;             ///< the run's end time [us] (a coupled run solves in pieces)
+  /// A call at t is due at or after next, at the end of the run and when the TS failed, but never
+  /// at or before previous, the time of the last write [us].
   PetscErrorCode Due(TS ts, double t, double previous, bool *due) const;
   /// next becomes the first multiple of interval after t.
   void Advance(double t);
+  /// end becomes the TS's end time: call before a coupled run cuts it into pieces.
+  PetscErrorCode EndFrom(TS ts);
 };
 
 /// Where a series stands: the outputs written so far and the time of the next one [us].
@@ -63,6 +68,10 @@ class OutputSeries {
 public:
   /// Called with the TS solution before each output, to bring the derived fields up to date.
   using Prepare = std::function<PetscErrorCode(Vec u)>;
+  /// The surface's triangles: on each rank the ones it writes, as global particle indices (3 per
+  /// triangle), or none and the reason in *why, the same on every rank. Collective.
+  using Triangulate =
+      std::function<PetscErrorCode(std::vector<PetscInt> *triangles, std::string *why)>;
 
   OutputSeries(const OutputParams &op, const Provenance &prov) : op_(op), prov_(prov) {}
   ~OutputSeries();
@@ -70,6 +79,10 @@ public:
   /// A per-particle field: a named Vec of block size 1 or 3, written at every output when it
   /// varies and once otherwise. A field named "position" is the XDMF geometry.
   void AddField(Vec v, bool varies);
+  /// The XDMF draws the particles as this triangulated surface (without it, or where it cannot be
+  /// made, as points, which the run's output then says once). varies: the membrane moves, so the
+  /// triangles are made again at each output and written when they changed.
+  void SetSurface(Triangulate triangulate, bool varies);
   /// Attaches the TS monitor. resume: continue the existing series from this cursor (a restart);
   /// nullptr: a new series, whose file must not exist unless -out_overwrite. t0: the start time.
   PetscErrorCode Attach(TS ts, Prepare prepare, const OutputCursor *resume, double t0);
@@ -85,8 +98,14 @@ private:
     PetscInt bs;
     bool varies;
   };
+  /// An XDMF topology: a triangle list, or the particles as points (cells = 0).
+  struct Mesh {
+    std::string dataset; ///< in the file, e.g. "static/triangles"
+    PetscInt cells;      ///< triangles; 0: Polyvertex on "static/connectivity"
+  };
   PetscErrorCode Write(MPI_Comm comm, double t, Vec u);
   PetscErrorCode ReadTimes(MPI_Comm comm, PetscInt count);
+  PetscErrorCode NextMesh(MPI_Comm comm, std::vector<PetscInt> *write, std::string *dataset);
   PetscErrorCode WriteXdmf(MPI_Comm comm) const;
 
   OutputParams op_;
@@ -95,6 +114,11 @@ private:
   std::vector<Field> fields_;
   std::vector<double> times_;
   Schedule schedule_;
+  Triangulate triangulate_;
+  bool surface_varies_ = false, points_written_ = false, told_ = false;
+  std::vector<PetscInt> triangles_; // this rank's part of the last triangle mesh
+  std::vector<Mesh> meshes_;        // the topologies written so far
+  std::vector<size_t> grid_mesh_;   // the topology of each output
   PetscInt n_ = 0;
   bool created_ = false, resumed_ = false;
   Vec time_ = nullptr;

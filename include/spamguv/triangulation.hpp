@@ -9,6 +9,7 @@
 #include "spamguv/particles.hpp"
 
 #include <array>
+#include <string>
 
 namespace spamguv {
 
@@ -24,5 +25,15 @@ struct LocalTriangulation {
 /// when the star of an owned particle is not a closed fan of triangles, or when the ghost layer is
 /// too thin for the triangles it holds (their circumcircles must lie inside it).
 PetscErrorCode TriangulateParticles(const ParticleSet &ps, LocalTriangulation *t);
+
+/// The surface's triangles for a picture of it (the XDMF topology of the output series): each
+/// triangle once over all ranks, on the rank that owns its lowest-index particle, as global
+/// particle indices (3 per triangle), lowest first, turned outwards (+z on the patch), sorted, so
+/// that the ranks' lists in rank order are the same on any number of ranks. On the patch the
+/// triangles across a periodic edge are left out: drawn with the wrapped positions they would span
+/// the box. Collective. Where no triangulation can be made, triangles is empty and *why says why
+/// (the same on every rank), instead of an error.
+PetscErrorCode SurfaceTriangles(const ParticleSet &ps, std::vector<PetscInt> *triangles,
+                                std::string *why);
 
 } // namespace spamguv

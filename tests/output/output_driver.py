@@ -26,6 +26,7 @@ Usage: output_driver.py CASE SPAMGUV WORKDIR [MPIEXEC]
                about -2/R^2 times themselves, the same on 2 ranks as on 1
 """
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -151,6 +152,24 @@ def hyperslab_or_dataset(item, base):
     return values
 
 
+def check_triangles(topo, base, n):
+    """A Triangle topology of a closed vesicle: 2N - 4 triangles of distinct particles, each edge
+    shared by two triangles that run along it in opposite directions (a closed surface, turned
+    one way throughout)."""
+    if topo.get("TopologyType") != "Triangle":
+        fail(f"topology is {topo.get('TopologyType')}, not Triangle")
+    m = int(topo.get("NumberOfElements"))
+    tri = hyperslab_or_dataset(topo.find("DataItem"), base)
+    if tri.shape != (m, 3) or m != 2 * n - 4:
+        fail(f"{tri.shape} triangles for {n} particles, expected ({2 * n - 4}, 3)")
+    if tri.min() < 0 or tri.max() >= n or np.any(tri[:, 0] == tri[:, 1]) or np.any(tri[:, 1] == tri[:, 2]) \
+            or np.any(tri[:, 2] == tri[:, 0]):
+        fail("a triangle with a particle index outside 0..N-1 or twice the same particle")
+    edges = {tuple(e) for e in tri[:, [0, 1, 1, 2, 2, 0]].reshape(-1, 2)}
+    if len(edges) != 3 * m or any((b, a) not in edges for a, b in edges):
+        fail("the triangles are not a closed surface turned one way")
+
+
 def check_xdmf(xmf, fields):
     """Parses the XDMF, reads every dataset it references; returns the times of its grids."""
     base = os.path.dirname(xmf)
@@ -164,15 +183,11 @@ def check_xdmf(xmf, fields):
     for g in grids:
         times.append(float(g.find("Time").get("Value")))
         topo = g.find("Topology")
-        if topo.get("TopologyType") != "Polyvertex":
-            fail("topology is not Polyvertex")
-        n = int(topo.get("NumberOfElements"))
-        conn = hyperslab_or_dataset(topo.find("DataItem"), base).ravel()
-        if not np.array_equal(conn, np.arange(n)):
-            fail("connectivity is not 0..N-1")
         xyz = hyperslab_or_dataset(g.find("Geometry/DataItem"), base).reshape(-1, 3)
-        if xyz.shape[0] != n or not np.all(np.isfinite(xyz)):
+        n = xyz.shape[0]
+        if not np.all(np.isfinite(xyz)):
             fail("geometry does not give N finite points")
+        check_triangles(topo, base, n)
         names = []
         for a in g.findall("Attribute"):
             v = hyperslab_or_dataset(a.find("DataItem"), base)
@@ -211,7 +226,8 @@ def case_xdmf(exe, wd, mpiexec):
         fail(f"output times {times}, expected {expected}")
     d = datasets(h5)
     n = d["static/position"].shape[0]
-    shapes = {"fields/phi": (5, n), "fields/mu": (5, n), "time": (5, 1), "static/rho": (n,), "static/H": (n,)}
+    shapes = {"fields/phi": (5, n), "fields/mu": (5, n), "time": (5, 1), "static/rho": (n,), "static/H": (n,),
+              "static/triangles": (2 * n - 4, 3)}
     for k, s in shapes.items():
         if d[k].shape != s:
             fail(f"{k}: shape {d[k].shape}, expected {s}")
@@ -479,10 +495,31 @@ def case_lapview(exe, wd, mpiexec):
     print("the 2-rank matrices equal the 1-rank ones")
 
 
+def case_times(exe, wd, mpiexec):
+    """The series lands on the multiples of -out_interval and on the end, adaptive or fixed, static
+    or with a moving membrane (whose TS solves in coupling intervals)."""
+    runs = {"adaptive": SMALL + ["-ts_max_time", "20"],
+            "fixed 0.3": SMALL + ["-ts_type", "beuler", "-ts_adapt_type", "none", "-ts_dt", "0.3", "-ts_max_time", "20"],
+            "dent": SMALL + ["-scene", "smooth-dent-ch", "-ts_max_time", "20"],
+            "end 21.5": SMALL + ["-ts_max_time", "21.5"]}
+    for name, opts in runs.items():
+        h5 = os.path.join(wd, "times.h5")
+        p = run([exe] + opts + ["-out_file", h5, "-out_interval", "5", "-out_overwrite"])
+        got = datasets(h5)["time"].ravel()
+        want = [0, 5, 10, 15, 20] + ([21.5] if name == "end 21.5" else [])
+        if len(got) != len(want) or np.abs(got - want).max() > 1e-9:
+            fail(f"{name}: the series times are {list(got)}, not {want}")
+        if name.startswith("fixed"):
+            steps = int(re.search(r"in (\d+) steps", p.stdout).group(1))
+            if steps != 68:  # 0.3 us steps, each of the 4 outputs shortens one, none is lost
+                fail(f"{name}: {steps} steps, expected 68 (the fixed step is restored after an output)")
+        print(f"{name}: series times {list(got)}")
+
+
 if __name__ == "__main__":
     case, exe, wd = sys.argv[1:4]
     mpiexec = sys.argv[4] if len(sys.argv) > 4 else "mpiexec"
     os.makedirs(wd, exist_ok=True)
     {"xdmf": case_xdmf, "ranks": case_ranks, "kill": case_kill, "bdf": case_bdf, "failed-write": case_failed_write, "nan": case_nan,
-     "disk-full": case_disk_full, "files": case_files, "lapview": case_lapview}[case](exe, wd, mpiexec)
+     "disk-full": case_disk_full, "files": case_files, "lapview": case_lapview, "times": case_times}[case](exe, wd, mpiexec)
     print("PASS")

@@ -166,6 +166,7 @@ TEST(Composition, BadInput) {
   fe.m = 2;
   EXPECT_NE(test::Quietly([&] { return fe.Check(PETSC_COMM_SELF); }), 0);
   fe = FreeEnergyParams{};
+  fe.potential = Potential::Quartic; // only the quartic potential reads and checks its wells
   fe.c_alpha = 1;
   fe.c_beta = -1;
   EXPECT_NE(test::Quietly([&] { return fe.Check(PETSC_COMM_SELF); }), 0);

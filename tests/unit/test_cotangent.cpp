@@ -1,7 +1,11 @@
 // The cotangent Laplacian: exact conservation, W-symmetry, negative semi-definiteness with only the
-// constants in the null space, and its spectrum against the sphere's -l(l+1)/R^2.
+// constants in the null space, and its spectrum against the sphere's -l(l+1)/R^2. Also the
+// triangles of the output series' picture (SurfaceTriangles).
 #include "spamguv/spectrum.hpp"
+#include "spamguv/triangulation.hpp"
 #include "test_util.hpp"
+
+#include <set>
 
 using namespace spamguv;
 
@@ -135,4 +139,70 @@ TEST(Cotangent, NegativeSemiDefiniteWithConstantNullSpace) {
     EXPECT_LT(eig[k], 0.0);
     EXPECT_NEAR(-eig[k] * r2, l * (l + 1.0), 0.01 * l * (l + 1.0)) << "eigenvalue " << k;
   }
+}
+
+// The triangles of the output series' picture: on the sphere a closed surface of 2N - 4 triangles
+// turned outwards, each edge run once in each direction, lowest index first, sorted.
+TEST(SurfaceTriangles, ClosedAndTurnedOutwardsOnTheSphere) {
+  ParticleSet ps;
+  const GeometryParams g = test::Sphere(2000, 2.0, Surface::Raw);
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, g, test::SigmaFor(g), ps, nullptr), 0);
+  std::vector<PetscInt> tri;
+  std::string why;
+  ASSERT_EQ(SurfaceTriangles(ps, &tri, &why), 0);
+  ASSERT_TRUE(why.empty()) << why;
+  ASSERT_EQ(tri.size(), 3u * (2 * 2000 - 4));
+  std::set<std::pair<PetscInt, PetscInt>> edges;
+  for (size_t t = 0; t < tri.size(); t += 3) {
+    const Vec3 &a = ps.pos()[tri[t]], &b = ps.pos()[tri[t + 1]], &c = ps.pos()[tri[t + 2]];
+    EXPECT_GT((b - a).cross(c - a).dot(a + b + c), 0.0) << "triangle " << t / 3;
+    EXPECT_LT(tri[t], std::min(tri[t + 1], tri[t + 2]));
+    if (t) {
+      EXPECT_TRUE(std::lexicographical_compare(&tri[t - 3], &tri[t], &tri[t], &tri[t + 3]));
+    }
+    for (int k = 0; k < 3; ++k)
+      EXPECT_TRUE(edges.insert({tri[t + k], tri[t + (k + 1) % 3]}).second);
+  }
+  for (const auto &e : edges)
+    EXPECT_TRUE(edges.count({e.second, e.first})) << e.first << "-" << e.second;
+}
+
+// On the periodic patch the triangles across the box's edges are left out of the picture; the
+// others are turned to +z.
+TEST(SurfaceTriangles, PatchWithoutTheWrappedTriangles) {
+  ParticleSet ps;
+  GeometryParams g;
+  g.shape = Shape::Patch;
+  g.patch_side = 20.0;
+  g.n_particles = 400;
+  g.surface = Surface::Raw;
+  g.anneal_steps = 0;
+  g.jitter = 0.4;
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, g, 1.0, ps, nullptr), 0);
+  std::vector<PetscInt> tri;
+  std::string why;
+  ASSERT_EQ(SurfaceTriangles(ps, &tri, &why), 0);
+  ASSERT_TRUE(why.empty()) << why;
+  const size_t m = tri.size() / 3; // 2N on the torus, less a strip along two edges
+  EXPECT_LT(m, 2u * 400);
+  EXPECT_GT(m, 2u * 400 - 4 * 20 - 8);
+  for (size_t t = 0; t < tri.size(); t += 3) {
+    const Vec3 &a = ps.pos()[tri[t]], &b = ps.pos()[tri[t + 1]], &c = ps.pos()[tri[t + 2]];
+    EXPECT_GT((b - a).cross(c - a).z(), 0.0);
+    for (const Vec3 &e : {Vec3(b - a), Vec3(c - b), Vec3(a - c)})
+      EXPECT_LT(e.head<2>().norm(), 3.0) << "triangle " << t / 3 << " spans the box";
+  }
+}
+
+// Two particles in one place: no triangulation, and a reason instead of an error.
+TEST(SurfaceTriangles, ReasonInsteadOfAnError) {
+  ParticleSet ps;
+  const GeometryParams g = test::Sphere(200, 2.0, Surface::Raw);
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, g, test::SigmaFor(g), ps, nullptr), 0);
+  ps.pos()[1] = ps.pos()[0];
+  std::vector<PetscInt> tri;
+  std::string why;
+  ASSERT_EQ(SurfaceTriangles(ps, &tri, &why), 0);
+  EXPECT_TRUE(tri.empty());
+  EXPECT_NE(why.find("not a closed surface"), std::string::npos) << why;
 }

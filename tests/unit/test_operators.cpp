@@ -202,6 +202,7 @@ TEST(Operators, CorrectedNeedsNeighbours) {
 static PetscErrorCode RefillAgainstFresh(LaplacianType type, double amp, bool *changed, double *diff) {
   SurfaceFixture f;
   f.g = test::Sphere(1500, 2.0, Surface::Smooth, 200);
+  f.sp.sigma = test::SigmaFor(f.g); // rho* = 2: no particle without neighbours
   f.sp.laplacian = type;
   CurvatureParams cp;
   Mat lap, fresh;
