@@ -267,6 +267,26 @@ spamguv_bad_input(checkpoint_interval_negative "Option -checkpoint_interval = -1
 spamguv_bad_input(out_dir_missing "Option -out_file: cannot write /nonexistent/dir/run.h5" -scene smooth-static-ch -geom_radius 5 -out_file /nonexistent/dir/run.h5)
 spamguv_bad_input(checkpoint_dir_missing "Option -checkpoint_file: cannot write /nonexistent/dir/ck.h5.tmp" -scene smooth-static-ch -geom_radius 5 -checkpoint_file /nonexistent/dir/ck.h5)
 spamguv_bad_input(restart_missing "Option -restart: cannot read /nonexistent/ck.h5" -scene smooth-static-ch -geom_radius 5 -restart /nonexistent/ck.h5)
+# what a user meets (docs/architecture.md, "Errors and warnings"): a vesicle whose kernel operators
+# would have an isolated particle, a value PETSc cannot parse (named by its option), and the full
+# traceback only on request
+spamguv_bad_input(isolated_particle "A particle has 0 neighbours within -spam_sigma 1. um; -spam_laplacian seed needs at least 1"
+  -scene vesicle -geom_n 12)
+spamguv_bad_input(parse_names_option "Option -ts_max_time: Input string 1x has no" -scene smooth-static-ch -ts_max_time 1x)
+add_test(NAME debug_errors_traceback COMMAND ${SPAMGUV_EXPECT_FAIL} "PETSC ERROR: #1 CheckRange"
+  $<TARGET_FILE:spamguv> -spam_sigma 0 -debug_errors)
+set_tests_properties(debug_errors_traceback PROPERTIES LABELS "unit" ENVIRONMENT "${SPAMGUV_TEST_ENV};SPAMGUV_TRACEBACK_OK=1")
+# options that a run does not use are named with what reads them; a sphere runs without the
+# patch's option and the header says what the run solves
+add_test(NAME unused_option_named COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 5 -ts_max_time 0.1
+  -mon_progress 0 -geom_patch_side 3 -fe_rho_s 4 -comp_gamma 2 -no_such_option 1)
+set_tests_properties(unused_option_named PROPERTIES LABELS "unit" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  PASS_REGULAR_EXPRESSION "option -geom_patch_side was given but not used: only the flat patch reads it.*-fe_rho_s was given but not used: only the quartic potential.*-comp_gamma was given but not used: only Landau-Ginzburg.*-no_such_option was given but not used: no part of spamguv reads it")
+add_test(NAME sphere_r100_header COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 100 -geom_n 10242
+  -spam_sigma 4.954 -fe_coupling none -ts_max_time 1 -mon_progress 0)
+set_tests_properties(sphere_r100_header PROPERTIES LABELS "unit" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL};error"
+  PASS_REGULAR_EXPRESSION "Cahn-Hilliard \\(M\\* = [0-9.]+\\), Landau potential a\\* = 0.2, n = 10, m = 2, kappa = 1, no curvature coupling, to t = 1 us")
 spamguv_bad_input(restart_text "Option -restart [^ ]*/README.md: not an HDF5 file" -scene smooth-static-ch -geom_radius 5 -restart ${CMAKE_SOURCE_DIR}/README.md)
 
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
