@@ -132,12 +132,15 @@ const Reason kReasons[] = {
      "the solvers of this run do not read it (-comp_formulation and -ts_type decide which exist)"},
 };
 
+const char *const kUnknown =
+    "no part of spamguv reads it: is it misspelt? (-help lists every option)";
+
 } // namespace
 
 const char *UnusedOptionReason(const char *name) {
   for (const Reason &r : kReasons)
     if (std::strncmp(name, r.prefix, std::strlen(r.prefix)) == 0) return r.text;
-  return "no part of spamguv reads it: is it misspelt? (-help lists every option)";
+  return kUnknown;
 }
 
 static bool write_failed = false;
@@ -195,7 +198,18 @@ PetscErrorCode WarnUnusedOptions(MPI_Comm comm) {
                                 given.c_str(), UnusedOptionReason(given.c_str())));
           break;
         }
+  // a scene's own settings that this run does not apply (its -fe_lambda under -fe_coupling none)
+  // are no mistake: drop them, so that -options_left lists only the user's and unknown ones
+  std::vector<std::string> drop;
+  for (PetscInt k = 0; k < n; ++k) {
+    const std::string name = std::string("-") + names[k];
+    if (std::find(user_options.begin(), user_options.end(), name) == user_options.end() &&
+        std::strcmp(UnusedOptionReason(name.c_str()), kUnknown) != 0)
+      drop.push_back(name);
+  }
   PetscCall(PetscOptionsLeftRestore(nullptr, &n, &names, &values));
+  for (const std::string &name : drop)
+    PetscCall(PetscOptionsClearValue(nullptr, name.c_str()));
   PetscFunctionReturn(0);
 }
 
