@@ -81,10 +81,7 @@ static StateSlots Slots(RunState &s) {
 static std::string ProbeCheckpoint(const std::string &file, PetscInt n) {
   const std::string head = "Option -restart " + file + ": ";
   if (H5Fis_hdf5(file.c_str()) <= 0) return head + "not an HDF5 file";
-  H5E_auto2_t func;
-  void *data;
-  H5Eget_auto2(H5E_DEFAULT, &func, &data);
-  H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  QuietHdf5 quiet;
   std::string msg;
   const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) msg = head + "the HDF5 file cannot be opened (truncated or damaged)";
@@ -100,20 +97,13 @@ static std::string ProbeCheckpoint(const std::string &file, PetscInt n) {
     for (const char *name : names)
       if (msg.empty() && H5Aexists_by_name(f, "/", name, H5P_DEFAULT) <= 0)
         msg = head + "the checkpoint lacks the attribute " + name + " (damaged, or written by another version)";
-    const hid_t d = msg.empty() ? H5Dopen2(f, "/phi", H5P_DEFAULT) : -1;
-    if (msg.empty() && d < 0) msg = head + "the checkpoint has no dataset phi";
-    if (d >= 0) {
-      const hid_t sp = H5Dget_space(d);
-      const hssize_t np = H5Sget_simple_extent_npoints(sp);
-      if (np != n)
-        msg = head + "the checkpoint holds " + std::to_string(np) + " particles, this run " + std::to_string(n) +
-              ": the geometry options (-geom_*, -spam_sigma) must be those of the checkpointed run";
-      H5Sclose(sp);
-      H5Dclose(d);
-    }
+    const long long np = msg.empty() ? Hdf5DatasetSize(f, "/phi") : 0;
+    if (np < 0) msg = head + "the checkpoint has no dataset phi";
+    else if (msg.empty() && np != n)
+      msg = head + "the checkpoint holds " + std::to_string(np) + " particles, this run " + std::to_string(n) +
+            ": the geometry options (-geom_*, -spam_sigma) must be those of the checkpointed run";
   }
   if (f >= 0) H5Fclose(f);
-  H5Eset_auto2(H5E_DEFAULT, func, data);
   return msg;
 }
 

@@ -136,6 +136,7 @@ CompositionProblem::~CompositionProblem() {
   VecDestroy(&step_prev_);
   VecDestroy(&imex_d_);
   MatDestroy(&imex_ld_);
+  MatDestroy(&imex_lap_);
   MatDestroy(&stiff_);
   MatDestroy(&lrc_);
   MatDestroy(&u_);
@@ -392,68 +393,6 @@ PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
     PetscCall(MatScale(jr_, -cp_.gamma));
   }
   *j = jr_;
-  PetscFunctionReturn(0);
-}
-
-// The stiff linear part K of R (IMEX): CH -M* kappa L^2, LG Gamma* kappa L.
-// The implicit part of the IMEX splitting: the equation's linearisation with V*'' replaced by the
-// constant S, CH M* L (S - kappa L), LG -Gamma* (S - kappa L). With S at least half the largest
-// V*'' of the state the explicit remainder M* L (V*'(phi) - S phi) no longer limits the step
-// (the stabilised semi-implicit scheme of Shen and Yang; docs/theory.md 7.3).
-PetscErrorCode CompositionProblem::ScaleStiff() {
-  PetscFunctionBeginUser;
-  if (imex_d_) PetscCall(VecSet(imex_d_, 0.0)); // the linearised split's V*'' is added again
-  if (cp_.dynamics == Dynamics::CahnHilliard) {
-    PetscCall(MatScale(stiff_, -cp_.mobility * fe_.kappa)); // -M* kappa L^2
-    if (stab_ != 0.0) PetscCall(MatAXPY(stiff_, cp_.mobility * stab_, lap_, SUBSET_NONZERO_PATTERN));
-  } else {
-    PetscCall(MatScale(stiff_, cp_.gamma * fe_.kappa)); // Gamma* kappa L
-    if (stab_ != 0.0) PetscCall(MatShift(stiff_, -cp_.gamma * stab_));
-  }
-  PetscFunctionReturn(0);
-}
-
-// The linearised split: K = dR/dphi at the start of the step, CH M* L (diag(V*'') - kappa L), LG
-// -Gamma* (diag(V*'') - kappa L), so that the explicit remainder R(phi) - K phi changes only with
-// phi - phi_n and no longer limits the step. Any K gives the same equation (IFunction and RHS share
-// it), so K is updated by the change of V*'' since its last update.
-PetscErrorCode CompositionProblem::RelineariseImex(Vec phi) {
-  PetscFunctionBeginUser;
-  if (!imex_d_) {
-    PetscCall(VecDuplicate(d2v_, &imex_d_));
-    PetscCall(VecSet(imex_d_, 0.0));
-  }
-  PetscCall(LocalTerms(phi, d2v_, true)); // also the preconditioners' V*''
-  PetscCall(VecWAXPY(work2_, -1.0, imex_d_, d2v_));
-  PetscCall(VecCopy(d2v_, imex_d_));
-  if (cp_.dynamics == Dynamics::CahnHilliard) {
-    if (!imex_ld_) PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &imex_ld_));
-    else PetscCall(MatCopy(lap_, imex_ld_, SAME_NONZERO_PATTERN));
-    PetscCall(MatDiagonalScale(imex_ld_, nullptr, work2_));
-    PetscCall(MatAXPY(stiff_, cp_.mobility, imex_ld_, SUBSET_NONZERO_PATTERN));
-  } else {
-    PetscCall(VecScale(work2_, -cp_.gamma));
-    PetscCall(MatDiagonalSet(stiff_, work2_, ADD_VALUES));
-  }
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode CompositionProblem::StiffMatrix(Mat *k) {
-  PetscFunctionBeginUser;
-  if (!stiff_) {
-    if (cp_.dynamics == Dynamics::CahnHilliard) PetscCall(MatMatMult(lap_, lap_, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &stiff_));
-    else PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &stiff_));
-    PetscCall(ScaleStiff());
-  }
-  *k = stiff_;
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode CompositionProblem::ExplicitPart(Vec phi, Vec r) const {
-  PetscFunctionBeginUser;
-  PetscCall(RightHandSide(phi, r));
-  PetscCall(MatMult(stiff_, phi, work_));
-  PetscCall(VecAXPY(r, -1.0, work_));
   PetscFunctionReturn(0);
 }
 

@@ -252,7 +252,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscCall(FillCoupling()); // dC/dphi follows the new curvature
   PetscCall(UseWeights(surface_->lumped_areas()));
   if (lap != lap_) { // a new pattern: every matrix made from L is made again
-    for (Mat *m : {&b_, &jr_, &stiff_, &mixed_, &jac_, &lrc_})
+    for (Mat *m : {&b_, &jr_, &stiff_, &mixed_, &jac_, &lrc_, &imex_ld_, &imex_lap_})
       PetscCall(MatDestroy(m));
     PetscCall(VecDestroy(&mixed_x_));
     PetscCall(VecDestroy(&mixed_b_));
@@ -470,6 +470,13 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", name, sizeof(name), nullptr));
     PetscCall(ChooseFormulation(comm, name, &traits));
     PetscCall(SetFromOptionsGlle(*ts, name));
+    // The IMEX split's default tableau is ARK2c, not PETSc's ARK3: two implicit stages instead of
+    // three, 13 rejected steps instead of 17 on smooth-static-ch at 1e-3 and a smaller error
+    // (docs/studies.md, work-precision); -ts_arkimex_type picks another
+    PetscBool subtype = PETSC_FALSE;
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, "-ts_arkimex_type", &subtype));
+    if (used_ == Formulation::Imex && !std::strcmp(name, TSARKIMEX) && !subtype)
+      PetscCall(TSARKIMEXSetType(*ts, TSARKIMEX2C));
   }
   PetscCall(FitTimeSpan(*ts));
   {

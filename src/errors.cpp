@@ -99,7 +99,7 @@ const Reason kReasons[] = {
     {"-wp_", "only -study workprecision reads it"},
     {"-tc_", "only -study temporal reads it"},
     {"-tt_", "only -study tstypes reads it"},
-    {"-sp_", "only -study spatial reads it"},
+    {"-spatial_", "only -study spatial reads it"},
     {"-study_", "only -study laplacian reads it"},
     {"-bench_", "only -study bench reads it"},
     {"-spam_corrected_", "only -spam_laplacian corrected reads it"},
@@ -120,6 +120,7 @@ const Reason kReasons[] = {
     {"-mon_", "only scenes with composition dynamics read it"},
     {"-out_", "only scenes with composition dynamics read it"},
     {"-checkpoint", "only scenes with composition dynamics read it"},
+    {"-compare_final_state", "only scenes with composition dynamics read it"},
     {"-restart", "only scenes with composition dynamics read it"},
     {"-ts_",
      "the time stepper of this run does not read it (which -ts_ options apply depends on -ts_type, "

@@ -209,20 +209,6 @@ private:
   herr_t (*close_)(hid_t);
 };
 
-// HDF5's error stack printing off while it lives: every failure here is reported in our words.
-class QuietHdf5 {
-public:
-  QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
-  }
-  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
-
-private:
-  H5E_auto2_t func_ = nullptr;
-  void *data_ = nullptr;
-};
-
 bool WriteAttribute(hid_t f, const char *name, hid_t type, const void *value, hsize_t count) {
   Handle space(H5Screate_simple(1, &count, nullptr), H5Sclose);
   if (!space.ok()) return false;

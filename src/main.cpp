@@ -16,42 +16,72 @@
 #include <cstdio>
 #include <cstdlib>
 
-static const char help[] = "spamguv: SPAM composition dynamics on vesicles.\n"
-                           "Choose a scene with -scene NAME or a study with -study NAME; -help lists all options.\n";
+static const char help[] =
+    "spamguv: SPAM composition dynamics on vesicles.\n"
+    "Choose a scene with -scene NAME or a study with -study NAME; -help lists all options.\n";
+
+using StudyFn = PetscErrorCode (*)(MPI_Comm);
+
+// The studies, by -study name (PetscOptionsFList lists them under -help). Those of the second
+// group run on a composition scene's options, smooth-static-ch unless -scene names another.
+static PetscErrorCode StudyRegistry(PetscFunctionList *list, PetscFunctionList *on_scene) {
+  using namespace spamguv;
+  PetscFunctionBeginUser;
+  PetscCall(PetscFunctionListAdd(list, "laplacian", RunLaplacianStudy));
+  PetscCall(PetscFunctionListAdd(list, "bench", RunSpamBenchmark));
+  const std::pair<const char *, StudyFn> scene_studies[] = {
+      {"workprecision", RunWorkPrecisionStudy},
+      {"temporal", RunTemporalStudy},
+      {"stiffness", RunStiffnessStudy},
+      {"spatial", RunSpatialStudy},
+      {"tstypes", RunTsTypesStudy}};
+  for (const auto &[name, fn] : scene_studies) {
+    PetscCall(PetscFunctionListAdd(list, name, fn));
+    PetscCall(PetscFunctionListAdd(on_scene, name, fn));
+  }
+  PetscFunctionReturn(0);
+}
 
 static PetscErrorCode Run() {
   using namespace spamguv;
+  PetscFunctionList studies = nullptr, on_scene = nullptr;
+  char study[64] = "none";
+  StudyFn run = nullptr, needs_scene = nullptr;
   PetscFunctionBeginUser;
   PetscCall(RegisterLogEvents());
-  char study[64] = "none";
+  PetscCall(StudyRegistry(&studies, &on_scene));
   PetscOptionsBegin(PETSC_COMM_WORLD, nullptr, "spamguv", "spamguv");
-  PetscCall(PetscOptionsString("-study", "Study to run instead of a scene: none, laplacian, bench, workprecision, temporal, stiffness, spatial or tstypes", nullptr, study, study, sizeof(study), nullptr));
+  PetscCall(PetscOptionsFList("-study", "Study to run instead of a scene (none: the scene)",
+                              nullptr, studies, study, study, sizeof(study), nullptr));
   PetscOptionsEnd();
-  if (std::string(study) == "laplacian") {
-    PetscCall(RunLaplacianStudy(PETSC_COMM_WORLD));
-  } else if (std::string(study) == "bench") {
-    PetscCall(RunSpamBenchmark(PETSC_COMM_WORLD));
-  } else if (std::string(study) == "workprecision" || std::string(study) == "temporal" || std::string(study) == "stiffness" ||
-             std::string(study) == "spatial" || std::string(study) == "tstypes") {
-    SceneSpec scene; // these studies run on a composition scene's options, smooth-static-ch by default
+  PetscCall(PetscFunctionListFind(studies, study, &run));
+  PetscCall(PetscFunctionListFind(on_scene, study, &needs_scene));
+  PetscCall(PetscFunctionListDestroy(&studies));
+  PetscCall(PetscFunctionListDestroy(&on_scene));
+  PetscCheck(run || std::string(study) == "none", PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
+             "Unknown study '%s' (option -study); known studies: none, laplacian, bench, "
+             "workprecision, temporal, "
+             "stiffness, spatial, tstypes",
+             study);
+  if (run && !needs_scene) {
+    PetscCall(run(PETSC_COMM_WORLD));
+    PetscFunctionReturn(0);
+  }
+  SceneSpec scene;
+  if (needs_scene) {
     PetscBool has_scene;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, "-scene", &has_scene));
     if (!has_scene) PetscCall(PetscOptionsSetValue(nullptr, "-scene", "smooth-static-ch"));
-    PetscCall(LoadScene(PETSC_COMM_WORLD, &scene));
-    PetscCheck(scene.composition, PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT, "-study %s needs a composition scene (-scene smooth-static-ch, ...), not %s",
-               study, scene.name.c_str());
-    if (std::string(study) == "workprecision") PetscCall(RunWorkPrecisionStudy(PETSC_COMM_WORLD));
-    else if (std::string(study) == "temporal") PetscCall(RunTemporalStudy(PETSC_COMM_WORLD));
-    else if (std::string(study) == "stiffness") PetscCall(RunStiffnessStudy(PETSC_COMM_WORLD));
-    else if (std::string(study) == "tstypes") PetscCall(RunTsTypesStudy(PETSC_COMM_WORLD));
-    else PetscCall(RunSpatialStudy(PETSC_COMM_WORLD));
-  } else {
-    PetscCheck(std::string(study) == "none", PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
-               "Unknown study '%s' (option -study); known studies: none, laplacian, bench, workprecision, temporal, stiffness, spatial, tstypes", study);
-    SceneSpec scene;
-    PetscCall(LoadScene(PETSC_COMM_WORLD, &scene));
-    PetscCall(RunScene(PETSC_COMM_WORLD, scene));
   }
+  PetscCall(LoadScene(PETSC_COMM_WORLD, &scene));
+  if (!needs_scene) {
+    PetscCall(RunScene(PETSC_COMM_WORLD, scene));
+    PetscFunctionReturn(0);
+  }
+  PetscCheck(scene.composition, PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
+             "-study %s needs a composition scene (-scene smooth-static-ch, ...), not %s", study,
+             scene.name.c_str());
+  PetscCall(needs_scene(PETSC_COMM_WORLD));
   PetscFunctionReturn(0);
 }
 
@@ -61,7 +91,8 @@ int main(int argc, char **argv) {
   PetscCall(InstallErrorReporting(argc, argv));
   const PetscErrorCode ierr = Run();
   if (ierr && !(InputErrorReported() && InputErrorCollective())) {
-    MPI_Abort(PETSC_COMM_WORLD, ierr); // an internal error (traceback printed) or one rank's input error
+    MPI_Abort(PETSC_COMM_WORLD,
+              ierr); // an internal error (traceback printed) or one rank's input error
     return (int)ierr;
   }
   if (ierr && FileWriteFailed()) { // finalising would close the damaged file over its outputs
@@ -72,7 +103,9 @@ int main(int argc, char **argv) {
   if (!ierr) PetscCall(WarnUnusedOptions(PETSC_COMM_WORLD));
   PetscBool left = PETSC_FALSE;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-options_left", &left));
-  if (!left) PetscCall(PetscOptionsSetValue(nullptr, "-options_left", "0")); // the warnings above say it better
+  if (!left)
+    PetscCall(
+        PetscOptionsSetValue(nullptr, "-options_left", "0")); // the warnings above say it better
   PetscCall(SlepcFinalize());
   return ierr ? 1 : 0;
 }

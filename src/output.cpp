@@ -72,6 +72,16 @@ PetscErrorCode Schedule::EndFrom(TS ts) {
 
 void Schedule::Advance(double t) { next = interval * (std::floor(t / interval + 1e-9) + 1.0); }
 
+long long Hdf5DatasetSize(long long file, const char *path) {
+  const hid_t d = H5Dopen2((hid_t)file, path, H5P_DEFAULT);
+  if (d < 0) return -1;
+  const hid_t sp = H5Dget_space(d);
+  const long long n = H5Sget_simple_extent_npoints(sp);
+  H5Sclose(sp);
+  H5Dclose(d);
+  return n;
+}
+
 std::string XdmfPath(const std::string &h5) {
   for (const std::string ext : {".h5", ".hdf5"})
     if (h5.size() > ext.size() && h5.compare(h5.size() - ext.size(), ext.size(), ext) == 0)
@@ -173,10 +183,7 @@ PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   times_.clear();
   if (!rank) {
-    H5E_auto2_t func;
-    void *data;
-    H5Eget_auto2(H5E_DEFAULT, &func, &data);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    QuietHdf5 quiet;
     const hid_t f = H5Fopen(op_.file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     const hid_t d = f >= 0 ? H5Dopen2(f, "/time", H5P_DEFAULT) : -1;
     for (int k = 0; k < 2 && f >= 0; ++k) { // the topology the series was started with
@@ -198,7 +205,6 @@ PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
       H5Dclose(d);
     }
     if (f >= 0) H5Fclose(f);
-    H5Eset_auto2(H5E_DEFAULT, func, data);
   }
   PetscCallMPI(MPI_Bcast(&have, 1, MPI_LONG_LONG, 0, comm));
   PetscCheck(have >= count, comm, PETSC_ERR_FILE_UNEXPECTED,

@@ -61,7 +61,7 @@ PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
                           LaplacianNames()[(int)sp.laplacian].c_str(), 100 * e.rayleigh, 100 * e.pointwise));
   }
   PetscCall(PetscPrintf(comm, "  wall time: vesicle %.3f s, operators %.3f s\n", t1 - t0, t2 - t1));
-  PetscCall(MatViewFromOptions(lap, nullptr, "-laplacian_view"));
+  PetscCall(MatViewFromOptions(lap, nullptr, "-spam_lap_view"));
   PetscCall(VecViewFromOptions(surf.curvature() ? surf.curvature() : surf.density(), nullptr, "-field_view"));
   PetscCall(MatDestroy(&lap));
   PetscFunctionReturn(0);

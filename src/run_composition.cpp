@@ -3,6 +3,7 @@
 // the membrane, with membrane substeps and probes between TS steps) while writing the output
 // series and checkpoints, report.
 #include "spamguv/checkpoint.hpp"
+#include "spamguv/compare_state.hpp"
 #include "spamguv/coupled.hpp"
 #include "spamguv/scheme.hpp"
 #include "spamguv/initial.hpp"
@@ -125,6 +126,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(mp.SetFromOptions(comm));
   PetscCall(op.SetFromOptions(comm));
   PetscCall(ckp.SetFromOptions(comm));
+  FinalStateComparison reference; // -compare_final_state: the reference is checked before the run
+  PetscCall(reference.SetFromOptions(comm));
   MembraneParams memp;
   ProbeParams pp;
   CouplingParams cpl;
@@ -316,11 +319,13 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
                                 " updates skipped (membrane at rest)\n", cc.refills, cc.remade, cc.unchanged));
   }
   PetscCall(VecViewFromOptions(phi, nullptr, "-phi_final_view"));
+  PetscCall(reference.Run(ps, phi, e.total(), tf));
   PetscCall(TSDestroy(&ts));
   PetscCall(VecDestroy(&mu));
   PetscCall(VecDestroy(&x));
   PetscCall(VecDestroy(&phi));
   PetscCall(MatDestroy(&lap));
+  PetscCall(reference.Verdict(comm)); // after the frees: a mismatch is an input-style error
   PetscFunctionReturn(0);
 }
 

@@ -66,29 +66,29 @@ PetscErrorCode RunSpatialStudy(MPI_Comm comm) {
   double phi_u = 1.0, scene_time = 0.0;
   char scheme_text[256] = "bdf:1e-3", out[PETSC_MAX_PATH_LEN] = "spatial.csv";
   PetscFunctionBeginUser;
-  PetscCall(ReadStringList(comm, "-sp_laplacians", "Laplacians of the mode-rate series", &ops));
+  PetscCall(ReadStringList(comm, "-spatial_laplacians", "Laplacians of the mode-rate series", &ops));
   PetscOptionsBegin(comm, nullptr, "Spatial convergence study", "spamguv");
-  PetscCall(PetscOptionsIntArray("-sp_n", "Particle counts, coarse to fine (sigma from -geom_rho_star) [-]", nullptr, nlist, &nn, &set));
+  PetscCall(PetscOptionsIntArray("-spatial_n", "Particle counts, coarse to fine (sigma from -geom_rho_star) [-]", nullptr, nlist, &nn, &set));
   if (!set) nn = 3;
-  PetscCall(PetscOptionsInt("-sp_l", "Degree l of the Y_l^0 mode [-]", nullptr, l, &l, nullptr));
-  PetscCall(PetscOptionsReal("-sp_phi", "Uniform state of the linearisation [-]", nullptr, phi_u, &phi_u, nullptr));
-  PetscCall(PetscOptionsReal("-sp_scene_time", "End time of the scene runs at each N (0: none) [us]", nullptr, scene_time, &scene_time, nullptr));
-  PetscCall(PetscOptionsString("-sp_scheme", "Scheme of the scene runs", nullptr, scheme_text, scheme_text, sizeof(scheme_text), nullptr));
-  PetscCall(PetscOptionsString("-sp_file", "CSV file of the study", nullptr, out, out, sizeof(out), nullptr));
+  PetscCall(PetscOptionsInt("-spatial_l", "Degree l of the Y_l^0 mode [-]", nullptr, l, &l, nullptr));
+  PetscCall(PetscOptionsReal("-spatial_phi", "Uniform state of the linearisation [-]", nullptr, phi_u, &phi_u, nullptr));
+  PetscCall(PetscOptionsReal("-spatial_scene_time", "End time of the scene runs at each N (0: none) [us]", nullptr, scene_time, &scene_time, nullptr));
+  PetscCall(PetscOptionsString("-spatial_scheme", "Scheme of the scene runs", nullptr, scheme_text, scheme_text, sizeof(scheme_text), nullptr));
+  PetscCall(PetscOptionsString("-spatial_file", "CSV file of the study", nullptr, out, out, sizeof(out), nullptr));
   PetscOptionsEnd();
-  PetscCall(CheckIntRange(comm, "-sp_l", l, 1, 30));
-  PetscCall(CheckRange(comm, "-sp_scene_time", scene_time, 0.0, INFINITY, true, false, "us"));
-  for (PetscInt q = 0; q < nn; ++q) PetscCall(CheckIntRange(comm, "-sp_n", nlist[q], 100, 100000000));
+  PetscCall(CheckIntRange(comm, "-spatial_l", l, 1, 30));
+  PetscCall(CheckRange(comm, "-spatial_scene_time", scene_time, 0.0, INFINITY, true, false, "us"));
+  for (PetscInt q = 0; q < nn; ++q) PetscCall(CheckIntRange(comm, "-spatial_n", nlist[q], 100, 100000000));
   std::vector<LaplacianType> types;
   for (const auto &o : ops) {
     int t = -1;
     for (size_t k = 0; k < LaplacianNames().size(); ++k)
       if (LaplacianNames()[k] == o) t = (int)k;
-    PetscCheck(t >= 0, comm, PETSC_ERR_USER_INPUT, "Unknown value '%s' for option -sp_laplacians; known values: seed, brookshaw, corrected", o.c_str());
+    PetscCheck(t >= 0, comm, PETSC_ERR_USER_INPUT, "Unknown value '%s' for option -spatial_laplacians; known values: seed, brookshaw, corrected", o.c_str());
     types.push_back((LaplacianType)t);
   }
   SchemeSpec scheme;
-  PetscCall(ParseScheme(comm, "-sp_scheme", scheme_text, &scheme));
+  PetscCall(ParseScheme(comm, "-spatial_scheme", scheme_text, &scheme));
   FILE *csv = nullptr;
   PetscCall(PetscFOpen(comm, out, "w", &csv));
   PetscCall(PetscFPrintf(comm, csv, "part,n,sigma,operator,value,exact,error,order\n"));

@@ -289,6 +289,68 @@ set_tests_properties(sphere_r100_header PROPERTIES LABELS "unit" ENVIRONMENT "${
   PASS_REGULAR_EXPRESSION "Cahn-Hilliard \\(M\\* = [0-9.]+\\), Landau potential a\\* = 0.2, n = 10, m = 2, kappa = 1, no curvature coupling, to t = 1 us")
 spamguv_bad_input(restart_text "Option -restart [^ ]*/README.md: not an HDF5 file" -scene smooth-static-ch -geom_radius 5 -restart ${CMAKE_SOURCE_DIR}/README.md)
 
+# Reference-state regression (label "reference"; after libCEED's -compare_final_state_filename):
+# short runs whose final phi and free energy F must match the HDF5 references in tests/reference/
+# (docs/architecture.md, Tests), a moving membrane among them, and on 2 ranks against the same
+# 1-rank references (the particles' global order is the same on any number of ranks). Each
+# reference was written by the program on purpose, from the source directory, with
+#   build/spamguv -scene SCENE -geom_radius 5 -ts_max_time 5 -ts_rtol 1e-5 -ts_atol 1e-5
+#     -mon_progress 0 -mon_file "" -compare_final_state tests/reference/SCENE.h5 -compare_final_state_write
+# (N = 628; the file's root attribute "options" keeps the whole command). To be remade only for a
+# deliberate change of behaviour, saying why in the commit.
+# Tolerance: 1e-5 relative, for phi (2-norm) and for F. Measured at these settings (one machine):
+# numerical changes that leave the model as it is (2 ranks, i.e. another preconditioner and
+# reduction order; -ts_rtol or -ts_atol changed by 0.1%; -ts_dt by 1%; -ksp_rtol 1e-11;
+# -comp_newton_tol 0.09) moved phi by at most 3.5e-7 and F by at most 5.5e-8, 30 times below it.
+# Round-off alone is far smaller: a clang++ 14 build gave bitwise the states of g++ 12, and
+# -march=native (FMA contractions) moved phi by 5e-14 with the same steps; another compiler or BLAS
+# could at worst change the adaptive step sequence, as the changes above did. A change of
+# behaviour moves them far more: -fe_lambda 7.99 for 8 (0.125%) by 7e-4 to 9e-4 in phi and 1.7e-3
+# to 1.9e-3 in F, 70 times above it; 1% in -fe_lambda, -fe_a or -fe_kappa by 6e-3 to 9e-3 in phi. The runs take -ts_rtol 1e-5 rather than the scenes' 1e-3, at which the
+# same numerical changes reached 3.2e-5 in phi (one more rejected step), too near a real change.
+set(SPAMGUV_REFERENCE_RUN -geom_radius 5 -ts_max_time 5 -ts_rtol 1e-5 -ts_atol 1e-5 -mon_progress 0)
+set(SPAMGUV_REFERENCE_RTOL 1e-5)
+set(SPAMGUV_REFERENCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/reference)
+function(spamguv_reference scene np)
+  set(name final_state_${scene}_np${np})
+  set(cmd $<TARGET_FILE:spamguv>)
+  set(labels reference)
+  if(np GREATER 1)
+    set(cmd ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} ${cmd})
+    set(labels "reference;mpi")
+  endif()
+  add_test(NAME ${name} COMMAND ${cmd} -scene ${scene} ${SPAMGUV_REFERENCE_RUN} -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${name}.csv
+    -compare_final_state ${SPAMGUV_REFERENCE_DIR}/${scene}.h5 -compare_final_state_rtol ${SPAMGUV_REFERENCE_RTOL} -options_left)
+  # the pass line is printed only within the tolerance (ctest ignores the exit code under a
+  # PASS_REGULAR_EXPRESSION; a mismatch prints the error instead)
+  set_tests_properties(${name} PROPERTIES LABELS "${labels}" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+    FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "within -compare_final_state_rtol 1e-05")
+endfunction()
+spamguv_reference(smooth-static-ch 1)
+spamguv_reference(smooth-static-ch 2)
+spamguv_reference(smooth-static-lg 1)
+spamguv_reference(smooth-dent-ch 1)
+spamguv_reference(smooth-dent-ch 2)
+# the comparison bites: the smallest behaviour change measured above (-fe_lambda 7.99) fails
+add_test(NAME final_state_smooth-static-ch_changed COMMAND ${SPAMGUV_EXPECT_FAIL}
+  "Option -compare_final_state [^ ]*/smooth-static-ch.h5: the final state differs from the reference beyond -compare_final_state_rtol 1e-05: phi by [0-9.]+e-0[34]"
+  $<TARGET_FILE:spamguv> -scene smooth-static-ch ${SPAMGUV_REFERENCE_RUN} -mon_file ${CMAKE_CURRENT_BINARY_DIR}/final_state_changed.csv
+  -compare_final_state ${SPAMGUV_REFERENCE_DIR}/smooth-static-ch.h5 -compare_final_state_rtol ${SPAMGUV_REFERENCE_RTOL} -fe_lambda 7.99)
+set_tests_properties(final_state_smooth-static-ch_changed PROPERTIES LABELS "reference" ENVIRONMENT "${SPAMGUV_TEST_ENV}")
+# references that cannot serve, each named with the option: missing (refused before the run), not
+# HDF5, phi of another vesicle (628 values against 905 particles), the write without a file
+spamguv_bad_input(compare_missing "Option -compare_final_state /nonexistent/ref.h5: cannot read the reference"
+  -scene smooth-static-ch -geom_radius 5 -compare_final_state /nonexistent/ref.h5)
+spamguv_bad_input(compare_not_hdf5 "Option -compare_final_state [^ ]*/README.md: not an HDF5 file"
+  -scene smooth-static-ch -geom_radius 5 -compare_final_state ${CMAKE_SOURCE_DIR}/README.md)
+spamguv_bad_input(compare_other_vesicle "the reference holds 628 values of phi, this run has 905 particles: the geometry options"
+  -scene smooth-static-ch -geom_radius 6 -ts_max_time 1 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/final_state_other.csv
+  -compare_final_state ${SPAMGUV_REFERENCE_DIR}/smooth-static-ch.h5)
+spamguv_bad_input(compare_write_no_file "Option -compare_final_state_write needs -compare_final_state FILE"
+  -scene smooth-static-ch -geom_radius 5 -compare_final_state_write)
+set_tests_properties(bad_compare_missing bad_compare_not_hdf5 bad_compare_other_vesicle bad_compare_write_no_file
+  PROPERTIES LABELS "unit;bad-input;reference")
+
 spamguv_gtest(dynamics_tests regression regression/test_dynamics.cpp)
 
 # output series, XDMF index and checkpoint/restart through whole runs (Debian's python3 with h5py)
@@ -342,8 +404,8 @@ set_tests_properties(study_temporal PROPERTIES PASS_REGULAR_EXPRESSION "cn +2 .*
 add_test(NAME study_stiffness COMMAND $<TARGET_FILE:spamguv> -study stiffness ${SPAMGUV_SMALL} -stiff_bisections 4
   -stiff_file ${CMAKE_CURRENT_BINARY_DIR}/stiff.csv -options_left)
 set_tests_properties(study_stiffness PROPERTIES PASS_REGULAR_EXPRESSION "CH +-[0-9.]+ .*Table written")
-add_test(NAME study_spatial COMMAND $<TARGET_FILE:spamguv> -study spatial -sp_n 500,1000 -sp_laplacians brookshaw -sp_scene_time 1
-  -sp_file ${CMAKE_CURRENT_BINARY_DIR}/spatial.csv -options_left)
+add_test(NAME study_spatial COMMAND $<TARGET_FILE:spamguv> -study spatial -spatial_n 500,1000 -spatial_laplacians brookshaw -spatial_scene_time 1
+  -spatial_file ${CMAKE_CURRENT_BINARY_DIR}/spatial.csv -options_left)
 set_tests_properties(study_spatial PROPERTIES PASS_REGULAR_EXPRESSION "brookshaw +1000 .*Table written")
 add_test(NAME study_bench COMMAND $<TARGET_FILE:spamguv> -study bench -bench_n 3000 -bench_products 10 -bench_triad_n 100000
   -geom_order bands -options_left)

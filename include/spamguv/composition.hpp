@@ -223,7 +223,9 @@ private:
   std::function<double(double)> landing_; // SetLandingTimes
   double unclipped_dt_ = 0.0; // a fixed step shortened by PreStep to land on a time (0: none)
   Vec imex_d_ = nullptr;    // the V*'' in the IMEX implicit part now (linearised split)
-  Mat imex_ld_ = nullptr;   // work: L diag(change of V*'')
+  Mat imex_ld_ = nullptr;   // work: L diag(change of V*''), in K's pattern
+  Mat imex_lap_ = nullptr;  // L in K's pattern (linearised split)
+  bool imex_lap_fresh_ = false; // imex_lap_ holds L's current values
   PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   Mat mixed_ = nullptr; // mixed: [[shift I, -M* L], [-B, I]] interleaved

@@ -7,6 +7,7 @@
 // output, so it is valid while the run goes on.
 #pragma once
 
+#include <hdf5.h>
 #include <petscts.h>
 
 #include <cmath>
@@ -50,6 +51,25 @@ struct OutputCursor {
   PetscInt count = 0;
   double next = 0.0;
 };
+
+/// HDF5's error-stack printing off while it lives: every failure is reported in spamguv's words.
+class QuietHdf5 {
+public:
+  QuietHdf5() {
+    H5Eget_auto2(H5E_DEFAULT, &func_, &data_);
+    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+  }
+  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func_, data_); }
+  QuietHdf5(const QuietHdf5 &) = delete;
+  QuietHdf5 &operator=(const QuietHdf5 &) = delete;
+
+private:
+  H5E_auto2_t func_ = nullptr;
+  void *data_ = nullptr;
+};
+
+/// The number of values of the dataset at path in an open HDF5 file; -1 when it is not there.
+long long Hdf5DatasetSize(long long file, const char *path);
 
 /// The XDMF index beside an HDF5 file: run.xmf for run.h5 (FILE.xmf for any other name).
 std::string XdmfPath(const std::string &h5);
