@@ -20,11 +20,16 @@ PetscErrorCode CheckpointParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscStrncpy(f, file.c_str(), sizeof(f)));
   PetscCall(PetscStrncpy(r, restart.c_str(), sizeof(r)));
   PetscOptionsBegin(comm, nullptr, "Checkpoints", "spamguv");
-  PetscCall(PetscOptionsString("-checkpoint_file", "HDF5 checkpoint, rewritten every -checkpoint_interval and at the end (empty: none)", nullptr,
-                               f, f, sizeof(f), nullptr));
-  PetscCall(PetscOptionsReal("-checkpoint_interval", "Simulated time between checkpoints [us]", nullptr, interval, &interval, nullptr));
-  PetscCall(PetscOptionsString("-restart", "Continue the run saved in this checkpoint (the geometry options must be the same)", nullptr, r, r,
-                               sizeof(r), nullptr));
+  PetscCall(PetscOptionsString(
+      "-checkpoint_file",
+      "HDF5 checkpoint, rewritten every -checkpoint_interval and at the end (empty: none)", nullptr,
+      f, f, sizeof(f), nullptr));
+  PetscCall(PetscOptionsReal("-checkpoint_interval", "Simulated time between checkpoints [us]",
+                             nullptr, interval, &interval, nullptr));
+  PetscCall(PetscOptionsString(
+      "-restart",
+      "Continue the run saved in this checkpoint (the geometry options must be the same)", nullptr,
+      r, r, sizeof(r), nullptr));
   PetscOptionsEnd();
   file = f;
   restart = r;
@@ -38,7 +43,8 @@ PetscErrorCode PositionsChecksum(const ParticleSet &ps, std::string *hex) {
   for (PetscInt i = 0; i < ps.owned(); ++i) {
     std::uint64_t b[3];
     std::memcpy(b, ps.pos()[i].data(), sizeof(b));
-    local += Hash64(Hash64(b[0], b[1], b[2]), 31, ps.begin() + i); // a sum: independent of the ranks' blocks
+    local += Hash64(Hash64(b[0], b[1], b[2]), 31,
+                    ps.begin() + i); // a sum: independent of the ranks' blocks
   }
   PetscCallMPI(MPIU_Allreduce(&local, &global, 1, MPI_UINT64_T, MPI_SUM, ps.comm()));
   char buf[32];
@@ -73,7 +79,9 @@ static StateSlots Slots(RunState &s) {
            {"particles", &s.particles},
            {"init_seed", &s.init_seed},
            {"geom_seed", &s.geom_seed}},
-          {{"positions_checksum", &s.positions_checksum}, {"output_file", &s.output_file}, {"ts_type", &s.ts_type}}};
+          {{"positions_checksum", &s.positions_checksum},
+           {"output_file", &s.output_file},
+           {"ts_type", &s.ts_type}}};
 }
 
 // Rank 0 opens the file with HDF5 alone, quietly, to tell a clear story about a bad file before
@@ -84,43 +92,56 @@ static std::string ProbeCheckpoint(const std::string &file, PetscInt n) {
   QuietHdf5 quiet;
   std::string msg;
   const hid_t f = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) msg = head + "the HDF5 file cannot be opened (truncated or damaged)";
+  if (f < 0)
+    msg = head + "the HDF5 file cannot be opened (truncated or damaged)";
   else if (H5Aexists_by_name(f, "/", "spamguv_checkpoint", H5P_DEFAULT) <= 0)
-    msg = head + "not a spamguv checkpoint (no root attribute spamguv_checkpoint; an output series or a -phi_final_view file is not one)";
+    msg = head + "not a spamguv checkpoint (no root attribute spamguv_checkpoint; an output series "
+                 "or a -phi_final_view file is not one)";
   else {
     RunState s;
     const StateSlots slots = Slots(s);
     std::vector<const char *> names;
-    for (const auto &e : slots.reals) names.push_back(e.first);
-    for (const auto &e : slots.ints) names.push_back(e.first);
-    for (const auto &e : slots.texts) names.push_back(e.first);
+    for (const auto &e : slots.reals)
+      names.push_back(e.first);
+    for (const auto &e : slots.ints)
+      names.push_back(e.first);
+    for (const auto &e : slots.texts)
+      names.push_back(e.first);
     for (const char *name : names)
       if (msg.empty() && H5Aexists_by_name(f, "/", name, H5P_DEFAULT) <= 0)
-        msg = head + "the checkpoint lacks the attribute " + name + " (damaged, or written by another version)";
+        msg = head + "the checkpoint lacks the attribute " + name +
+              " (damaged, or written by another version)";
     const long long np = msg.empty() ? Hdf5DatasetSize(f, "/phi") : 0;
-    if (np < 0) msg = head + "the checkpoint has no dataset phi";
+    if (np < 0)
+      msg = head + "the checkpoint has no dataset phi";
     else if (msg.empty() && np != n)
-      msg = head + "the checkpoint holds " + std::to_string(np) + " particles, this run " + std::to_string(n) +
+      msg = head + "the checkpoint holds " + std::to_string(np) + " particles, this run " +
+            std::to_string(n) +
             ": the geometry options (-geom_*, -spam_sigma) must be those of the checkpointed run";
   }
   if (f >= 0) H5Fclose(f);
   return msg;
 }
 
-PetscErrorCode ReadCheckpoint(const ParticleSet &ps, const std::string &file, Vec phi, RunState *state) {
+PetscErrorCode ReadCheckpoint(const ParticleSet &ps, const std::string &file, Vec phi,
+                              RunState *state) {
   MPI_Comm comm = ps.comm();
   PetscBool exists;
   PetscViewer v;
   PetscFunctionBeginUser;
   PetscCall(PetscTestFile(file.c_str(), 'r', &exists));
   PetscCheck(exists, comm, PETSC_ERR_FILE_OPEN, "Option -restart: cannot read %s", file.c_str());
-  PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_UNEXPECTED, [&] { return ProbeCheckpoint(file, ps.size()); }));
+  PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_UNEXPECTED,
+                        [&] { return ProbeCheckpoint(file, ps.size()); }));
   PetscCall(PetscViewerHDF5Open(comm, file.c_str(), FILE_MODE_READ, &v));
   PetscInt format = 0;
-  PetscCall(PetscViewerHDF5ReadAttribute(v, "/", "spamguv_checkpoint", PETSC_INT, nullptr, &format));
+  PetscCall(
+      PetscViewerHDF5ReadAttribute(v, "/", "spamguv_checkpoint", PETSC_INT, nullptr, &format));
   const StateSlots slots = Slots(*state);
-  for (const auto &[name, value] : slots.reals) PetscCall(PetscViewerHDF5ReadAttribute(v, "/", name, PETSC_REAL, nullptr, value));
-  for (const auto &[name, value] : slots.ints) PetscCall(PetscViewerHDF5ReadAttribute(v, "/", name, PETSC_INT, nullptr, value));
+  for (const auto &[name, value] : slots.reals)
+    PetscCall(PetscViewerHDF5ReadAttribute(v, "/", name, PETSC_REAL, nullptr, value));
+  for (const auto &[name, value] : slots.ints)
+    PetscCall(PetscViewerHDF5ReadAttribute(v, "/", name, PETSC_INT, nullptr, value));
   for (const auto &[name, value] : slots.texts) {
     char *text;
     PetscCall(PetscViewerHDF5ReadAttribute(v, "/", name, PETSC_STRING, nullptr, &text));
@@ -132,20 +153,26 @@ PetscErrorCode ReadCheckpoint(const ParticleSet &ps, const std::string &file, Ve
   const PetscErrorCode ierr = VecLoad(phi, v);
   PetscPopErrorHandler();
   PetscCall(PetscViewerDestroy(&v));
-  PetscCheck(format == kFormat, comm, PETSC_ERR_FILE_UNEXPECTED, "Option -restart %s: checkpoint format %" PetscInt_FMT ", this program reads %" PetscInt_FMT,
+  PetscCheck(format == kFormat, comm, PETSC_ERR_FILE_UNEXPECTED,
+             "Option -restart %s: checkpoint format %" PetscInt_FMT
+             ", this program reads %" PetscInt_FMT,
              file.c_str(), format, kFormat);
-  PetscCheck(!ierr, comm, PETSC_ERR_FILE_READ, "Option -restart %s: cannot read the dataset phi (truncated or damaged file)", file.c_str());
+  PetscCheck(!ierr, comm, PETSC_ERR_FILE_READ,
+             "Option -restart %s: cannot read the dataset phi (truncated or damaged file)",
+             file.c_str());
   {
     PetscReal norm;
     PetscCall(VecNorm(phi, NORM_INFINITY, &norm));
     PetscCheck(!PetscIsInfOrNanReal(norm), comm, PETSC_ERR_FILE_UNEXPECTED,
-               "Option -restart %s: the dataset phi has values that are not finite (Inf or NaN); a checkpoint is only written from a good state",
+               "Option -restart %s: the dataset phi has values that are not finite (Inf or NaN); a "
+               "checkpoint is only written from a good state",
                file.c_str());
   }
   std::string sum;
   PetscCall(PositionsChecksum(ps, &sum));
   PetscCheck(sum == state->positions_checksum, comm, PETSC_ERR_USER_INPUT,
-             "Option -restart %s: the particle positions differ from the checkpointed run's (checksum %s, checkpoint %s, geometry seed %" PetscInt_FMT
+             "Option -restart %s: the particle positions differ from the checkpointed run's "
+             "(checksum %s, checkpoint %s, geometry seed %" PetscInt_FMT
              "): the geometry options (-geom_*, -spam_sigma) must be those of that run",
              file.c_str(), sum.c_str(), state->positions_checksum.c_str(), state->geom_seed);
   PetscFunctionReturn(0);
@@ -187,9 +214,11 @@ PetscErrorCode Checkpointer::Callback(TS ts, PetscInt, PetscReal t, Vec u, void 
   c->schedule_.Advance(t);
   const std::string tmp = c->cp_.file + ".tmp";
   PetscCall(CheckWritable(PetscObjectComm((PetscObject)ts), tmp, "-checkpoint_file"));
-  const std::string kept =
-      access(c->cp_.file.c_str(), F_OK) == 0 ? "the previous checkpoint " + c->cp_.file + " is as it was" : "there was no earlier checkpoint";
-  PetscCall(GuardedWrite(PetscObjectComm((PetscObject)ts), "-checkpoint_file", tmp, kept, [&]() { return c->Write(ts, u); }));
+  const std::string kept = access(c->cp_.file.c_str(), F_OK) == 0
+                               ? "the previous checkpoint " + c->cp_.file + " is as it was"
+                               : "there was no earlier checkpoint";
+  PetscCall(GuardedWrite(PetscObjectComm((PetscObject)ts), "-checkpoint_file", tmp, kept,
+                         [&]() { return c->Write(ts, u); }));
   c->last_ = t;
   PetscCall(PetscLogEventEnd(kEvents.checkpoint, 0, 0, 0, 0));
   PetscFunctionReturn(0);
@@ -213,15 +242,18 @@ PetscErrorCode Checkpointer::Write(TS ts, Vec u) {
   PetscCall(VecView(u, v));
   PetscCall(PetscViewerHDF5WriteAttribute(v, "/", "spamguv_checkpoint", PETSC_INT, &kFormat));
   const StateSlots slots = Slots(state_);
-  for (const auto &[name, value] : slots.reals) PetscCall(PetscViewerHDF5WriteAttribute(v, "/", name, PETSC_REAL, value));
-  for (const auto &[name, value] : slots.ints) PetscCall(PetscViewerHDF5WriteAttribute(v, "/", name, PETSC_INT, value));
-  for (const auto &[name, value] : slots.texts) PetscCall(PetscViewerHDF5WriteAttribute(v, "/", name, PETSC_STRING, value->c_str()));
+  for (const auto &[name, value] : slots.reals)
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", name, PETSC_REAL, value));
+  for (const auto &[name, value] : slots.ints)
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", name, PETSC_INT, value));
+  for (const auto &[name, value] : slots.texts)
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", name, PETSC_STRING, value->c_str()));
   PetscCall(prov_.Write(v));
   PetscCall(PetscViewerDestroy(&v));
   PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_WRITE, [&]() -> std::string {
     if (std::rename(tmp.c_str(), cp_.file.c_str()) == 0) return "";
-    return "Option -checkpoint_file: cannot rename " + tmp + " to " + cp_.file + ": " + std::strerror(errno) +
-           "; the previous checkpoint is as it was";
+    return "Option -checkpoint_file: cannot rename " + tmp + " to " + cp_.file + ": " +
+           std::strerror(errno) + "; the previous checkpoint is as it was";
   }));
   PetscFunctionReturn(0);
 }

@@ -6,8 +6,10 @@ LogEvents kEvents{};
 
 PetscErrorCode WeightedSum(Vec x, Vec w, PetscScalar *s) {
   PetscFunctionBeginUser;
-  if (w) PetscCall(VecDot(x, w, s));
-  else PetscCall(VecSum(x, s));
+  if (w)
+    PetscCall(VecDot(x, w, s));
+  else
+    PetscCall(VecSum(x, s));
   PetscFunctionReturn(0);
 }
 
@@ -24,7 +26,8 @@ PetscErrorCode VecRange(Vec x, PetscReal *lo, PetscReal *hi) {
     if (-v < local[1]) local[1] = -v;
   }
   PetscCall(VecRestoreArrayRead(x, &a));
-  PetscCallMPI(MPIU_Allreduce(local, global, 2, MPIU_REAL, MPIU_MIN, PetscObjectComm((PetscObject)x)));
+  PetscCallMPI(
+      MPIU_Allreduce(local, global, 2, MPIU_REAL, MPIU_MIN, PetscObjectComm((PetscObject)x)));
   *lo = global[0];
   *hi = -global[1];
   PetscFunctionReturn(0);
@@ -58,7 +61,8 @@ PetscErrorCode RegisterLogEvents() {
 
 std::uint64_t Hash64(std::uint64_t seed, std::uint64_t stream, std::uint64_t index) {
   // splitmix64 finaliser applied to a combination of the three words
-  std::uint64_t z = seed * 0x9E3779B97F4A7C15ULL ^ (stream + 0x632BE59BD9B4E019ULL) * 0xBF58476D1CE4E5B9ULL;
+  std::uint64_t z =
+      seed * 0x9E3779B97F4A7C15ULL ^ (stream + 0x632BE59BD9B4E019ULL) * 0xBF58476D1CE4E5B9ULL;
   z ^= index + 0x94D049BB133111EBULL + (z << 6) + (z >> 2);
   for (int r = 0; r < 2; ++r) {
     z += 0x9E3779B97F4A7C15ULL;
@@ -79,7 +83,8 @@ PetscErrorCode OptionsEnumByName(PetscOptionItems *PetscOptionsObject, const cha
   char buf[256];
   std::string known;
   PetscFunctionBeginUser;
-  for (const auto &n : names) known += (known.empty() ? "" : ", ") + n;
+  for (const auto &n : names)
+    known += (known.empty() ? "" : ", ") + n;
   PetscCall(PetscStrncpy(buf, names[*value].c_str(), sizeof(buf)));
   PetscCall(PetscOptionsString(opt, text, nullptr, buf, buf, sizeof(buf), set));
   for (size_t k = 0; k < names.size(); ++k)
@@ -87,8 +92,8 @@ PetscErrorCode OptionsEnumByName(PetscOptionItems *PetscOptionsObject, const cha
       *value = (int)k;
       PetscFunctionReturn(0);
     }
-  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER_INPUT, "Unknown value '%s' for option %s; known values: %s",
-          buf, opt, known.c_str());
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
+          "Unknown value '%s' for option %s; known values: %s", buf, opt, known.c_str());
 }
 
 } // namespace spamguv

@@ -72,7 +72,8 @@ static std::string ProbeReference(const std::string &file, PetscInt n) {
         msg = head + "the file has no root attribute " + name +
               " (a -phi_final_view file holds phi only)" + remedy;
     const long long np = msg.empty() ? Hdf5DatasetSize(f, "/phi") : 0;
-    if (np < 0) msg = head + "phi is not a readable dataset";
+    if (np < 0)
+      msg = head + "phi is not a readable dataset";
     else if (msg.empty() && n >= 0 && np != n)
       msg = head + "the reference holds " + std::to_string(np) + " values of phi, this run has " +
             std::to_string(n) +

@@ -12,7 +12,9 @@ static const std::vector<std::string> kDynamicsNames = {"ch", "lg"};
 static const std::vector<std::string> kStatNames = {"feedback", "projection", "none"};
 static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "imex", "explicit"};
 static const std::vector<std::string> kImexSplitNames = {"linearised", "stabilised"};
-const std::string &FormulationName(Formulation f) { return kFormulationNames[(int)f]; }
+const std::string &FormulationName(Formulation f) {
+  return kFormulationNames[(int)f];
+}
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   int d = (int)dynamics, s = (int)stat, f = (int)formulation;
@@ -20,88 +22,115 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
   PetscBool dt_min_set = PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics", "Dynamics: ch (Cahn-Hilliard, Eq 17) or lg (Landau-Ginzburg, Eq 14)",
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics",
+                              "Dynamics: ch (Cahn-Hilliard, Eq 17) or lg (Landau-Ginzburg, Eq 14)",
                               kDynamicsNames, &d, nullptr));
   // each dynamics' own options are read only where they apply (all under -help)
   const bool help = PetscOptionsObject->printhelp, ch = (Dynamics)d == Dynamics::CahnHilliard;
   if (help || ch)
-    PetscCall(PetscOptionsReal("-comp_mobility", "CH mobility M* (Table 1) [um^4/us]", nullptr, mobility, &mobility, nullptr));
+    PetscCall(PetscOptionsReal("-comp_mobility", "CH mobility M* (Table 1) [um^4/us]", nullptr,
+                               mobility, &mobility, nullptr));
   if (help || !ch) {
-    PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr, gamma, &gamma, nullptr));
+    PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr,
+                               gamma, &gamma, nullptr));
     PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_stat",
-                                "LG composition-stat: projection (exact, the default), feedback (the seed's integral feedback, Eq 41) or none", kStatNames, &s, nullptr));
+                                "LG composition-stat: projection (exact, the default), feedback "
+                                "(the seed's integral feedback, Eq 41) or none",
+                                kStatNames, &s, nullptr));
   }
   if (help || (!ch && (CompositionStat)s == CompositionStat::Feedback))
-    PetscCall(PetscOptionsReal("-comp_stat_gain", "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]", nullptr,
-                             stat_gain, &stat_gain, nullptr));
+    PetscCall(PetscOptionsReal(
+        "-comp_stat_gain",
+        "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]",
+        nullptr, stat_gain, &stat_gain, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_formulation",
-                              "TS formulation: auto (from -ts_type), implicit, imex (stiff linear part implicit) or explicit",
+                              "TS formulation: auto (from -ts_type), implicit, imex (stiff linear "
+                              "part implicit) or explicit",
                               kFormulationNames, &f, nullptr));
   if (help || ch) {
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
-                              "CH linear solves: factored (shift (I - L S0)(I - S1 L), ILU per factor, -ch_factor_large_ and "
-                              "-ch_factor_small_ KSPs), mixed (exact (phi, mu) block solve, -mixed_ KSP) or assembled (-pc_type on the Jacobian)",
-                              {"mixed", "factored", "assembled"}, &pcv, nullptr));
-  PetscCall(PetscOptionsReal("-ch_factor_amg_above",
-                             "A factor I - S L of the factored CH preconditioner gets one AMG V-cycle instead of ILU when "
-                             "max s ||L||_inf is above this (0: always AMG; default inf: never) [-]",
-                             nullptr, factor_amg_above, &factor_amg_above, nullptr));
+    PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
+                                "CH linear solves: factored (shift (I - L S0)(I - S1 L), ILU per "
+                                "factor, -ch_factor_large_ and "
+                                "-ch_factor_small_ KSPs), mixed (exact (phi, mu) block solve, "
+                                "-mixed_ KSP) or assembled (-pc_type on the Jacobian)",
+                                {"mixed", "factored", "assembled"}, &pcv, nullptr));
+    PetscCall(
+        PetscOptionsReal("-ch_factor_amg_above",
+                         "A factor I - S L of the factored CH preconditioner gets one AMG V-cycle "
+                         "instead of ILU when "
+                         "max s ||L||_inf is above this (0: always AMG; default inf: never) [-]",
+                         nullptr, factor_amg_above, &factor_amg_above, nullptr));
   }
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
-                              "Format of L in the products of the residual and the matrix-free CH Jacobian: aij (the assembled CSR matrix) or "
+                              "Format of L in the products of the residual and the matrix-free CH "
+                              "Jacobian: aij (the assembled CSR matrix) or "
                               "sell (a sliced-ELLPACK copy)",
                               {"aij", "sell"}, &lf, nullptr));
-  PetscCall(PetscOptionsReal("-comp_newton_tol",
-                             "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
-                             "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
-                             nullptr, newton_tol, &newton_tol, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-comp_newton_tol",
+      "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
+      "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
+      nullptr, newton_tol, &newton_tol, nullptr));
   {
     PetscBool b = clip_guess ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool("-comp_clip_guess",
-                               "Newton's initial guess (the TS's predictor) is clipped to [min phi, max phi] of the last "
-                               "accepted state",
-                               nullptr, b, &b, nullptr));
+    PetscCall(PetscOptionsBool(
+        "-comp_clip_guess",
+        "Newton's initial guess (the TS's predictor) is clipped to [min phi, max phi] of the last "
+        "accepted state",
+        nullptr, b, &b, nullptr));
     clip_guess = b;
     b = newton_max_norm ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool("-comp_newton_max_norm",
-                               "-comp_newton_tol measures Newton's update by its largest weighted entry instead of the "
-                               "weighted RMS norm",
-                               nullptr, b, &b, nullptr));
+    PetscCall(PetscOptionsBool(
+        "-comp_newton_max_norm",
+        "-comp_newton_tol measures Newton's update by its largest weighted entry instead of the "
+        "weighted RMS norm",
+        nullptr, b, &b, nullptr));
     newton_max_norm = b;
-    PetscCall(PetscOptionsReal("-comp_newton_bound",
-                               "Newton's iterates stay within the range of the last accepted state widened by this fraction "
-                               "of its width (at least 1) on either side; a stage whose last iterate was clipped has not "
-                               "converged (negative: unbounded) [1]",
-                               nullptr, newton_bound, &newton_bound, nullptr));
+    PetscCall(PetscOptionsReal(
+        "-comp_newton_bound",
+        "Newton's iterates stay within the range of the last accepted state widened by this "
+        "fraction "
+        "of its width (at least 1) on either side; a stage whose last iterate was clipped has not "
+        "converged (negative: unbounded) [1]",
+        nullptr, newton_bound, &newton_bound, nullptr));
     PetscCall(PetscOptionsInt("-comp_newton_bound_its",
-                              "A stage fails (and is retried with a smaller step) once this many of its Newton iterates were "
+                              "A stage fails (and is retried with a smaller step) once this many "
+                              "of its Newton iterates were "
                               "clipped by -comp_newton_bound (0: only at -snes_max_it) [-]",
                               nullptr, newton_bound_its, &newton_bound_its, nullptr));
   }
   PetscCall(PetscOptionsReal("-comp_dt_min",
-                             "The run stops with a reason when a step (other than the last) falls below this; default 1e-12 of -ts_max_time [us]",
+                             "The run stops with a reason when a step (other than the last) falls "
+                             "below this; default 1e-12 of -ts_max_time [us]",
                              nullptr, dt_min, &dt_min, &dt_min_set));
   PetscCall(PetscOptionsReal("-comp_range_margin",
-                             "A stage whose phi leaves the physical range (the wells of V*, pushed out by the coupling's reach) "
-                             "widened by this fraction of the wells' separation is rejected and retried with a smaller step "
+                             "A stage whose phi leaves the physical range (the wells of V*, pushed "
+                             "out by the coupling's reach) "
+                             "widened by this fraction of the wells' separation is rejected and "
+                             "retried with a smaller step "
                              "(negative: no range check) [-]",
                              nullptr, range_margin, &range_margin, nullptr));
   {
     int k = (int)imex_split;
-    PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_imex_split",
-                                "IMEX implicit part: linearised (the Jacobian at the start of each step) or stabilised "
-                                "(V*'' = S constant, -comp_imex_stab)",
-                                kImexSplitNames, &k, nullptr));
+    PetscCall(OptionsEnumByName(
+        PetscOptionsObject, "-comp_imex_split",
+        "IMEX implicit part: linearised (the Jacobian at the start of each step) or stabilised "
+        "(V*'' = S constant, -comp_imex_stab)",
+        kImexSplitNames, &k, nullptr));
     imex_split = (ImexSplit)k;
   }
   PetscCall(PetscOptionsReal("-comp_imex_stab",
-                             "IMEX splitting: the implicit part is the linearisation with V*'' = S (negative: S = max(0, max V*'') "
+                             "IMEX splitting: the implicit part is the linearisation with V*'' = S "
+                             "(negative: S = max(0, max V*'') "
                              "of the initial state; 0: unstabilised) [-]",
                              nullptr, imex_stab, &imex_stab, nullptr));
-  PetscCall(PetscOptionsReal("-comp_fault_nan_time", "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
-                             nullptr, fault_nan_time, &fault_nan_time, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-comp_fault_nan_time",
+      "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
+      nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
-  if (dt_min_set) PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
+  if (dt_min_set)
+    PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
   ch_pc = (ChPreconditioner)pcv;
   sell_products = lf == 1;
   dynamics = (Dynamics)d;
@@ -116,14 +145,19 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
   if (!(std::isinf(factor_amg_above) && factor_amg_above > 0)) // inf (the default): always ILU
-    PetscCall(CheckRange(comm, "-ch_factor_amg_above", factor_amg_above, 0.0, INFINITY, true, true, "(or inf: always ILU)"));
-  PetscCall(CheckRange(comm, "-comp_range_margin", range_margin, -INFINITY, INFINITY, false, false, "(negative: no range check)"));
-  PetscCall(CheckRange(comm, "-comp_imex_stab", imex_stab, -INFINITY, INFINITY, false, false, "(negative: automatic)"));
+    PetscCall(CheckRange(comm, "-ch_factor_amg_above", factor_amg_above, 0.0, INFINITY, true, true,
+                         "(or inf: always ILU)"));
+  PetscCall(CheckRange(comm, "-comp_range_margin", range_margin, -INFINITY, INFINITY, false, false,
+                       "(negative: no range check)"));
+  PetscCall(CheckRange(comm, "-comp_imex_stab", imex_stab, -INFINITY, INFINITY, false, false,
+                       "(negative: automatic)"));
   PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
-  PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false, "(negative: unbounded)"));
+  PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false,
+                       "(negative: unbounded)"));
   PetscCall(CheckIntRange(comm, "-comp_newton_bound_its", newton_bound_its, 0, 1000));
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
-    PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false, "us (or inf: none)"));
+    PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false,
+                         "us (or inf: none)"));
   PetscFunctionReturn(0);
 }
 
@@ -170,15 +204,17 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
       const PetscInt *cols;
       PetscCall(MatGetRow(lap_, i, &nc, &cols, nullptr));
       PetscInt d = 0;
-      for (PetscInt k = 0; k < nc; ++k) d += cols[k] >= rstart && cols[k] < rend;
+      for (PetscInt k = 0; k < nc; ++k)
+        d += cols[k] >= rstart && cols[k] < rend;
       dnz[2 * (i - rstart)] = d + 1; // L block plus the shift on the diagonal
       onz[2 * (i - rstart)] = nc - d;
       dnz[2 * (i - rstart) + 1] = d + 1; // B block plus the identity
       onz[2 * (i - rstart) + 1] = nc - d;
       PetscCall(MatRestoreRow(lap_, i, &nc, &cols, nullptr));
     }
-    PetscCall(MatCreateAIJ(PetscObjectComm((PetscObject)lap_), 2 * (rend - rstart), 2 * (rend - rstart), 2 * n_, 2 * n_, 0, dnz.data(), 0,
-                           onz.data(), &mixed_));
+    PetscCall(MatCreateAIJ(PetscObjectComm((PetscObject)lap_), 2 * (rend - rstart),
+                           2 * (rend - rstart), 2 * n_, 2 * n_, 0, dnz.data(), 0, onz.data(),
+                           &mixed_));
     PetscCall(MatCreateVecs(mixed_, &mixed_x_, &mixed_b_));
   }
   const PetscScalar *f2 = nullptr;
@@ -274,19 +310,21 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
   PetscCall(KSPSolve(p->mixed_ksp_, p->mixed_b_, p->mixed_x_));
   PetscCall(VecGetArrayRead(p->mixed_x_, &in));
   PetscCall(VecGetArray(y, &out));
-  for (PetscInt i = 0; i < nl; ++i) out[i] = in[2 * i];
+  for (PetscInt i = 0; i < nl; ++i)
+    out[i] = in[2 * i];
   PetscCall(VecRestoreArray(y, &out));
   PetscCall(VecRestoreArrayRead(p->mixed_x_, &in));
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h, const FreeEnergyParams &fe,
-                                         const CompositionParams &cp, double area) {
+PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h,
+                                         const FreeEnergyParams &fe, const CompositionParams &cp,
+                                         double area) {
   PetscFunctionBeginUser;
   PetscCall(fe.Check(surface.particles().comm()));
   PetscCall(cp.Check(surface.particles().comm()));
-  PetscCheck(fe.coupling == Coupling::None || h, surface.particles().comm(), PETSC_ERR_ARG_WRONGSTATE,
-             "Curvature coupling needs the curvature field");
+  PetscCheck(fe.coupling == Coupling::None || h, surface.particles().comm(),
+             PETSC_ERR_ARG_WRONGSTATE, "Curvature coupling needs the curvature field");
   surface_ = &surface;
   fe_ = fe;
   cp_ = cp;
@@ -314,7 +352,8 @@ PetscErrorCode CompositionProblem::FillCoupling() {
   PetscCall(VecGetLocalSize(h_, &nl));
   PetscCall(VecGetArrayRead(h_, &hh));
   PetscCall(VecGetArray(coupling_, &c));
-  for (PetscInt i = 0; i < nl; ++i) c[i] = fe_.dC(hh[i]);
+  for (PetscInt i = 0; i < nl; ++i)
+    c[i] = fe_.dC(hh[i]);
   PetscCall(VecRestoreArray(coupling_, &c));
   PetscCall(VecRestoreArrayRead(h_, &hh));
   PetscCall(VecNorm(coupling_, NORM_INFINITY, &coupling_max_));
@@ -330,7 +369,8 @@ PetscErrorCode CompositionProblem::LocalTerms(Vec phi, Vec out, bool second) con
   PetscCall(VecGetArrayRead(phi, &p));
   PetscCall(VecGetArrayRead(coupling_, &c));
   PetscCall(VecGetArray(out, &o));
-  for (PetscInt i = 0; i < nl; ++i) o[i] = second ? fe_.d2V(p[i]) : fe_.dV(p[i]) + c[i];
+  for (PetscInt i = 0; i < nl; ++i)
+    o[i] = second ? fe_.d2V(p[i]) : fe_.dV(p[i]) + c[i];
   PetscCall(VecRestoreArray(out, &o));
   PetscCall(VecRestoreArrayRead(coupling_, &c));
   PetscCall(VecRestoreArrayRead(phi, &p));
@@ -378,18 +418,23 @@ PetscErrorCode CompositionProblem::RightHandSide(Vec phi, Vec r) const {
 // is added by the callers).
 PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
   PetscFunctionBeginUser;
-  if (!b_) PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &b_));
-  else PetscCall(MatCopy(lap_, b_, SAME_NONZERO_PATTERN));
+  if (!b_)
+    PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &b_));
+  else
+    PetscCall(MatCopy(lap_, b_, SAME_NONZERO_PATTERN));
   PetscCall(MatScale(b_, -fe_.kappa));
   if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
   PetscCall(LocalTerms(phi, d2v_, true));
   PetscCall(MatDiagonalSet(b_, d2v_, ADD_VALUES));
   if (cp_.dynamics == Dynamics::CahnHilliard) {
-    PetscCall(MatMatMult(lap_, b_, jr_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT, &jr_));
+    PetscCall(
+        MatMatMult(lap_, b_, jr_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT, &jr_));
     PetscCall(MatScale(jr_, cp_.mobility));
   } else {
-    if (!jr_) PetscCall(MatDuplicate(b_, MAT_COPY_VALUES, &jr_));
-    else PetscCall(MatCopy(b_, jr_, SAME_NONZERO_PATTERN));
+    if (!jr_)
+      PetscCall(MatDuplicate(b_, MAT_COPY_VALUES, &jr_));
+    else
+      PetscCall(MatCopy(b_, jr_, SAME_NONZERO_PATTERN));
     PetscCall(MatScale(jr_, -cp_.gamma));
   }
   *j = jr_;
@@ -403,17 +448,21 @@ PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, Mat *amat) {
   if (!lrc_) {
     PetscInt nl;
     PetscCall(MatGetLocalSize(pmat, &nl, nullptr));
-    PetscCall(MatCreateDense(PetscObjectComm((PetscObject)pmat), nl, PETSC_DECIDE, n_, 1, nullptr, &u_));
+    PetscCall(
+        MatCreateDense(PetscObjectComm((PetscObject)pmat), nl, PETSC_DECIDE, n_, 1, nullptr, &u_));
     PetscCall(MatDuplicate(u_, MAT_DO_NOT_COPY_VALUES, &v_));
     PetscCall(MatCreateLRC(pmat, u_, nullptr, v_, &lrc_));
   }
   Vec ucol, vcol;
   PetscCall(MatDenseGetColumnVecWrite(u_, 0, &ucol));
-  PetscCall(VecSet(ucol, -cp_.gamma / total_weight_)); // the Jacobian's term -(Gamma*/sum W) 1 (B^T W 1)^T
+  PetscCall(VecSet(ucol, -cp_.gamma /
+                             total_weight_)); // the Jacobian's term -(Gamma*/sum W) 1 (B^T W 1)^T
   PetscCall(MatDenseRestoreColumnVecWrite(u_, 0, &ucol));
   PetscCall(MatDenseGetColumnVecWrite(v_, 0, &vcol));
-  if (rw_) PetscCall(VecCopy(rw_, work_));
-  else PetscCall(VecSet(work_, 1.0));
+  if (rw_)
+    PetscCall(VecCopy(rw_, work_));
+  else
+    PetscCall(VecSet(work_, 1.0));
   PetscCall(MatMultTranspose(b_, work_, vcol));
   PetscCall(MatDenseRestoreColumnVecWrite(v_, 0, &vcol));
   PetscCall(MatAssemblyBegin(lrc_, MAT_FINAL_ASSEMBLY));
@@ -438,8 +487,10 @@ std::string CompositionProblem::StopReason(TS ts) const {
     double lo, hi;
     PhysicalRange(&lo, &hi);
     char buf[256];
-    std::snprintf(buf, sizeof(buf), "phi left the physical range [%.4g, %.4g] (-comp_range_margin) in %d stage(s) or step(s). ", lo, hi,
-                  (int)range_rejections_);
+    std::snprintf(
+        buf, sizeof(buf),
+        "phi left the physical range [%.4g, %.4g] (-comp_range_margin) in %d stage(s) or step(s). ",
+        lo, hi, (int)range_rejections_);
     s = buf;
   }
   return s + DivergenceAdvice(ts);
@@ -458,10 +509,14 @@ PetscErrorCode CompositionProblem::StepFloor(TS ts, PetscReal) {
   PetscCall(TSGetMaxTime(ts, &tmax));
   if (dt < p->dt_floor_ && t + dt < tmax - p->dt_floor_ && p->floor_note_.empty()) {
     char note[512];
-    std::snprintf(note, sizeof(note), "TS stopped: the step fell to %.3g us at t = %.10g us, below -comp_dt_min = %.3g us, so the "
-                  "solver cannot pass this time (every larger step was rejected: a non-finite or singular state?). Remedy: check the "
-                  "last outputs and the monitor file; a smaller -comp_dt_min only allows smaller steps",
-                  (double)dt, (double)t, p->dt_floor_);
+    std::snprintf(
+        note, sizeof(note),
+        "TS stopped: the step fell to %.3g us at t = %.10g us, below -comp_dt_min = %.3g us, so "
+        "the "
+        "solver cannot pass this time (every larger step was rejected: a non-finite or singular "
+        "state?). Remedy: check the "
+        "last outputs and the monitor file; a smaller -comp_dt_min only allows smaller steps",
+        (double)dt, (double)t, p->dt_floor_);
     p->floor_note_ = note;
     PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
   }
@@ -482,7 +537,8 @@ PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal t, Vec u, Vec udot, Vec f, void *ctx) {
+PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal t, Vec u, Vec udot, Vec f,
+                                                     void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   ++p->function_calls_;
@@ -505,8 +561,8 @@ PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, PetscReal shift, Mat a, Mat pmat,
-                                                     void *ctx) {
+PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, PetscReal shift,
+                                                     Mat a, Mat pmat, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   Mat jr;
   PetscFunctionBeginUser;
@@ -538,7 +594,8 @@ PetscErrorCode CompositionProblem::IFunctionImex(TS, PetscReal, Vec u, Vec udot,
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscReal shift, Mat, Mat pmat, void *ctx) {
+PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscReal shift, Mat,
+                                                 Mat pmat, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   p->shift_ = shift;
@@ -627,13 +684,14 @@ PetscErrorCode CompositionProblem::Energy(Vec phi, FreeEnergy *e) const {
   if (h_) PetscCall(VecRestoreArrayRead(h_, &hh));
   PetscCall(VecRestoreArrayRead(work_, &lp));
   PetscCall(VecRestoreArrayRead(phi, &p));
-  PetscCallMPI(MPIU_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)phi)));
+  PetscCallMPI(
+      MPIU_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)phi)));
   e->mixing = weight_ * glob[0];
   e->demixing = weight_ * glob[1];
   e->coupling = weight_ * glob[2];
-  e->seed_eq46 = (2.0 * glob[0] / fe_.kappa + glob[1] + glob[2]); // sum_j (|grad phi_j|^2 + V*_j + C_j)
+  e->seed_eq46 =
+      (2.0 * glob[0] / fe_.kappa + glob[1] + glob[2]); // sum_j (|grad phi_j|^2 + V*_j + C_j)
   PetscFunctionReturn(0);
 }
-
 
 } // namespace spamguv

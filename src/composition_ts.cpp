@@ -40,7 +40,8 @@ PetscErrorCode CompositionProblem::LandOnTime(TS ts) {
   PetscCall(TSGetAdapt(ts, &adapt));
   PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &fixed));
   const double target = landing_(t), left = target - t;
-  if (!std::isfinite(target) || left <= 1e-12 * std::max(1.0, std::abs((double)t))) PetscFunctionReturn(0);
+  if (!std::isfinite(target) || left <= 1e-12 * std::max(1.0, std::abs((double)t)))
+    PetscFunctionReturn(0);
   if (t + dt >= target) {
     if (fixed) unclipped_dt_ = dt;
     PetscCall(TSSetTimeStep(ts, left));

@@ -15,15 +15,23 @@ PetscErrorCode CouplingParams::SetFromOptions(MPI_Comm comm) {
   PetscBool set;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Coupling of membrane and composition", "spamguv");
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-couple_splitting",
-                              "Splitting of membrane and composition: lie (membrane, then composition) or strang "
-                              "(half membrane, composition, half membrane)", kSplittingNames, &split, nullptr));
+  PetscCall(OptionsEnumByName(
+      PetscOptionsObject, "-couple_splitting",
+      "Splitting of membrane and composition: lie (membrane, then composition) or strang "
+      "(half membrane, composition, half membrane)",
+      kSplittingNames, &split, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-couple_advection",
-                              "Advection term u . grad phi of Eqs 41, 42: none (particles carry phi, the term is in their motion) "
-                              "or seed (added as the seed writes it)", kAdvectionNames, &adv, nullptr));
-  PetscCall(PetscOptionsReal("-couple_dt", "Coupling interval while the membrane moves [us]", nullptr, interval, &interval, nullptr));
-  PetscCall(PetscOptionsReal("-couple_dt_rest", "Coupling interval while the membrane rests [us]", nullptr, rest_interval, &rest_interval, nullptr));
-  PetscCall(PetscOptionsString("-couple_file", "CSV series of the membrane: time, mean radius, energies, probe", nullptr, name, name, sizeof(name), &set));
+                              "Advection term u . grad phi of Eqs 41, 42: none (particles carry "
+                              "phi, the term is in their motion) "
+                              "or seed (added as the seed writes it)",
+                              kAdvectionNames, &adv, nullptr));
+  PetscCall(PetscOptionsReal("-couple_dt", "Coupling interval while the membrane moves [us]",
+                             nullptr, interval, &interval, nullptr));
+  PetscCall(PetscOptionsReal("-couple_dt_rest", "Coupling interval while the membrane rests [us]",
+                             nullptr, rest_interval, &rest_interval, nullptr));
+  PetscCall(PetscOptionsString("-couple_file",
+                               "CSV series of the membrane: time, mean radius, energies, probe",
+                               nullptr, name, name, sizeof(name), &set));
   PetscOptionsEnd();
   splitting = (Splitting)split;
   advection = (Advection)adv;
@@ -34,7 +42,8 @@ PetscErrorCode CouplingParams::SetFromOptions(MPI_Comm comm) {
 PetscErrorCode CouplingParams::Check(MPI_Comm comm) const {
   PetscFunctionBeginUser;
   PetscCall(CheckPositive(comm, "-couple_dt", interval, "us"));
-  PetscCall(CheckRange(comm, "-couple_dt_rest", rest_interval, interval, INFINITY, true, false, "us (at least -couple_dt)"));
+  PetscCall(CheckRange(comm, "-couple_dt_rest", rest_interval, interval, INFINITY, true, false,
+                       "us (at least -couple_dt)"));
   PetscFunctionReturn(0);
 }
 
@@ -54,11 +63,13 @@ PetscErrorCode CoupledStepper::Record(double t, const Probe *probe) {
   if (rank) PetscFunctionReturn(0);
   if (!fp_) {
     fp_ = fopen(cpl_.file.c_str(), "w");
-    PetscCheck(fp_, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot write %s (option -couple_file)", cpl_.file.c_str());
+    PetscCheck(fp_, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "Cannot write %s (option -couple_file)",
+               cpl_.file.c_str());
     fprintf(fp_, "time,mean_radius,elastic,kinetic,indentation,probe_force_x,substeps,at_rest\n");
   }
-  fprintf(fp_, "%.6g,%.8g,%.6e,%.6e,%.6g,%.6e,%" PetscInt_FMT ",%d\n", t, r, e, k, probe ? probe->Indentation(t) : 0.0,
-          probe ? probe->last_force_plus().x() : 0.0, mem_.counters().substeps, (int)mem_.at_rest());
+  fprintf(fp_, "%.6g,%.8g,%.6e,%.6e,%.6g,%.6e,%" PetscInt_FMT ",%d\n", t, r, e, k,
+          probe ? probe->Indentation(t) : 0.0, probe ? probe->last_force_plus().x() : 0.0,
+          mem_.counters().substeps, (int)mem_.at_rest());
   fflush(fp_);
   PetscFunctionReturn(0);
 }
@@ -76,7 +87,8 @@ PetscErrorCode CoupledStepper::Advect(Vec phi, const std::vector<Vec3> &x0) {
   PetscCall(MatMult(grad_, phi, g));
   PetscCall(VecGetArrayRead(g, &a));
   PetscCall(VecGetArray(phi, &p));
-  for (PetscInt i = 0; i < ps_.owned(); ++i) p[i] += Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]).dot(ps_.Separation(x0[i], ps_.pos()[i]));
+  for (PetscInt i = 0; i < ps_.owned(); ++i)
+    p[i] += Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]).dot(ps_.Separation(x0[i], ps_.pos()[i]));
   PetscCall(VecRestoreArray(phi, &p));
   PetscCall(VecRestoreArrayRead(g, &a));
   PetscCall(VecDestroy(&g));
@@ -87,7 +99,8 @@ PetscErrorCode CoupledStepper::MoveMembrane(double t0, double t1, TS ts, Vec phi
   bool moved, changed;
   PetscFunctionBeginUser;
   std::vector<Vec3> x0;
-  if (cpl_.advection == Advection::Seed) x0.assign(ps_.pos().begin(), ps_.pos().begin() + ps_.owned());
+  if (cpl_.advection == Advection::Seed)
+    x0.assign(ps_.pos().begin(), ps_.pos().begin() + ps_.owned());
   PetscCall(mem_.SetComposition(phi));
   PetscCall(mem_.Advance(t0, t1, &moved));
   if (!moved) {
@@ -95,7 +108,8 @@ PetscErrorCode CoupledStepper::MoveMembrane(double t0, double t1, TS ts, Vec phi
     PetscFunctionReturn(0);
   }
   PetscCall(surf_.Refresh(g_, cp_, &changed));
-  if (changed || sp_.laplacian == LaplacianType::Corrected || sp_.laplacian == LaplacianType::Cotangent) {
+  if (changed || sp_.laplacian == LaplacianType::Corrected ||
+      sp_.laplacian == LaplacianType::Cotangent) {
     Mat fresh;
     PetscCall(surf_.AssembleLaplacian(sp_.laplacian, &fresh));
     PetscCall(problem_.OperatorsChanged(fresh, surf_.curvature(), ts, phi));
@@ -146,7 +160,8 @@ PetscErrorCode CoupledStepper::Solve(TS ts, Vec phi, Mat *lap, double tend, cons
     }
     TSConvergedReason reason;
     PetscCall(TSGetConvergedReason(ts, &reason));
-    PetscCheck(reason >= 0, ps_.comm(), PETSC_ERR_NOT_CONVERGED, "The composition TS failed at t = %g us: %s", t, TSConvergedReasons[reason]);
+    PetscCheck(reason >= 0, ps_.comm(), PETSC_ERR_NOT_CONVERGED,
+               "The composition TS failed at t = %g us: %s", t, TSConvergedReasons[reason]);
   }
   PetscFunctionReturn(0);
 }

@@ -14,11 +14,16 @@ PetscErrorCode CurvatureParams::SetFromOptions(MPI_Comm comm) {
   int e = (int)estimator;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Curvature", "spamguv");
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-curv_estimator",
-                              "Curvature estimator: density (H = Omega lap rho, Eq 45) or quadric (local fit)",
-                              kEstimatorNames, &e, nullptr));
-  PetscCall(PetscOptionsReal("-curv_width", "Kernel width sigma_c of the curvature estimators [sigma]", nullptr, width, &width, nullptr));
-  PetscCall(PetscOptionsReal("-curv_omega", "Omega of H = Omega lap(rho) [um^4/m_u]; 0 calibrates it by Eq 45", nullptr, omega, &omega, nullptr));
+  PetscCall(OptionsEnumByName(
+      PetscOptionsObject, "-curv_estimator",
+      "Curvature estimator: density (H = Omega lap rho, Eq 45) or quadric (local fit)",
+      kEstimatorNames, &e, nullptr));
+  PetscCall(PetscOptionsReal("-curv_width",
+                             "Kernel width sigma_c of the curvature estimators [sigma]", nullptr,
+                             width, &width, nullptr));
+  PetscCall(PetscOptionsReal("-curv_omega",
+                             "Omega of H = Omega lap(rho) [um^4/m_u]; 0 calibrates it by Eq 45",
+                             nullptr, omega, &omega, nullptr));
   PetscOptionsEnd();
   estimator = (CurvatureEstimator)e;
   PetscFunctionReturn(0);
@@ -27,7 +32,8 @@ PetscErrorCode CurvatureParams::SetFromOptions(MPI_Comm comm) {
 PetscErrorCode CurvatureParams::Check(MPI_Comm comm) const {
   PetscFunctionBeginUser;
   PetscCall(CheckRange(comm, "-curv_width", width, 1.0, 10.0, true, true, "sigma"));
-  PetscCall(CheckRange(comm, "-curv_omega", omega, 0.0, INFINITY, true, false, "um^4/m_u (0: calibrate)"));
+  PetscCall(CheckRange(comm, "-curv_omega", omega, 0.0, INFINITY, true, false,
+                       "um^4/m_u (0: calibrate)"));
   PetscFunctionReturn(0);
 }
 
@@ -60,7 +66,8 @@ PetscErrorCode FitLocalSurfaces(const ParticleSet &ps, const NeighbourList &nl, 
     }
     mean /= wsum;
     Mat3 cov = Mat3::Zero();
-    for (size_t k = 0; k < d.size(); ++k) cov += wt[k] * (d[k] - mean) * (d[k] - mean).transpose();
+    for (size_t k = 0; k < d.size(); ++k)
+      cov += wt[k] * (d[k] - mean) * (d[k] - mean).transpose();
     Eigen::SelfAdjointEigenSolver<Mat3> es(cov);
     Vec3 e3 = es.eigenvectors().col(0);
     const Vec3 outward = ps.periodicity().on ? Vec3::UnitZ() : Vec3(pos[i] - centroid);
@@ -79,10 +86,12 @@ PetscErrorCode FitLocalSurfaces(const ParticleSet &ps, const NeighbourList &nl, 
       z[k] = sw * d[k].dot(e3) / radius;
     }
     const Eigen::Matrix<double, 6, 1> c = b.colPivHouseholderQr().solve(z);
-    const double fx = c[1], fy = c[2], fxx = 2 * c[3] / radius, fxy = c[4] / radius, fyy = 2 * c[5] / radius;
+    const double fx = c[1], fy = c[2], fxx = 2 * c[3] / radius, fxy = c[4] / radius,
+                 fyy = 2 * c[5] / radius;
     const double g = 1.0 + fx * fx + fy * fy;
     fit[i].normal = (e3 - fx * e1 - fy * e2).normalized();
-    fit[i].mean = ((1 + fy * fy) * fxx - 2 * fx * fy * fxy + (1 + fx * fx) * fyy) / std::pow(g, 1.5);
+    fit[i].mean =
+        ((1 + fy * fy) * fxx - 2 * fx * fy * fxy + (1 + fx * fx) * fyy) / std::pow(g, 1.5);
   }
   PetscCall(PetscLogEventEnd(kEvents.curvature, 0, 0, 0, 0));
   PetscFunctionReturn(0);
@@ -116,7 +125,8 @@ PetscErrorCode ComputeCurvature(const ParticleSet &ps, const NeighbourList &nl, 
       g -= m * w.dWdr_over_r(dist) * s;
       rho += m * w.W(dist);
     }
-    for (int k = 0; k < 3; ++k) a[3 * i + k] = g[k];
+    for (int k = 0; k < 3; ++k)
+      a[3 * i + k] = g[k];
     r[i] = rho;
   }
   PetscCall(VecRestoreArray(rhoc, &r));

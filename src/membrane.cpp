@@ -12,14 +12,33 @@ namespace spamguv {
 PetscErrorCode MembraneParams::SetFromOptions(MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Elastic membrane (Eqs 23-28)", "spamguv");
-  PetscCall(PetscOptionsReal("-mem_lambda0", "Modulus lambda0 of the plane stress P = -lambda dA/A0 (Eqs 24, 25) [m_u/us^2]", nullptr, lambda0, &lambda0, nullptr));
-  PetscCall(PetscOptionsReal("-mem_eps", "eps of lambda = lambda0 + (lambda0/eps) phi (Eq 25; the seed uses 10 to 100) [-]", nullptr, eps, &eps, nullptr));
-  PetscCall(PetscOptionsReal("-mem_damping", "Velocity damping rate gamma, a = ... - gamma v [1/us]", nullptr, damping, &damping, nullptr));
-  PetscCall(PetscOptionsReal("-mem_cfl", "Substep as a fraction of sigma / c_max, c^2 = lambda rho0 / rho^2 [-]", nullptr, cfl, &cfl, nullptr));
-  PetscCall(PetscOptionsInt("-mem_substeps", "Forced substeps per coupling interval (0: from -mem_cfl) [-]", nullptr, substeps, &substeps, nullptr));
-  PetscCall(PetscOptionsReal("-mem_rest_tol", "Kinetic energy per particle below which the membrane is at rest [m_u um^2/us^2]", nullptr, rest_tol, &rest_tol, nullptr));
-  PetscCall(PetscOptionsReal("-mem_wake_tol", "Change of the stress since rest (through lambda(phi)), relative to lambda0, that sets the membrane moving again [-]", nullptr, wake_tol, &wake_tol, nullptr));
-  PetscCall(PetscOptionsReal("-mem_skin", "Verlet skin of the membrane's neighbour list [sigma]", nullptr, skin, &skin, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-mem_lambda0",
+      "Modulus lambda0 of the plane stress P = -lambda dA/A0 (Eqs 24, 25) [m_u/us^2]", nullptr,
+      lambda0, &lambda0, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-mem_eps",
+      "eps of lambda = lambda0 + (lambda0/eps) phi (Eq 25; the seed uses 10 to 100) [-]", nullptr,
+      eps, &eps, nullptr));
+  PetscCall(PetscOptionsReal("-mem_damping",
+                             "Velocity damping rate gamma, a = ... - gamma v [1/us]", nullptr,
+                             damping, &damping, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-mem_cfl", "Substep as a fraction of sigma / c_max, c^2 = lambda rho0 / rho^2 [-]", nullptr,
+      cfl, &cfl, nullptr));
+  PetscCall(PetscOptionsInt("-mem_substeps",
+                            "Forced substeps per coupling interval (0: from -mem_cfl) [-]", nullptr,
+                            substeps, &substeps, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-mem_rest_tol",
+      "Kinetic energy per particle below which the membrane is at rest [m_u um^2/us^2]", nullptr,
+      rest_tol, &rest_tol, nullptr));
+  PetscCall(PetscOptionsReal("-mem_wake_tol",
+                             "Change of the stress since rest (through lambda(phi)), relative to "
+                             "lambda0, that sets the membrane moving again [-]",
+                             nullptr, wake_tol, &wake_tol, nullptr));
+  PetscCall(PetscOptionsReal("-mem_skin", "Verlet skin of the membrane's neighbour list [sigma]",
+                             nullptr, skin, &skin, nullptr));
   PetscOptionsEnd();
   PetscFunctionReturn(0);
 }
@@ -30,15 +49,20 @@ PetscErrorCode MembraneParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-mem_eps", eps, 1.0, INFINITY, false, false,
                        "(dimensionless; above 1 so that lambda > 0 for |phi| <= 1)"));
   PetscCall(CheckRange(comm, "-mem_damping", damping, 0.0, INFINITY, true, false, "1/us"));
-  PetscCall(CheckRange(comm, "-mem_cfl", cfl, 0.0, kMembraneStableCfl, false, true, "(dimensionless; the stable limit)"));
+  PetscCall(CheckRange(comm, "-mem_cfl", cfl, 0.0, kMembraneStableCfl, false, true,
+                       "(dimensionless; the stable limit)"));
   PetscCall(CheckIntRange(comm, "-mem_substeps", substeps, 0, 100000000));
-  PetscCall(CheckRange(comm, "-mem_rest_tol", rest_tol, 0.0, INFINITY, true, false, "m_u um^2/us^2"));
-  PetscCall(CheckRange(comm, "-mem_wake_tol", wake_tol, 0.0, INFINITY, true, false, "(dimensionless)"));
+  PetscCall(
+      CheckRange(comm, "-mem_rest_tol", rest_tol, 0.0, INFINITY, true, false, "m_u um^2/us^2"));
+  PetscCall(
+      CheckRange(comm, "-mem_wake_tol", wake_tol, 0.0, INFINITY, true, false, "(dimensionless)"));
   PetscCall(CheckRange(comm, "-mem_skin", skin, 0.0, 2.0, false, true, "sigma"));
   PetscFunctionReturn(0);
 }
 
-Membrane::~Membrane() { VecDestroy(&q_); }
+Membrane::~Membrane() {
+  VecDestroy(&q_);
+}
 
 PetscErrorCode Membrane::KeepNeighbours() {
   bool rebuilt = false;
@@ -47,7 +71,8 @@ PetscErrorCode Membrane::KeepNeighbours() {
     if (ps_->halo() >= nl_.reach()) PetscCall(ps_->RefreshGhosts());
     PetscCall(nl_.Build(*ps_, sigma_, mp_.skin * sigma_));
     rebuilt = true;
-  } else PetscCall(nl_.Update(*ps_, &rebuilt));
+  } else
+    PetscCall(nl_.Update(*ps_, &rebuilt));
   if (rebuilt) ++count_.builds;
   PetscFunctionReturn(0);
 }
@@ -59,13 +84,15 @@ PetscErrorCode Membrane::Densities() { // Eq 21 on owned particles
   rho_.resize(ps_->owned());
   for (PetscInt i = 0; i < ps_->owned(); ++i) {
     double r = ps_->mass() * w.W(0.0);
-    for (const PetscInt *j = nl_.begin(i); j != nl_.end(i); ++j) r += ps_->mass() * w.W(ps_->Separation(pos[i], pos[*j]).norm());
+    for (const PetscInt *j = nl_.begin(i); j != nl_.end(i); ++j)
+      r += ps_->mass() * w.W(ps_->Separation(pos[i], pos[*j]).norm());
     rho_[i] = r;
   }
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode Membrane::Setup(ParticleSet &ps, const MembraneParams &mp, double sigma, Probe *probe) {
+PetscErrorCode Membrane::Setup(ParticleSet &ps, const MembraneParams &mp, double sigma,
+                               Probe *probe) {
   PetscFunctionBeginUser;
   PetscCall(RegisterLogEvents());
   PetscCall(mp.Check(ps.comm()));
@@ -73,7 +100,8 @@ PetscErrorCode Membrane::Setup(ParticleSet &ps, const MembraneParams &mp, double
   mp_ = mp;
   sigma_ = sigma;
   probe_ = probe;
-  if (ps.halo() >= (1.0 + mp.skin) * sigma) PetscCall(ps.RefreshGhosts()); // else Build makes the layer
+  if (ps.halo() >= (1.0 + mp.skin) * sigma)
+    PetscCall(ps.RefreshGhosts()); // else Build makes the layer
   PetscCall(nl_.Build(ps, sigma, mp.skin * sigma));
   ++count_.builds;
   PetscCall(Densities());
@@ -96,7 +124,8 @@ PetscErrorCode Membrane::SetComposition(Vec phi) {
   } else {
     const PetscScalar *a;
     PetscCall(VecGetArrayRead(phi, &a));
-    for (PetscInt i = 0; i < ps_->owned(); ++i) lambda_[i] = mp_.Lambda(a[i]);
+    for (PetscInt i = 0; i < ps_->owned(); ++i)
+      lambda_[i] = mp_.Lambda(a[i]);
     PetscCall(VecRestoreArrayRead(phi, &a));
   }
   have_acc_ = false; // the forces depend on lambda
@@ -136,7 +165,8 @@ PetscErrorCode Membrane::ComputeForces(double t) {
 }
 
 PetscErrorCode Membrane::Substep(double t, double dt) {
-  const double half = std::exp(-0.5 * mp_.damping * dt); // damping split symmetrically around the kicks
+  const double half =
+      std::exp(-0.5 * mp_.damping * dt); // damping split symmetrically around the kicks
   PetscFunctionBeginUser;
   if (!have_acc_ || acc_time_ != t) PetscCall(ComputeForces(t));
   for (PetscInt i = 0; i < ps_->owned(); ++i) {
@@ -145,7 +175,8 @@ PetscErrorCode Membrane::Substep(double t, double dt) {
   }
   ps_->WrapOwned();
   PetscCall(ComputeForces(t + dt));
-  for (PetscInt i = 0; i < ps_->owned(); ++i) vel_[i] = half * (vel_[i] + 0.5 * dt * acc_[i]);
+  for (PetscInt i = 0; i < ps_->owned(); ++i)
+    vel_[i] = half * (vel_[i] + 0.5 * dt * acc_[i]);
   ++count_.substeps;
   PetscFunctionReturn(0);
 }
@@ -153,7 +184,8 @@ PetscErrorCode Membrane::Substep(double t, double dt) {
 PetscErrorCode Membrane::StableStep(double cfl, double *dt) const {
   double c2 = 0.0, g;
   PetscFunctionBeginUser;
-  for (PetscInt i = 0; i < ps_->owned(); ++i) c2 = std::max(c2, lambda_[i] * rho0_[i] / (rho_[i] * rho_[i]));
+  for (PetscInt i = 0; i < ps_->owned(); ++i)
+    c2 = std::max(c2, lambda_[i] * rho0_[i] / (rho_[i] * rho_[i]));
   PetscCallMPI(MPIU_Allreduce(&c2, &g, 1, MPI_DOUBLE, MPI_MAX, ps_->comm()));
   *dt = cfl * sigma_ / std::sqrt(g);
   // a particle pressed on a probe is a spring of stiffness k: keep omega dt at most 4 cfl
@@ -169,7 +201,8 @@ PetscErrorCode Membrane::Advance(double t0, double t1, bool *moved) {
   if (rest_ && !driven) {
     double change = 0.0, g; // largest change of the stress P = -lambda (rho0/rho - 1) since rest
     for (PetscInt i = 0; i < ps_->owned(); ++i)
-      change = std::max(change, std::abs((lambda_[i] - lambda_rest_[i]) * (rho0_[i] / rho_[i] - 1.0)));
+      change =
+          std::max(change, std::abs((lambda_[i] - lambda_rest_[i]) * (rho0_[i] / rho_[i] - 1.0)));
     PetscCallMPI(MPIU_Allreduce(&change, &g, 1, MPI_DOUBLE, MPI_MAX, ps_->comm()));
     if (g <= mp_.wake_tol * mp_.lambda0) {
       ++count_.intervals_rested;
@@ -183,16 +216,19 @@ PetscErrorCode Membrane::Advance(double t0, double t1, bool *moved) {
   PetscInt n = mp_.substeps;
   if (n > 0) {
     dt = (t1 - t0) / n;
-    PetscCheck(dt <= dt_stable, ps_->comm(), PETSC_ERR_USER_INPUT,
-               "Option -mem_substeps = %" PetscInt_FMT " gives a substep of %g us, above the stable limit %g us "
-               "(CFL %g of sigma / c_max) of the current state: use more substeps or 0 (from -mem_cfl)",
-               n, dt, dt_stable, kMembraneStableCfl);
+    PetscCheck(
+        dt <= dt_stable, ps_->comm(), PETSC_ERR_USER_INPUT,
+        "Option -mem_substeps = %" PetscInt_FMT
+        " gives a substep of %g us, above the stable limit %g us "
+        "(CFL %g of sigma / c_max) of the current state: use more substeps or 0 (from -mem_cfl)",
+        n, dt, dt_stable, kMembraneStableCfl);
   } else {
     PetscCall(StableStep(mp_.cfl, &dt));
     n = (PetscInt)std::ceil((t1 - t0) / dt * (1.0 - 1e-12));
     dt = (t1 - t0) / n;
   }
-  for (PetscInt k = 0; k < n; ++k) PetscCall(Substep(t0 + k * dt, dt));
+  for (PetscInt k = 0; k < n; ++k)
+    PetscCall(Substep(t0 + k * dt, dt));
   acc_time_ = t1; // the last force evaluation was at t0 + n dt
   double kin;
   PetscCall(Energies(nullptr, &kin));
@@ -223,7 +259,8 @@ PetscErrorCode Membrane::Momentum(Vec3 *p) const {
   double loc[3] = {0, 0, 0}, g[3];
   PetscFunctionBeginUser;
   for (PetscInt i = 0; i < ps_->owned(); ++i)
-    for (int d = 0; d < 3; ++d) loc[d] += ps_->mass() * vel_[i][d];
+    for (int d = 0; d < 3; ++d)
+      loc[d] += ps_->mass() * vel_[i][d];
   PetscCallMPI(MPIU_Allreduce(loc, g, 3, MPI_DOUBLE, MPI_SUM, ps_->comm()));
   *p = Vec3(g[0], g[1], g[2]);
   PetscFunctionReturn(0);
@@ -234,7 +271,8 @@ PetscErrorCode Membrane::MeanRadius(double *r) const {
   double loc = 0.0, g;
   PetscFunctionBeginUser;
   PetscCall(ps_->Centroid(&c));
-  for (PetscInt i = 0; i < ps_->owned(); ++i) loc += (ps_->pos()[i] - c).norm();
+  for (PetscInt i = 0; i < ps_->owned(); ++i)
+    loc += (ps_->pos()[i] - c).norm();
   PetscCallMPI(MPIU_Allreduce(&loc, &g, 1, MPI_DOUBLE, MPI_SUM, ps_->comm()));
   *r = g / ps_->size();
   PetscFunctionReturn(0);

@@ -90,23 +90,30 @@ PetscErrorCode NeighbourList::Build(ParticleSet &ps, double cutoff, double skin)
   const double r2max = reach * reach;
   for (size_t c = 0; c + 1 < cell_start.size(); ++c) {
     bool has_owned = false;
-    for (PetscInt s = cell_start[c]; s < cell_start[c + 1]; ++s) has_owned |= keyed[s].second < no;
+    for (PetscInt s = cell_start[c]; s < cell_start[c + 1]; ++s)
+      has_owned |= keyed[s].second < no;
     if (!has_owned) continue;
     const PetscInt k0 = keyed[cell_start[c]].second;
     cand.clear();
     auto take = [&](size_t cc) {
-      for (PetscInt s = cell_start[cc]; s < cell_start[cc + 1]; ++s) cand.emplace_back(ps.gid(keyed[s].second), keyed[s].second);
+      for (PetscInt s = cell_start[cc]; s < cell_start[cc + 1]; ++s)
+        cand.emplace_back(ps.gid(keyed[s].second), keyed[s].second);
     };
     for (int dz = -1; dz <= 1; ++dz)
       for (int dy = -1; dy <= 1; ++dy) {
         std::int64_t qy = cy[k0] + dy, qz = cz[k0] + dz;
-        if (g.wrap[1]) qy = ((qy % g.n[1]) + g.n[1]) % g.n[1];
-        else if (qy < 0 || qy >= g.n[1]) continue;
+        if (g.wrap[1])
+          qy = ((qy % g.n[1]) + g.n[1]) % g.n[1];
+        else if (qy < 0 || qy >= g.n[1])
+          continue;
         if (qz < 0 || qz >= g.n[2]) continue;
         const std::int64_t x0 = cx[k0] - 1, x1 = cx[k0] + 1;
-        if (!g.wrap[0] || (x0 >= 0 && x1 < g.n[0])) { // the three cells of the row are consecutive keys
-          const std::int64_t klo = g.Key(std::max<std::int64_t>(x0, 0), qy, qz), khi = g.Key(std::min<std::int64_t>(x1, g.n[0] - 1), qy, qz);
-          for (auto it = std::lower_bound(cell_key.begin(), cell_key.end(), klo); it != cell_key.end() && *it <= khi; ++it)
+        if (!g.wrap[0] ||
+            (x0 >= 0 && x1 < g.n[0])) { // the three cells of the row are consecutive keys
+          const std::int64_t klo = g.Key(std::max<std::int64_t>(x0, 0), qy, qz),
+                             khi = g.Key(std::min<std::int64_t>(x1, g.n[0] - 1), qy, qz);
+          for (auto it = std::lower_bound(cell_key.begin(), cell_key.end(), klo);
+               it != cell_key.end() && *it <= khi; ++it)
             take(it - cell_key.begin());
           continue;
         }
@@ -121,16 +128,20 @@ PetscErrorCode NeighbourList::Build(ParticleSet &ps, double cutoff, double skin)
       if (i >= no) continue;
       row.clear();
       for (const auto &e : cand)
-        if (e.second != i && ps.Separation(pos[i], pos[e.second]).squaredNorm() < r2max) row.push_back(e);
+        if (e.second != i && ps.Separation(pos[i], pos[e.second]).squaredNorm() < r2max)
+          row.push_back(e);
       std::sort(row.begin(), row.end()); // by global index: the same order on any rank count
       rows[i].resize(row.size());
-      for (size_t k = 0; k < row.size(); ++k) rows[i][k] = row[k].second;
+      for (size_t k = 0; k < row.size(); ++k)
+        rows[i][k] = row[k].second;
     }
   }
   offset_.assign(no + 1, 0);
-  for (PetscInt i = 0; i < no; ++i) offset_[i + 1] = offset_[i] + (PetscInt)rows[i].size();
+  for (PetscInt i = 0; i < no; ++i)
+    offset_[i + 1] = offset_[i] + (PetscInt)rows[i].size();
   index_.resize(offset_[no]);
-  for (PetscInt i = 0; i < no; ++i) std::copy(rows[i].begin(), rows[i].end(), index_.begin() + offset_[i]);
+  for (PetscInt i = 0; i < no; ++i)
+    std::copy(rows[i].begin(), rows[i].end(), index_.begin() + offset_[i]);
   reference_.assign(pos.begin(), pos.begin() + no);
   epoch_ = ps.epoch();
   ++builds_;
@@ -141,7 +152,8 @@ PetscErrorCode NeighbourList::Build(ParticleSet &ps, double cutoff, double skin)
 PetscErrorCode NeighbourList::NeedsRebuild(const ParticleSet &ps, bool *rebuild) const {
   double dmax = 0.0, g;
   PetscFunctionBeginUser;
-  if ((PetscInt)reference_.size() != ps.owned()) dmax = std::numeric_limits<double>::max();
+  if ((PetscInt)reference_.size() != ps.owned())
+    dmax = std::numeric_limits<double>::max();
   else
     for (PetscInt i = 0; i < ps.owned(); ++i)
       dmax = std::max(dmax, ps.Separation(reference_[i], ps.pos()[i]).squaredNorm());
@@ -157,8 +169,8 @@ PetscErrorCode NeighbourList::Update(ParticleSet &ps, bool *rebuilt) {
   if (need) {
     PetscCall(ps.BuildGhostLayer(std::max(ps.halo(), reach())));
     PetscCall(Build(ps, cutoff_, skin_));
-  }
-  else PetscCall(ps.RefreshGhosts());
+  } else
+    PetscCall(ps.RefreshGhosts());
   if (rebuilt) *rebuilt = need;
   PetscFunctionReturn(0);
 }

@@ -19,17 +19,28 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
   int lap = (int)laplacian, nrm = (int)normals;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "SPAM operators", "spamguv");
-  PetscCall(PetscOptionsReal("-spam_sigma", "Kernel cutoff sigma (Table 1) [um]", nullptr, sigma, &sigma, nullptr));
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-spam_laplacian",
-                              "Laplacian: seed (div of grad, Eqs 34, 38), brookshaw (direct pairwise), corrected "
-                              "(local least squares, exact for polynomials) or cotangent (triangulation, lumped areas)",
-                              LaplacianNames(), &lap, nullptr));
-  PetscCall(PetscOptionsReal("-spam_corrected_neighbours", "Mean neighbour count in the support of the corrected operator [-]", nullptr, corrected_neighbours, &corrected_neighbours, nullptr));
-  PetscCall(PetscOptionsReal("-spam_corrected_support", "Support radius of the corrected operator [sigma]; 0: from -spam_corrected_neighbours", nullptr, corrected_support, &corrected_support, nullptr));
-  PetscCall(PetscOptionsInt("-spam_corrected_degree", "Polynomial degree of the corrected operator [-]", nullptr, corrected_degree, &corrected_degree, nullptr));
-  PetscCall(PetscOptionsReal("-spam_skin", "Verlet skin of the neighbour lists [sigma]", nullptr, skin, &skin, nullptr));
+  PetscCall(PetscOptionsReal("-spam_sigma", "Kernel cutoff sigma (Table 1) [um]", nullptr, sigma,
+                             &sigma, nullptr));
+  PetscCall(OptionsEnumByName(
+      PetscOptionsObject, "-spam_laplacian",
+      "Laplacian: seed (div of grad, Eqs 34, 38), brookshaw (direct pairwise), corrected "
+      "(local least squares, exact for polynomials) or cotangent (triangulation, lumped areas)",
+      LaplacianNames(), &lap, nullptr));
+  PetscCall(PetscOptionsReal("-spam_corrected_neighbours",
+                             "Mean neighbour count in the support of the corrected operator [-]",
+                             nullptr, corrected_neighbours, &corrected_neighbours, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-spam_corrected_support",
+      "Support radius of the corrected operator [sigma]; 0: from -spam_corrected_neighbours",
+      nullptr, corrected_support, &corrected_support, nullptr));
+  PetscCall(PetscOptionsInt("-spam_corrected_degree",
+                            "Polynomial degree of the corrected operator [-]", nullptr,
+                            corrected_degree, &corrected_degree, nullptr));
+  PetscCall(PetscOptionsReal("-spam_skin", "Verlet skin of the neighbour lists [sigma]", nullptr,
+                             skin, &skin, nullptr));
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-spam_normals",
-                              "Local normals: fit (local quadric) or exact (ideal shape)", kNormalNames, &nrm, nullptr));
+                              "Local normals: fit (local quadric) or exact (ideal shape)",
+                              kNormalNames, &nrm, nullptr));
   PetscOptionsEnd();
   laplacian = (LaplacianType)lap;
   normals = (NormalSource)nrm;
@@ -39,8 +50,10 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
 PetscErrorCode SpamParams::Check(MPI_Comm comm) const {
   PetscFunctionBeginUser;
   PetscCall(CheckPositive(comm, "-spam_sigma", sigma, "um"));
-  PetscCall(CheckRange(comm, "-spam_corrected_support", corrected_support, 0.0, 10.0, true, true, "sigma (0: from -spam_corrected_neighbours)"));
-  PetscCall(CheckRange(comm, "-spam_corrected_neighbours", corrected_neighbours, 6.0, 500.0, true, true, "(count)"));
+  PetscCall(CheckRange(comm, "-spam_corrected_support", corrected_support, 0.0, 10.0, true, true,
+                       "sigma (0: from -spam_corrected_neighbours)"));
+  PetscCall(CheckRange(comm, "-spam_corrected_neighbours", corrected_neighbours, 6.0, 500.0, true,
+                       true, "(count)"));
   PetscCall(CheckIntRange(comm, "-spam_corrected_degree", corrected_degree, 2, 4));
   PetscCall(CheckRange(comm, "-spam_skin", skin, 0.0, 2.0, true, true, "sigma"));
   PetscFunctionReturn(0);
@@ -79,10 +92,13 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
     PetscInt min_nb;
     PetscCall(MinNeighbours(s, &min_nb));
     PetscCheck(min_nb >= kMinNeighbours, ps.comm(), PETSC_ERR_USER_INPUT,
-               "A particle has %" PetscInt_FMT " neighbours within -spam_sigma %g um; -spam_laplacian %s needs at least %d "
-               "for every particle. Remedy: more particles (-geom_n, -geom_rho_star; rho* = N sigma^2 / A = 2 gives about 6) "
+               "A particle has %" PetscInt_FMT
+               " neighbours within -spam_sigma %g um; -spam_laplacian %s needs at least %d "
+               "for every particle. Remedy: more particles (-geom_n, -geom_rho_star; rho* = N "
+               "sigma^2 / A = 2 gives about 6) "
                "or a larger -spam_sigma",
-               min_nb, s, params.laplacian == LaplacianType::Seed ? "seed" : "brookshaw", (int)kMinNeighbours);
+               min_nb, s, params.laplacian == LaplacianType::Seed ? "seed" : "brookshaw",
+               (int)kMinNeighbours);
   }
   PetscCall(VecDestroy(&rho_));
   PetscCall(ps.CreateField("rho", &rho_));
@@ -96,14 +112,16 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
     PetscCall(VecMin(h_, nullptr, &lo));
     PetscCall(VecMax(h_, nullptr, &hi));
     PetscCheck(std::isfinite(lo) && std::isfinite(hi), ps.comm(), PETSC_ERR_USER_INPUT,
-               "The curvature estimate is not finite (H in [%g, %g] 1/um) with -curv_estimator on this vesicle; "
+               "The curvature estimate is not finite (H in [%g, %g] 1/um) with -curv_estimator on "
+               "this vesicle; "
                "Remedy: more particles (-geom_n, -geom_rho_star) or a wider -curv_width",
                (double)lo, (double)hi);
   }
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode SpamSurface::Refresh(const GeometryParams &geom, const CurvatureParams *curv, bool *pattern_changed) {
+PetscErrorCode SpamSurface::Refresh(const GeometryParams &geom, const CurvatureParams *curv,
+                                    bool *pattern_changed) {
   ParticleSet &ps = *ps_;
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(kEvents.refill, 0, 0, 0, 0));
@@ -127,14 +145,16 @@ PetscErrorCode SpamSurface::Refresh(const GeometryParams &geom, const CurvatureP
   PetscFunctionReturn(0);
 }
 
-// Global indices of the pairs closer than sigma, row by row: the pattern of the assembled operators.
+// Global indices of the pairs closer than sigma, row by row: the pattern of the assembled
+// operators.
 void SpamSurface::SigmaPattern(std::vector<PetscInt> &offset, std::vector<PetscInt> &gid) const {
   const ParticleSet &ps = *ps_;
   offset.assign(1, 0);
   gid.clear();
   for (PetscInt i = 0; i < ps.owned(); ++i) {
     for (const PetscInt *j = nl_.begin(i); j != nl_.end(i); ++j)
-      if (ps.Separation(ps.pos()[i], ps.pos()[*j]).norm() < params_.sigma) gid.push_back(ps.gid(*j));
+      if (ps.Separation(ps.pos()[i], ps.pos()[*j]).norm() < params_.sigma)
+        gid.push_back(ps.gid(*j));
     offset.push_back((PetscInt)gid.size());
   }
 }
@@ -162,14 +182,16 @@ PetscErrorCode SpamSurface::ComputeFields(const GeometryParams &geom, const Curv
   PetscCall(FitLocalSurfaces(ps, nl_wide_, fit_radius_, fit));
   PetscCall(VecGetArray(normal_, &a));
   for (PetscInt i = 0; i < ps.owned(); ++i) {
-    const Vec3 n = params_.normals == NormalSource::Exact ? SurfaceNormal(geom, pos[i]) : fit[i].normal;
-    for (int d = 0; d < 3; ++d) a[3 * i + d] = n[d];
+    const Vec3 n =
+        params_.normals == NormalSource::Exact ? SurfaceNormal(geom, pos[i]) : fit[i].normal;
+    for (int d = 0; d < 3; ++d)
+      a[3 * i + d] = n[d];
   }
   PetscCall(VecRestoreArray(normal_, &a));
   PetscCall(ps.GatherVector(normal_, normal_l_));
   if (curv)
-    PetscCall(ComputeCurvature(ps, nl_wide_, curv->width * s, *curv, fit, geom.EquivalentRadius(), h_,
-                               &curv_report_));
+    PetscCall(ComputeCurvature(ps, nl_wide_, curv->width * s, *curv, fit, geom.EquivalentRadius(),
+                               h_, &curv_report_));
   PetscFunctionReturn(0);
 }
 
@@ -262,7 +284,8 @@ PetscErrorCode SpamSurface::AssembleDensity(Mat *out) const {
       cols.push_back(ps.gid(*j));
       vals.push_back(ps.mass() * w.W(r));
     }
-    PetscCall(MatSetValues(*out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
+    PetscCall(MatSetValues(*out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(),
+                           INSERT_VALUES));
   }
   PetscCall(MatAssemblyBegin(*out, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(*out, MAT_FINAL_ASSEMBLY));
@@ -287,7 +310,8 @@ PetscErrorCode SpamSurface::FillGradient(Mat out) const {
       const Vec3 d = ps.Separation(ps.pos()[i], ps.pos()[*j]);
       const double r = d.norm();
       if (r >= params_.sigma) continue;
-      const Vec3 c = m / (0.5 * (rho_l_[i] + rho_l_[*j])) * (proj * (-w.dWdr_over_r(r) * d)); // Eq 34
+      const Vec3 c =
+          m / (0.5 * (rho_l_[i] + rho_l_[*j])) * (proj * (-w.dWdr_over_r(r) * d)); // Eq 34
       coef.push_back(c);
       coef[0] -= c;
       cols.push_back(ps.gid(*j));
@@ -295,7 +319,8 @@ PetscErrorCode SpamSurface::FillGradient(Mat out) const {
     const PetscInt nc = (PetscInt)cols.size();
     vals.resize(3 * nc);
     for (PetscInt k = 0; k < nc; ++k)
-      for (int d = 0; d < 3; ++d) vals[d * nc + k] = coef[k][d];
+      for (int d = 0; d < 3; ++d)
+        vals[d * nc + k] = coef[k][d];
     const PetscInt rows[3] = {3 * ps.gid(i), 3 * ps.gid(i) + 1, 3 * ps.gid(i) + 2};
     PetscCall(MatSetValues(out, 3, rows, nc, cols.data(), vals.data(), INSERT_VALUES));
   }
@@ -305,7 +330,8 @@ PetscErrorCode SpamSurface::FillGradient(Mat out) const {
 }
 
 // Preallocates on the sigma pattern and fills with fill (a Fill* member), logged as assembly.
-PetscErrorCode SpamSurface::Assembled(PetscInt row_dof, PetscInt col_dof, PetscErrorCode (SpamSurface::*fill)(Mat) const,
+PetscErrorCode SpamSurface::Assembled(PetscInt row_dof, PetscInt col_dof,
+                                      PetscErrorCode (SpamSurface::*fill)(Mat) const,
                                       const char name[], Mat *out) const {
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(kEvents.assemble, 0, 0, 0, 0));
@@ -316,7 +342,9 @@ PetscErrorCode SpamSurface::Assembled(PetscInt row_dof, PetscInt col_dof, PetscE
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode SpamSurface::AssembleGradient(Mat *out) const { return Assembled(3, 1, &SpamSurface::FillGradient, "gradient", out); }
+PetscErrorCode SpamSurface::AssembleGradient(Mat *out) const {
+  return Assembled(3, 1, &SpamSurface::FillGradient, "gradient", out);
+}
 
 PetscErrorCode SpamSurface::FillDivergence(Mat out) const {
   const ParticleSet &ps = *ps_;
@@ -329,7 +357,8 @@ PetscErrorCode SpamSurface::FillDivergence(Mat out) const {
     Vec3 self = Vec3::Zero();
     cols.assign(3, 0);
     vals.assign(3, 0.0);
-    for (int d = 0; d < 3; ++d) cols[d] = 3 * ps.gid(i) + d;
+    for (int d = 0; d < 3; ++d)
+      cols[d] = 3 * ps.gid(i) + d;
     for (const PetscInt *j = nl_.begin(i); j != nl_.end(i); ++j) {
       const Vec3 d = ps.Separation(ps.pos()[i], ps.pos()[*j]);
       const double r = d.norm();
@@ -345,9 +374,11 @@ PetscErrorCode SpamSurface::FillDivergence(Mat out) const {
         vals.push_back(c[k]);
       }
     }
-    for (int k = 0; k < 3; ++k) vals[k] = self[k];
+    for (int k = 0; k < 3; ++k)
+      vals[k] = self[k];
     const PetscInt row = ps.gid(i);
-    PetscCall(MatSetValues(out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
+    PetscCall(
+        MatSetValues(out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
   }
   PetscCall(MatAssemblyBegin(out, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(out, MAT_FINAL_ASSEMBLY));
@@ -374,7 +405,8 @@ PetscErrorCode SpamSurface::CorrectedWeights(PetscInt i, std::vector<PetscInt> &
   const Vec3 e2 = n.cross(e1);
   std::vector<std::pair<int, int>> mono;
   for (int deg = 0; deg <= p; ++deg)
-    for (int a = deg; a >= 0; --a) mono.emplace_back(a, deg - a);
+    for (int a = deg; a >= 0; --a)
+      mono.emplace_back(a, deg - a);
   const int nb = (int)mono.size();
   std::vector<double> tx(1, 0.0), ty(1, 0.0), wt(1, w.W(0.0));
   cols.assign(1, i);
@@ -390,7 +422,8 @@ PetscErrorCode SpamSurface::CorrectedWeights(PetscInt i, std::vector<PetscInt> &
   const int np = (int)cols.size();
   PetscFunctionBeginUser;
   PetscCheck(nl_.cutoff() >= h * (1 - 1e-12), PETSC_COMM_SELF, PETSC_ERR_ARG_WRONGSTATE,
-             "Surface was set up without the corrected operator's support (use -spam_laplacian corrected)");
+             "Surface was set up without the corrected operator's support (use -spam_laplacian "
+             "corrected)");
   PetscCheck(np >= nb + 2, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
              "The corrected operator of degree %d needs at least %d neighbours within "
              "%g um, particle %" PetscInt_FMT " has %d: raise -spam_corrected_neighbours",
@@ -405,15 +438,18 @@ PetscErrorCode SpamSurface::CorrectedWeights(PetscInt i, std::vector<PetscInt> &
   const double rcond = ldlt.rcond();
   PetscCheck(ldlt.info() == Eigen::Success && rcond > 1e-12, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
              "The corrected operator's least-squares fit is singular at particle %" PetscInt_FMT
-             " (%d neighbours, rcond %g): raise -spam_corrected_neighbours or lower -spam_corrected_degree",
+             " (%d neighbours, rcond %g): raise -spam_corrected_neighbours or lower "
+             "-spam_corrected_degree",
              ps.gid(i), np - 1, rcond);
   Eigen::VectorXd e_lap = Eigen::VectorXd::Zero(nb), e_x = e_lap, e_y = e_lap;
   for (int c = 0; c < nb; ++c) {
-    if (mono[c] == std::make_pair(2, 0) || mono[c] == std::make_pair(0, 2)) e_lap[c] = 2.0 / (h * h);
+    if (mono[c] == std::make_pair(2, 0) || mono[c] == std::make_pair(0, 2))
+      e_lap[c] = 2.0 / (h * h);
     if (mono[c] == std::make_pair(1, 0)) e_x[c] = 1.0 / h;
     if (mono[c] == std::make_pair(0, 1)) e_y[c] = 1.0 / h;
   }
-  const Eigen::VectorXd yl = b * ldlt.solve(e_lap), yx = b * ldlt.solve(e_x), yy = b * ldlt.solve(e_y);
+  const Eigen::VectorXd yl = b * ldlt.solve(e_lap), yx = b * ldlt.solve(e_x),
+                        yy = b * ldlt.solve(e_y);
   lap.resize(np);
   grad.resize(np);
   double sum = 0.0;
@@ -444,7 +480,8 @@ PetscErrorCode SpamSurface::AssembleCorrectedGradient(Mat *out) const {
     vals.resize(3 * nc);
     for (PetscInt k = 0; k < nc; ++k) {
       gcols[k] = ps.gid(cols[k]);
-      for (int d = 0; d < 3; ++d) vals[d * nc + k] = grad[k][d];
+      for (int d = 0; d < 3; ++d)
+        vals[d * nc + k] = grad[k][d];
     }
     const PetscInt rows[3] = {3 * ps.gid(i), 3 * ps.gid(i) + 1, 3 * ps.gid(i) + 2};
     PetscCall(MatSetValues(*out, 3, rows, nc, gcols.data(), vals.data(), INSERT_VALUES));
@@ -475,7 +512,8 @@ PetscErrorCode SpamSurface::FillBrookshaw(Mat out) const {
       vals[0] -= c;
     }
     const PetscInt row = ps.gid(i);
-    PetscCall(MatSetValues(out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
+    PetscCall(
+        MatSetValues(out, 1, &row, (PetscInt)cols.size(), cols.data(), vals.data(), INSERT_VALUES));
   }
   PetscCall(MatAssemblyBegin(out, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(out, MAT_FINAL_ASSEMBLY));
@@ -484,17 +522,23 @@ PetscErrorCode SpamSurface::FillBrookshaw(Mat out) const {
 
 PetscErrorCode SpamSurface::RefillLaplacian(LaplacianType type, Mat lap) const {
   PetscFunctionBeginUser;
-  PetscCheck(refill_, ps_->comm(), PETSC_ERR_ARG_WRONGSTATE, "Refills need EnableRefill() before Setup");
+  PetscCheck(refill_, ps_->comm(), PETSC_ERR_ARG_WRONGSTATE,
+             "Refills need EnableRefill() before Setup");
   PetscCall(PetscLogEventBegin(kEvents.refill, 0, 0, 0, 0));
   switch (type) {
   case LaplacianType::Seed:
-    PetscCheck(g_ && d_, ps_->comm(), PETSC_ERR_ARG_WRONGSTATE, "Refill of a seed Laplacian that was not assembled here");
+    PetscCheck(g_ && d_, ps_->comm(), PETSC_ERR_ARG_WRONGSTATE,
+               "Refill of a seed Laplacian that was not assembled here");
     PetscCall(FillGradient(g_));
     PetscCall(FillDivergence(d_));
     PetscCall(MatMatMult(d_, g_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &lap));
     break;
-  case LaplacianType::Brookshaw: PetscCall(FillBrookshaw(lap)); break;
-  default: SETERRQ(ps_->comm(), PETSC_ERR_SUP, "The %s Laplacian has no refill path: assemble it anew", LaplacianNames()[(int)type].c_str());
+  case LaplacianType::Brookshaw:
+    PetscCall(FillBrookshaw(lap));
+    break;
+  default:
+    SETERRQ(ps_->comm(), PETSC_ERR_SUP, "The %s Laplacian has no refill path: assemble it anew",
+            LaplacianNames()[(int)type].c_str());
   }
   PetscCall(PetscLogEventEnd(kEvents.refill, 0, 0, 0, 0));
   PetscFunctionReturn(0);
@@ -538,9 +582,11 @@ PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) cons
     for (PetscInt i = 0; i < ps.owned(); ++i) {
       PetscCall(CorrectedWeights(i, cols, lap, grad));
       gcols.resize(cols.size());
-      for (size_t k = 0; k < cols.size(); ++k) gcols[k] = ps.gid(cols[k]);
+      for (size_t k = 0; k < cols.size(); ++k)
+        gcols[k] = ps.gid(cols[k]);
       const PetscInt row = ps.gid(i);
-      PetscCall(MatSetValues(*out, 1, &row, (PetscInt)gcols.size(), gcols.data(), lap.data(), INSERT_VALUES));
+      PetscCall(MatSetValues(*out, 1, &row, (PetscInt)gcols.size(), gcols.data(), lap.data(),
+                             INSERT_VALUES));
     }
     PetscCall(MatAssemblyBegin(*out, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(*out, MAT_FINAL_ASSEMBLY));
@@ -551,7 +597,8 @@ PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) cons
     if (!lumped_) PetscCall(ps.CreateField("lumped_area", &lumped_));
     PetscCall(AssembleCotangentLaplacian(ps, out, lumped_));
     break;
-  default: SETERRQ(ps.comm(), PETSC_ERR_SUP, "Unknown Laplacian type");
+  default:
+    SETERRQ(ps.comm(), PETSC_ERR_SUP, "Unknown Laplacian type");
   }
   if (type != LaplacianType::Cotangent) PetscCall(VecDestroy(&lumped_));
   if (refill_) SigmaPattern(pattern_offset_, pattern_gid_);

@@ -22,11 +22,15 @@ PetscErrorCode OutputParams::SetFromOptions(MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscCall(PetscStrncpy(buf, file.c_str(), sizeof(buf)));
   PetscOptionsBegin(comm, nullptr, "Output", "spamguv");
-  PetscCall(PetscOptionsString("-out_file", "HDF5 time series of the particle fields, indexed by FILE.xmf (XDMF) beside it (empty: none)", nullptr, buf,
-                               buf, sizeof(buf), nullptr));
-  PetscCall(PetscOptionsReal("-out_interval", "Simulated time between outputs, also written at the start and the end [us]", nullptr, interval,
-                             &interval, nullptr));
-  PetscCall(PetscOptionsBool("-out_overwrite", "Replace an existing -out_file", nullptr, ow, &ow, nullptr));
+  PetscCall(PetscOptionsString(
+      "-out_file",
+      "HDF5 time series of the particle fields, indexed by FILE.xmf (XDMF) beside it (empty: none)",
+      nullptr, buf, buf, sizeof(buf), nullptr));
+  PetscCall(PetscOptionsReal(
+      "-out_interval", "Simulated time between outputs, also written at the start and the end [us]",
+      nullptr, interval, &interval, nullptr));
+  PetscCall(PetscOptionsBool("-out_overwrite", "Replace an existing -out_file", nullptr, ow, &ow,
+                             nullptr));
   PetscOptionsEnd();
   file = buf;
   overwrite = ow;
@@ -40,12 +44,15 @@ PetscErrorCode Provenance::Write(PetscViewer v, const std::string &prefix) const
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)v), &size));
   PetscCall(PetscOptionsGetAll(nullptr, &options));
-  std::vector<std::pair<std::string, std::string>> texts_all = {
-      {"program", "spamguv"}, {"version", SPAMGUV_VERSION}, {"revision", Revision()}, {"options", options}};
+  std::vector<std::pair<std::string, std::string>> texts_all = {{"program", "spamguv"},
+                                                                {"version", SPAMGUV_VERSION},
+                                                                {"revision", Revision()},
+                                                                {"options", options}};
   PetscCall(PetscFree(options));
   texts_all.insert(texts_all.end(), texts.begin(), texts.end());
   for (const auto &[name, value] : texts_all)
-    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", (prefix + name).c_str(), PETSC_STRING, value.c_str()));
+    PetscCall(PetscViewerHDF5WriteAttribute(v, "/", (prefix + name).c_str(), PETSC_STRING,
+                                            value.c_str()));
   const PetscInt ranks = size;
   PetscCall(PetscViewerHDF5WriteAttribute(v, "/", (prefix + "ranks").c_str(), PETSC_INT, &ranks));
   for (const auto &[name, value] : numbers)
@@ -70,7 +77,9 @@ PetscErrorCode Schedule::EndFrom(TS ts) {
   PetscFunctionReturn(0);
 }
 
-void Schedule::Advance(double t) { next = interval * (std::floor(t / interval + 1e-9) + 1.0); }
+void Schedule::Advance(double t) {
+  next = interval * (std::floor(t / interval + 1e-9) + 1.0);
+}
 
 long long Hdf5DatasetSize(long long file, const char *path) {
   const hid_t d = H5Dopen2((hid_t)file, path, H5P_DEFAULT);
@@ -89,7 +98,8 @@ std::string XdmfPath(const std::string &h5) {
   return h5 + ".xmf";
 }
 
-PetscErrorCode CheckOnRoot(MPI_Comm comm, PetscErrorCode code, const std::function<std::string()> &check) {
+PetscErrorCode CheckOnRoot(MPI_Comm comm, PetscErrorCode code,
+                           const std::function<std::string()> &check) {
   PetscMPIInt rank;
   char msg[PETSC_MAX_PATH_LEN + 256] = "";
   PetscFunctionBeginUser;
@@ -105,7 +115,9 @@ PetscErrorCode CheckWritable(MPI_Comm comm, const std::string &path, const char 
   PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_WRITE, [&]() -> std::string {
     const bool existed = access(path.c_str(), F_OK) == 0;
     FILE *fp = std::fopen(path.c_str(), "a");
-    if (!fp) return std::string("Option ") + option + ": cannot write " + path + ": " + std::strerror(errno);
+    if (!fp)
+      return std::string("Option ") + option + ": cannot write " + path + ": " +
+             std::strerror(errno);
     std::fclose(fp);
     if (!existed) std::remove(path.c_str());
     return "";
@@ -113,8 +125,8 @@ PetscErrorCode CheckWritable(MPI_Comm comm, const std::string &path, const char 
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode GuardedWrite(MPI_Comm comm, const char option[], const std::string &path, const std::string &kept,
-                            const std::function<PetscErrorCode()> &write) {
+PetscErrorCode GuardedWrite(MPI_Comm comm, const char option[], const std::string &path,
+                            const std::string &kept, const std::function<PetscErrorCode()> &write) {
   PetscFunctionBeginUser;
   PetscCall(PetscPushErrorHandler(PetscReturnErrorHandler, nullptr));
   const PetscErrorCode ierr = write();
@@ -123,13 +135,17 @@ PetscErrorCode GuardedWrite(MPI_Comm comm, const char option[], const std::strin
     MarkFileWriteFailed();
     const char *text = nullptr;
     PetscErrorMessage(ierr, &text, nullptr);
-    SETERRQ(comm, PETSC_ERR_FILE_WRITE, "Option %s: writing %s failed (%s: is the disk full, or a file-size limit reached?); %s", option,
-            path.c_str(), text ? text : "I/O error", kept.c_str());
+    SETERRQ(
+        comm, PETSC_ERR_FILE_WRITE,
+        "Option %s: writing %s failed (%s: is the disk full, or a file-size limit reached?); %s",
+        option, path.c_str(), text ? text : "I/O error", kept.c_str());
   }
   PetscFunctionReturn(0);
 }
 
-OutputSeries::~OutputSeries() { VecDestroy(&time_); }
+OutputSeries::~OutputSeries() {
+  VecDestroy(&time_);
+}
 
 void OutputSeries::AddField(Vec v, bool varies) {
   const char *name;
@@ -164,7 +180,8 @@ PetscErrorCode OutputSeries::Attach(TS ts, Prepare prepare, const OutputCursor *
   } else {
     PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_OPEN, [&]() -> std::string {
       if (op_.overwrite || access(op_.file.c_str(), F_OK) != 0) return "";
-      return "Option -out_file " + op_.file + ": the file exists; give -out_overwrite to replace it";
+      return "Option -out_file " + op_.file +
+             ": the file exists; give -out_overwrite to replace it";
     }));
     PetscCall(CheckWritable(comm, op_.file, "-out_file"));
     schedule_.next = t0;
@@ -200,7 +217,9 @@ PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
       const hid_t s = H5Dget_space(d);
       const hssize_t n = H5Sget_simple_extent_npoints(s);
       times_.resize(n > 0 ? n : 0);
-      if (n >= 0 && H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times_.data()) >= 0) have = n;
+      if (n >= 0 &&
+          H5Dread(d, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, times_.data()) >= 0)
+        have = n;
       H5Sclose(s);
       H5Dclose(d);
     }
@@ -210,7 +229,8 @@ PetscErrorCode OutputSeries::ReadTimes(MPI_Comm comm, PetscInt count) {
   PetscCheck(have >= count, comm, PETSC_ERR_FILE_UNEXPECTED,
              "Option -out_file %s: the checkpoint continues this series after %" PetscInt_FMT
              " outputs, but the file %s; give another -out_file to start a new series",
-             op_.file.c_str(), count, have < 0 ? "has no readable /time dataset" : ("has " + std::to_string(have)).c_str());
+             op_.file.c_str(), count,
+             have < 0 ? "has no readable /time dataset" : ("has " + std::to_string(have)).c_str());
   times_.resize(count);
   PetscCallMPI(MPI_Bcast(times_.data(), (int)count, MPI_DOUBLE, 0, comm));
   // the series goes on with the topology it has (a restart keeps the membrane where it was)
@@ -311,7 +331,8 @@ PetscErrorCode OutputSeries::Write(MPI_Comm comm, double t, Vec u) {
   std::vector<PetscInt> topo;
   std::string dataset;
   PetscCall(NextMesh(comm, &topo, &dataset));
-  PetscCall(PetscViewerHDF5Open(comm, op_.file.c_str(), created_ ? FILE_MODE_APPEND : FILE_MODE_WRITE, &v));
+  PetscCall(PetscViewerHDF5Open(comm, op_.file.c_str(),
+                                created_ ? FILE_MODE_APPEND : FILE_MODE_WRITE, &v));
   if (!dataset.empty()) { // (M, 3) triangles or (N, 1) points, int32
     const size_t slash = dataset.rfind('/');
     IS is;
@@ -363,7 +384,8 @@ PetscErrorCode OutputSeries::Write(MPI_Comm comm, double t, Vec u) {
 PetscErrorCode OutputSeries::WriteXdmf(MPI_Comm comm) const {
   PetscFunctionBeginUser;
   PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_WRITE, [&]() -> std::string {
-    const std::string h5 = op_.file.substr(op_.file.rfind('/') == std::string::npos ? 0 : op_.file.rfind('/') + 1);
+    const std::string h5 =
+        op_.file.substr(op_.file.rfind('/') == std::string::npos ? 0 : op_.file.rfind('/') + 1);
     const std::string n = std::to_string(n_), nt = std::to_string(times_.size());
     std::ostringstream x;
     x.precision(17);
@@ -371,7 +393,8 @@ PetscErrorCode OutputSeries::WriteXdmf(MPI_Comm comm) const {
       const std::string comp = f.bs > 1 ? " " + std::to_string(f.bs) : "";
       const std::string dset = h5 + ":/" + (f.varies ? "fields/" : "static/") + f.name;
       if (!f.varies)
-        return "<DataItem Dimensions=\"" + n + comp + "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + dset + "</DataItem>";
+        return "<DataItem Dimensions=\"" + n + comp +
+               "\" NumberType=\"Float\" Precision=\"8\" Format=\"HDF\">" + dset + "</DataItem>";
       const std::string rank = f.bs > 1 ? "3" : "2";
       // The comment is the key under which ParaView's XDMF reader caches a grid's geometry (the
       // text that opens its DataItem): without one it logs an error for each moving grid, and one
@@ -387,7 +410,8 @@ PetscErrorCode OutputSeries::WriteXdmf(MPI_Comm comm) const {
                          "</DataItem>\n        </DataItem>";
       return slab;
     };
-    x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf Version=\"3.0\">\n  <Domain>\n"
+    x << "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n<Xdmf "
+         "Version=\"3.0\">\n  <Domain>\n"
       << "    <Grid Name=\"particles\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (size_t k = 0; k < times_.size(); ++k) {
       const Mesh &m = meshes_[grid_mesh_[k]];
@@ -404,10 +428,13 @@ PetscErrorCode OutputSeries::WriteXdmf(MPI_Comm comm) const {
       x << " NumberType=\"Int\" Precision=\"" << sizeof(PetscInt) << "\" Format=\"HDF\">" << h5
         << ":/" << m.dataset << "</DataItem>\n      </Topology>\n";
       for (const Field &f : fields_) {
-        if (f.name == "position") x << "      <Geometry GeometryType=\"XYZ\">\n        " << item(f, k) << "\n      </Geometry>\n";
+        if (f.name == "position")
+          x << "      <Geometry GeometryType=\"XYZ\">\n        " << item(f, k)
+            << "\n      </Geometry>\n";
         else
-          x << "      <Attribute Name=\"" << f.name << "\" AttributeType=\"" << (f.bs > 1 ? "Vector" : "Scalar") << "\" Center=\"Node\">\n        "
-            << item(f, k) << "\n      </Attribute>\n";
+          x << "      <Attribute Name=\"" << f.name << "\" AttributeType=\""
+            << (f.bs > 1 ? "Vector" : "Scalar") << "\" Center=\"Node\">\n        " << item(f, k)
+            << "\n      </Attribute>\n";
       }
       x << "    </Grid>\n";
     }

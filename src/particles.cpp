@@ -103,7 +103,8 @@ PetscErrorCode ParticleSet::BuildGhostLayer(double halo) {
     }
   }
   std::vector<PetscMPIInt> scount(size), rcount(size), sdisp(size + 1, 0), rdisp(size + 1, 0);
-  for (PetscMPIInt q = 0; q < size; ++q) scount[q] = (PetscMPIInt)send[q].size();
+  for (PetscMPIInt q = 0; q < size; ++q)
+    scount[q] = (PetscMPIInt)send[q].size();
   PetscCallMPI(MPI_Alltoall(scount.data(), 1, MPI_INT, rcount.data(), 1, MPI_INT, comm_));
   std::vector<PetscInt> sbuf;
   for (PetscMPIInt q = 0; q < size; ++q) {
@@ -112,8 +113,8 @@ PetscErrorCode ParticleSet::BuildGhostLayer(double halo) {
     sbuf.insert(sbuf.end(), send[q].begin(), send[q].end());
   }
   ghost_gid_.assign(rdisp[size], 0);
-  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPIU_INT,
-                             ghost_gid_.data(), rcount.data(), rdisp.data(), MPIU_INT, comm_));
+  PetscCallMPI(MPI_Alltoallv(sbuf.data(), scount.data(), sdisp.data(), MPIU_INT, ghost_gid_.data(),
+                             rcount.data(), rdisp.data(), MPIU_INT, comm_));
   std::sort(ghost_gid_.begin(), ghost_gid_.end());
 
   IS is1, is3;
@@ -150,7 +151,8 @@ PetscErrorCode ParticleSet::RefreshGhosts() {
   PetscCall(PositionsToVec(template3_));
   std::vector<Vec3> g;
   PetscCall(GatherVector(template3_, g));
-  for (PetscInt k = owned(); k < local(); ++k) pos_[k] = g[k];
+  for (PetscInt k = owned(); k < local(); ++k)
+    pos_[k] = g[k];
   PetscFunctionReturn(0);
 }
 
@@ -174,7 +176,8 @@ PetscErrorCode ParticleSet::GatherVector(Vec field, std::vector<Vec3> &out) cons
   PetscFunctionBeginUser;
   out.resize(local());
   PetscCall(VecGetArrayRead(field, &a));
-  for (PetscInt i = 0; i < owned(); ++i) out[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+  for (PetscInt i = 0; i < owned(); ++i)
+    out[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
   PetscCall(VecRestoreArrayRead(field, &a));
   PetscCall(VecScatterBegin(scatter3_, field, ghost3_, INSERT_VALUES, SCATTER_FORWARD));
   PetscCall(VecScatterEnd(scatter3_, field, ghost3_, INSERT_VALUES, SCATTER_FORWARD));
@@ -204,7 +207,8 @@ PetscErrorCode ParticleSet::PositionsToVec(Vec x) const {
   PetscFunctionBeginUser;
   PetscCall(VecGetArray(x, &a));
   for (PetscInt i = 0; i < owned(); ++i)
-    for (int d = 0; d < 3; ++d) a[3 * i + d] = pos_[i][d];
+    for (int d = 0; d < 3; ++d)
+      a[3 * i + d] = pos_[i][d];
   PetscCall(VecRestoreArray(x, &a));
   PetscFunctionReturn(0);
 }
@@ -213,7 +217,8 @@ PetscErrorCode ParticleSet::PositionsFromVec(Vec x) {
   const PetscScalar *a;
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(x, &a));
-  for (PetscInt i = 0; i < owned(); ++i) pos_[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
+  for (PetscInt i = 0; i < owned(); ++i)
+    pos_[i] = Vec3(a[3 * i], a[3 * i + 1], a[3 * i + 2]);
   PetscCall(VecRestoreArrayRead(x, &a));
   PetscFunctionReturn(0);
 }
@@ -222,7 +227,8 @@ PetscErrorCode ParticleSet::Centroid(Vec3 *c) const {
   double s[3] = {0, 0, 0}, g[3];
   PetscFunctionBeginUser;
   for (PetscInt i = 0; i < owned(); ++i)
-    for (int d = 0; d < 3; ++d) s[d] += pos_[i][d];
+    for (int d = 0; d < 3; ++d)
+      s[d] += pos_[i][d];
   PetscCallMPI(MPIU_Allreduce(s, g, 3, MPI_DOUBLE, MPI_SUM, comm_));
   *c = Vec3(g[0], g[1], g[2]) / (double)n_global_;
   PetscFunctionReturn(0);

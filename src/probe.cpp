@@ -11,13 +11,22 @@ PetscErrorCode ProbeParams::SetFromOptions(MPI_Comm comm) {
   PetscBool flg = on ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "External probes along +x and -x", "spamguv");
-  PetscCall(PetscOptionsBool("-probe", "Push two symmetric probes into the vesicle along +x and -x", nullptr, flg, &flg, nullptr));
-  PetscCall(PetscOptionsReal("-probe_radius", "Rod radius of a probe [um]", nullptr, radius, &radius, nullptr));
-  PetscCall(PetscOptionsReal("-probe_tip_radius", "Rounding radius of the tip edge, at most the rod radius [um]", nullptr, tip_radius, &tip_radius, nullptr));
-  PetscCall(PetscOptionsReal("-probe_depth", "Indentation depth from first contact [um]", nullptr, depth, &depth, nullptr));
-  PetscCall(PetscOptionsReal("-probe_time", "Indentation time (smooth ramp, then held) [us]", nullptr, time, &time, nullptr));
-  PetscCall(PetscOptionsReal("-probe_start", "Time the indentation starts [us]", nullptr, start, &start, nullptr));
-  PetscCall(PetscOptionsReal("-probe_stiffness", "Contact stiffness: force per penetration on a particle [m_u/us^2]", nullptr, stiffness, &stiffness, nullptr));
+  PetscCall(PetscOptionsBool("-probe", "Push two symmetric probes into the vesicle along +x and -x",
+                             nullptr, flg, &flg, nullptr));
+  PetscCall(PetscOptionsReal("-probe_radius", "Rod radius of a probe [um]", nullptr, radius,
+                             &radius, nullptr));
+  PetscCall(PetscOptionsReal("-probe_tip_radius",
+                             "Rounding radius of the tip edge, at most the rod radius [um]",
+                             nullptr, tip_radius, &tip_radius, nullptr));
+  PetscCall(PetscOptionsReal("-probe_depth", "Indentation depth from first contact [um]", nullptr,
+                             depth, &depth, nullptr));
+  PetscCall(PetscOptionsReal("-probe_time", "Indentation time (smooth ramp, then held) [us]",
+                             nullptr, time, &time, nullptr));
+  PetscCall(PetscOptionsReal("-probe_start", "Time the indentation starts [us]", nullptr, start,
+                             &start, nullptr));
+  PetscCall(PetscOptionsReal("-probe_stiffness",
+                             "Contact stiffness: force per penetration on a particle [m_u/us^2]",
+                             nullptr, stiffness, &stiffness, nullptr));
   PetscOptionsEnd();
   on = flg;
   PetscFunctionReturn(0);
@@ -25,8 +34,10 @@ PetscErrorCode ProbeParams::SetFromOptions(MPI_Comm comm) {
 
 PetscErrorCode ProbeParams::Check(MPI_Comm comm, double equivalent_radius) const {
   PetscFunctionBeginUser;
-  PetscCall(CheckRange(comm, "-probe_radius", radius, 0.0, equivalent_radius, false, true, "um (at most the vesicle radius)"));
-  PetscCall(CheckRange(comm, "-probe_tip_radius", tip_radius, 0.0, radius, false, true, "um (at most -probe_radius)"));
+  PetscCall(CheckRange(comm, "-probe_radius", radius, 0.0, equivalent_radius, false, true,
+                       "um (at most the vesicle radius)"));
+  PetscCall(CheckRange(comm, "-probe_tip_radius", tip_radius, 0.0, radius, false, true,
+                       "um (at most -probe_radius)"));
   PetscCall(CheckRange(comm, "-probe_depth", depth, 0.0, 0.5 * equivalent_radius, true, true,
                        "um (the two tips must stay apart: at most half the vesicle radius)"));
   PetscCall(CheckPositive(comm, "-probe_time", time, "us"));
@@ -58,7 +69,9 @@ double Probe::Indentation(double t) const {
   return pp_.depth * s * s * (3.0 - 2.0 * s); // smooth start and stop
 }
 
-bool Probe::Moving(double t0, double t1) const { return t1 > pp_.start && t0 < pp_.start + pp_.time; }
+bool Probe::Moving(double t0, double t1) const {
+  return t1 > pp_.start && t0 < pp_.start + pp_.time;
+}
 
 // Signed distance from the surface of a rod along +e whose rounded tip face is at the origin
 // (rod radius a, edge rounding b), for a point at axial coordinate u and radial distance r;
@@ -71,7 +84,11 @@ static double RodDistance(double r, double u, double a, double b, double *gr, do
     *gu = -pu / d;
     return d - b;
   }
-  if (-dr < -du) { *gr = 1; *gu = 0; return dr - b; }
+  if (-dr < -du) {
+    *gr = 1;
+    *gu = 0;
+    return dr - b;
+  }
   *gr = 0;
   *gu = -1;
   return du - b;
@@ -96,9 +113,11 @@ PetscErrorCode Probe::AddForces(const ParticleSet &ps, double t, std::vector<Vec
       const Vec3 g = gr * rhat + gu * dir[k] * Vec3::UnitX();
       f[i] += -pp_.stiffness * sd * g;
     }
-    for (int d = 0; d < 3; ++d) loc[d] += f[i][d];
+    for (int d = 0; d < 3; ++d)
+      loc[d] += f[i][d];
     if (ps.pos()[i].x() > 0.5 * (tips[0] + tips[1]))
-      for (int d = 0; d < 3; ++d) loc[4 + d] += f[i][d];
+      for (int d = 0; d < 3; ++d)
+        loc[4 + d] += f[i][d];
     loc[3] += f[i].norm();
   }
   PetscCallMPI(MPIU_Allreduce(loc, glob, 7, MPI_DOUBLE, MPI_SUM, ps.comm()));

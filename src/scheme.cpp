@@ -3,8 +3,8 @@
 #include "spamguv/monitor.hpp"
 
 #include <cmath>
-#include <ctime>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 
 namespace spamguv {
@@ -14,27 +14,40 @@ static int DesignOrder(const std::string &name, const std::string &sub) {
   if (name == "beuler" || name == "euler") return 1;
   if (name == "cn") return 2;
   if (name.rfind("bdf", 0) == 0) return name.size() == 4 ? name[3] - '0' : 2;
-  static const std::map<std::string, int> ark = {{"1bee", 1}, {"a2", 2},  {"l2", 2},     {"ars122", 2}, {"2c", 2}, {"2d", 2},
-                                                 {"2e", 2},   {"prssp2", 2}, {"3", 3},   {"bpr3", 3},   {"ars443", 3}, {"4", 4}, {"5", 5}};
-  static const std::map<std::string, int> rosw = {{"theta1", 1}, {"theta2", 2}, {"2m", 2},         {"2p", 2},     {"ra3pw", 3},
-                                                  {"ra34pw2", 3}, {"rodas3", 3}, {"sandu3", 3},    {"assp3p3s1c", 3},
-                                                  {"lassp3p4s2c", 3}, {"lllsp3p4s2c", 3}, {"ark3", 3}};
-  static const std::map<std::string, int> rk = {{"1fe", 1}, {"2a", 2}, {"3", 3}, {"3bs", 3}, {"4", 4}, {"5f", 5}, {"5dp", 5}, {"5bs", 5}};
-  const std::map<std::string, int> *table = name == "rk" ? &rk : name == "rosw" ? &rosw : name.rfind("arkimex", 0) == 0 ? &ark : nullptr;
+  static const std::map<std::string, int> ark = {
+      {"1bee", 1},   {"a2", 2}, {"l2", 2},   {"ars122", 2}, {"2c", 2}, {"2d", 2}, {"2e", 2},
+      {"prssp2", 2}, {"3", 3},  {"bpr3", 3}, {"ars443", 3}, {"4", 4},  {"5", 5}};
+  static const std::map<std::string, int> rosw = {
+      {"theta1", 1},     {"theta2", 2},      {"2m", 2},          {"2p", 2},
+      {"ra3pw", 3},      {"ra34pw2", 3},     {"rodas3", 3},      {"sandu3", 3},
+      {"assp3p3s1c", 3}, {"lassp3p4s2c", 3}, {"lllsp3p4s2c", 3}, {"ark3", 3}};
+  static const std::map<std::string, int> rk = {{"1fe", 1}, {"2a", 2}, {"3", 3},   {"3bs", 3},
+                                                {"4", 4},   {"5f", 5}, {"5dp", 5}, {"5bs", 5}};
+  const std::map<std::string, int> *table = name == "rk"                    ? &rk
+                                            : name == "rosw"                ? &rosw
+                                            : name.rfind("arkimex", 0) == 0 ? &ark
+                                                                            : nullptr;
   if (!table) return 0;
-  const std::string s = sub.empty() ? (name == "rk" ? "3bs" : name == "rosw" ? "ra34pw2" : "3") : sub; // PETSc's defaults
+  const std::string s = sub.empty() ? (name == "rk"     ? "3bs"
+                                       : name == "rosw" ? "ra34pw2"
+                                                        : "3")
+                                    : sub; // PETSc's defaults
   const auto it = table->find(s);
   return it == table->end() ? 0 : it->second;
 }
 
-static const char kKnown[] = "beuler, cn, bdf, bdf1..bdf6, arkimex[/TYPE], arkimexfi[/TYPE], rosw[/TYPE], rk[/TYPE], euler, seed";
+static const char kKnown[] = "beuler, cn, bdf, bdf1..bdf6, arkimex[/TYPE], arkimexfi[/TYPE], "
+                             "rosw[/TYPE], rk[/TYPE], euler, seed";
 
-static PetscErrorCode SchemeOptions(MPI_Comm comm, const char opt[], const std::string &text, const std::string &name,
-                                    const std::string &sub, SchemeSpec *spec) {
+static PetscErrorCode SchemeOptions(MPI_Comm comm, const char opt[], const std::string &text,
+                                    const std::string &name, const std::string &sub,
+                                    SchemeSpec *spec) {
   PetscFunctionBeginUser;
   OptionList &o = spec->options;
-  if (name == "beuler" || name == "cn" || name == "euler") o.push_back({"-ts_type", name});
-  else if (name.rfind("bdf", 0) == 0 && (name.size() == 3 || (name.size() == 4 && name[3] >= '1' && name[3] <= '6'))) {
+  if (name == "beuler" || name == "cn" || name == "euler")
+    o.push_back({"-ts_type", name});
+  else if (name.rfind("bdf", 0) == 0 &&
+           (name.size() == 3 || (name.size() == 4 && name[3] >= '1' && name[3] <= '6'))) {
     o.push_back({"-ts_type", "bdf"});
     if (name.size() == 4) o.push_back({"-ts_bdf_order", name.substr(3)});
   } else if (name == "arkimex" || name == "arkimexfi") {
@@ -47,14 +60,17 @@ static PetscErrorCode SchemeOptions(MPI_Comm comm, const char opt[], const std::
   } else if (name == "rk") {
     o.push_back({"-ts_type", "rk"});
     if (!sub.empty()) o.push_back({"-ts_rk_type", sub});
-  } else SETERRQ(comm, PETSC_ERR_USER_INPUT, "Option %s: unknown scheme '%s' in '%s'; known: %s", opt, name.c_str(), text.c_str(), kKnown);
+  } else
+    SETERRQ(comm, PETSC_ERR_USER_INPUT, "Option %s: unknown scheme '%s' in '%s'; known: %s", opt,
+            name.c_str(), text.c_str(), kKnown);
   if (!sub.empty() && name != "arkimex" && name != "arkimexfi" && name != "rosw" && name != "rk")
     SETERRQ(comm, PETSC_ERR_USER_INPUT, "Option %s: scheme '%s' takes no /TYPE", opt, text.c_str());
   spec->design_order = DesignOrder(name, sub);
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text, SchemeSpec *spec) {
+PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text,
+                           SchemeSpec *spec) {
   PetscFunctionBeginUser;
   *spec = SchemeSpec();
   spec->text = text;
@@ -66,16 +82,21 @@ PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &t
     spec->design_order = 1;
   } else {
     const auto sep = text.find_first_of(":@");
-    PetscCheck(sep != std::string::npos && sep > 0 && sep + 1 < text.size(), comm, PETSC_ERR_USER_INPUT,
-               "Option %s: scheme '%s' needs NAME[/TYPE]:TOL (adaptive) or NAME[/TYPE]@DT (fixed steps), or seed", opt, text.c_str());
+    PetscCheck(sep != std::string::npos && sep > 0 && sep + 1 < text.size(), comm,
+               PETSC_ERR_USER_INPUT,
+               "Option %s: scheme '%s' needs NAME[/TYPE]:TOL (adaptive) or NAME[/TYPE]@DT (fixed "
+               "steps), or seed",
+               opt, text.c_str());
     const std::string head = text.substr(0, sep), num = text.substr(sep + 1);
     char *end = nullptr;
     spec->value = std::strtod(num.c_str(), &end);
-    PetscCheck(end && *end == '\0' && spec->value > 0 && std::isfinite(spec->value), comm, PETSC_ERR_USER_INPUT,
-               "Option %s: '%s' in scheme '%s' is not a positive number", opt, num.c_str(), text.c_str());
+    PetscCheck(end && *end == '\0' && spec->value > 0 && std::isfinite(spec->value), comm,
+               PETSC_ERR_USER_INPUT, "Option %s: '%s' in scheme '%s' is not a positive number", opt,
+               num.c_str(), text.c_str());
     spec->fixed = text[sep] == '@';
     const auto slash = head.find('/');
-    const std::string name = head.substr(0, slash), sub = slash == std::string::npos ? "" : head.substr(slash + 1);
+    const std::string name = head.substr(0, slash),
+                      sub = slash == std::string::npos ? "" : head.substr(slash + 1);
     PetscCall(SchemeOptions(comm, opt, text, name, sub, spec));
     spec->family = head + (spec->fixed ? " fixed" : "");
   }
@@ -96,7 +117,8 @@ PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &t
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::string &name, double dt, SchemeSpec *spec) {
+PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::string &name, double dt,
+                               SchemeSpec *spec) {
   char buf[64];
   PetscFunctionBeginUser;
   std::snprintf(buf, sizeof(buf), "@%.17g", dt);
@@ -135,7 +157,8 @@ static PetscErrorCode SetRunOptions(const OptionList &opts, std::vector<SavedOpt
     s.had = had;
     if (had) s.value = buf;
     saved->push_back(s);
-    PetscCall(PetscOptionsSetValue(nullptr, o.first.c_str(), o.second.empty() ? nullptr : o.second.c_str()));
+    PetscCall(PetscOptionsSetValue(nullptr, o.first.c_str(),
+                                   o.second.empty() ? nullptr : o.second.c_str()));
   }
   PetscFunctionReturn(0);
 }
@@ -156,8 +179,11 @@ static PetscErrorCode ClearRunOption(const char key[], std::vector<SavedOption> 
 static PetscErrorCode RestoreRunOptions(const std::vector<SavedOption> &saved) {
   PetscFunctionBeginUser;
   for (auto it = saved.rbegin(); it != saved.rend(); ++it) {
-    if (it->had) PetscCall(PetscOptionsSetValue(nullptr, it->key.c_str(), it->value.empty() ? nullptr : it->value.c_str()));
-    else PetscCall(PetscOptionsClearValue(nullptr, it->key.c_str()));
+    if (it->had)
+      PetscCall(PetscOptionsSetValue(nullptr, it->key.c_str(),
+                                     it->value.empty() ? nullptr : it->value.c_str()));
+    else
+      PetscCall(PetscOptionsClearValue(nullptr, it->key.c_str()));
     PetscBool set;
     if (it->used) PetscCall(PetscOptionsHasName(nullptr, nullptr, it->key.c_str(), &set));
   }
@@ -183,14 +209,16 @@ static PetscErrorCode StartupMonitor(TS ts, PetscInt step, PetscReal t, Vec, voi
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi, SchemeResult *r) {
+PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi,
+                         SchemeResult *r) {
   std::vector<SavedOption> saved;
   CompositionParams cp = ctx.comp;
   TS ts = nullptr;
   PetscFunctionBeginUser;
   *r = SchemeResult();
   if (spec.formulation != Formulation::Auto) cp.formulation = spec.formulation;
-  if (spec.fixed) cp.newton_tol = 0.0; // fixed steps: Newton to the -snes_* tolerances, not to a TS tolerance
+  if (spec.fixed)
+    cp.newton_tol = 0.0; // fixed steps: Newton to the -snes_* tolerances, not to a TS tolerance
   PetscCall(ClearRunOption("-ts_time_span", &saved));
   PetscCall(ClearRunOption("-ts_bdf_order", &saved)); // a scheme names its own order (bdf is BDF2)
   PetscCall(SetRunOptions(spec.options, &saved));
@@ -223,9 +251,12 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
     PetscCall(TSGetConvergedReason(ts, &reason));
     r->reason = TSConvergedReasons[reason];
     // glle leaves the reason at CONVERGED_ITERATING when it reaches the end time
-    r->ok = !ierr && reason >= 0 && std::abs(r->t_final - ctx.t_end) <= 1e-9 * std::max(1.0, ctx.t_end) && !blow.blown;
-    if (blow.blown) r->reason = "blow-up (max |phi| above the bound or not finite)";
-    else if (reason < 0) r->reason = problem.StopReason(ts);
+    r->ok = !ierr && reason >= 0 &&
+            std::abs(r->t_final - ctx.t_end) <= 1e-9 * std::max(1.0, ctx.t_end) && !blow.blown;
+    if (blow.blown)
+      r->reason = "blow-up (max |phi| above the bound or not finite)";
+    else if (reason < 0)
+      r->reason = problem.StopReason(ts);
   }
   if (ts) r->formulation = FormulationName(problem.formulation());
   if (ierr) {
@@ -233,7 +264,8 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
     char *specific = nullptr;
     PetscErrorMessage(ierr, &text, &specific);
     r->ok = false;
-    r->reason = specific && *specific ? specific : std::string("PETSc error: ") + (text ? text : "unknown");
+    r->reason =
+        specific && *specific ? specific : std::string("PETSc error: ") + (text ? text : "unknown");
     // CreateTS refuses a type before its first step with a message naming -ts_type
     r->refused = ierr == PETSC_ERR_USER_INPUT && r->reason.rfind("-ts_type ", 0) == 0;
   }
@@ -248,36 +280,42 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
     if (PetscIsInfOrNanReal(norm)) {
       r->ok = false;
       r->reason = "non-finite phi";
-    } else PetscCall(problem.Energy(phi, &r->energy));
+    } else
+      PetscCall(problem.Energy(phi, &r->energy));
   }
   PetscCall(TSDestroy(&ts));
   PetscCall(RestoreRunOptions(saved));
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode StableAt(const SchemeContext &base, const std::string &name, Vec phi0, Vec phi, double dt, PetscInt steps, bool *stable) {
+static PetscErrorCode StableAt(const SchemeContext &base, const std::string &name, Vec phi0,
+                               Vec phi, double dt, PetscInt steps, bool *stable) {
   SchemeContext ctx = base;
   SchemeSpec spec;
   SchemeResult r;
   PetscFunctionBeginUser;
   ctx.t_end = dt * steps;
-  PetscCall(FixedStepScheme(PetscObjectComm((PetscObject)phi0), "stability limit", name, dt, &spec));
+  PetscCall(
+      FixedStepScheme(PetscObjectComm((PetscObject)phi0), "stability limit", name, dt, &spec));
   PetscCall(RunScheme(ctx, spec, phi0, phi, &r));
   *stable = r.ok;
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode ObservedStabilityLimit(SchemeContext ctx, const std::string &name, Vec phi0, double lo, double hi, PetscInt steps,
-                                      int iterations, double *dt, double *width) {
+PetscErrorCode ObservedStabilityLimit(SchemeContext ctx, const std::string &name, Vec phi0,
+                                      double lo, double hi, PetscInt steps, int iterations,
+                                      double *dt, double *width) {
   MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
   Vec phi;
   bool stable;
   PetscFunctionBeginUser;
   PetscCall(VecDuplicate(phi0, &phi));
   PetscCall(StableAt(ctx, name, phi0, phi, lo, steps, &stable));
-  PetscCheck(stable, comm, PETSC_ERR_NOT_CONVERGED, "%s is unstable already at the lower bracket dt = %g us", name.c_str(), lo);
+  PetscCheck(stable, comm, PETSC_ERR_NOT_CONVERGED,
+             "%s is unstable already at the lower bracket dt = %g us", name.c_str(), lo);
   PetscCall(StableAt(ctx, name, phi0, phi, hi, steps, &stable));
-  PetscCheck(!stable, comm, PETSC_ERR_NOT_CONVERGED, "%s is still stable at the upper bracket dt = %g us", name.c_str(), hi);
+  PetscCheck(!stable, comm, PETSC_ERR_NOT_CONVERGED,
+             "%s is still stable at the upper bracket dt = %g us", name.c_str(), hi);
   for (int k = 0; k < iterations; ++k) {
     const double mid = std::sqrt(lo * hi);
     PetscCall(StableAt(ctx, name, phi0, phi, mid, steps, &stable));
@@ -294,7 +332,8 @@ SceneProblem::~SceneProblem() {
   VecDestroy(&phi0);
 }
 
-PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp, CurvatureParams &cp, FreeEnergyParams &fe,
+PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp,
+                                  CurvatureParams &cp, FreeEnergyParams &fe,
                                   CompositionParams &comp, InitialParams &ip) {
   PetscFunctionBeginUser;
   PetscCall(g.SetFromOptions(comm));
@@ -309,7 +348,9 @@ PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode SceneProblem::Read(MPI_Comm comm) { return ReadProblemOptions(comm, g, sp, cp, fe, comp, ip); }
+PetscErrorCode SceneProblem::Read(MPI_Comm comm) {
+  return ReadProblemOptions(comm, g, sp, cp, fe, comp, ip);
+}
 
 PetscErrorCode SceneProblem::Build(MPI_Comm comm) {
   PetscFunctionBeginUser;
@@ -323,12 +364,14 @@ PetscErrorCode SceneProblem::Build(MPI_Comm comm) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode SceneProblem::Reference(MPI_Comm comm, const char opt[], const SchemeSpec &ref, const SchemeContext &ctx, Vec *phi_ref,
-                                       SchemeResult *rr, double *change) const {
+PetscErrorCode SceneProblem::Reference(MPI_Comm comm, const char opt[], const SchemeSpec &ref,
+                                       const SchemeContext &ctx, Vec *phi_ref, SchemeResult *rr,
+                                       double *change) const {
   PetscFunctionBeginUser;
   PetscCall(VecDuplicate(phi0, phi_ref));
   PetscCall(RunScheme(ctx, ref, phi0, *phi_ref, rr));
-  PetscCheck(rr->ok, comm, PETSC_ERR_NOT_CONVERGED, "The reference %s (option %s) failed: %s", ref.text.c_str(), opt, rr->reason.c_str());
+  PetscCheck(rr->ok, comm, PETSC_ERR_NOT_CONVERGED, "The reference %s (option %s) failed: %s",
+             ref.text.c_str(), opt, rr->reason.c_str());
   PetscCall(RelativeDistance(phi0, *phi_ref, change));
   PetscFunctionReturn(0);
 }

@@ -8,8 +8,8 @@ namespace spamguv {
 
 // An EPS that finds nev eigenpairs in the order `which` by shift-and-invert about target, with an
 // exact (LU, MUMPS in parallel) inner solve; -spectrum_* options apply.
-static PetscErrorCode ShiftInvertSolver(Mat a, double target, EPSWhich which, bool symmetric, PetscInt nev, double tol, PetscInt maxit,
-                                        EPS *eps) {
+static PetscErrorCode ShiftInvertSolver(Mat a, double target, EPSWhich which, bool symmetric,
+                                        PetscInt nev, double tol, PetscInt maxit, EPS *eps) {
   ST st;
   KSP ksp;
   PC pc;
@@ -36,8 +36,9 @@ static PetscErrorCode ShiftInvertSolver(Mat a, double target, EPSWhich which, bo
 
 // The first eigenpair in the order `which` about target, with deflate (may be nullptr) left out
 // of the search.
-static PetscErrorCode ShiftInvert(Mat a, double target, EPSWhich which, bool symmetric, Vec deflate, double tol, PetscInt maxit,
-                                  PetscScalar *kr, PetscScalar *ki, Vec v) {
+static PetscErrorCode ShiftInvert(Mat a, double target, EPSWhich which, bool symmetric, Vec deflate,
+                                  double tol, PetscInt maxit, PetscScalar *kr, PetscScalar *ki,
+                                  Vec v) {
   EPS eps;
   PetscInt nconv;
   PetscFunctionBeginUser;
@@ -46,7 +47,8 @@ static PetscErrorCode ShiftInvert(Mat a, double target, EPSWhich which, bool sym
   PetscCall(EPSSetFromOptions(eps));
   PetscCall(EPSSolve(eps));
   PetscCall(EPSGetConverged(eps, &nconv));
-  PetscCheck(nconv > 0, PetscObjectComm((PetscObject)a), PETSC_ERR_NOT_CONVERGED, "No eigenpair converged near %g", target);
+  PetscCheck(nconv > 0, PetscObjectComm((PetscObject)a), PETSC_ERR_NOT_CONVERGED,
+             "No eigenpair converged near %g", target);
   PetscCall(EPSGetEigenpair(eps, 0, kr, ki, v, nullptr));
   PetscCall(EPSDestroy(&eps));
   PetscFunctionReturn(0);
@@ -55,24 +57,29 @@ static PetscErrorCode ShiftInvert(Mat a, double target, EPSWhich which, bool sym
 PetscErrorCode NearestEigenpair(Mat a, double target, bool symmetric, double *lambda, Vec v) {
   PetscScalar kr, ki;
   PetscFunctionBeginUser;
-  PetscCall(ShiftInvert(a, target, EPS_TARGET_MAGNITUDE, symmetric, nullptr, 1e-12, 500, &kr, &ki, v));
+  PetscCall(
+      ShiftInvert(a, target, EPS_TARGET_MAGNITUDE, symmetric, nullptr, 1e-12, 500, &kr, &ki, v));
   *lambda = PetscRealPart(kr);
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *lambda, double *imag) {
+PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *lambda,
+                                   double *imag) {
   PetscScalar kr, ki;
   PetscFunctionBeginUser;
-  PetscCall(ShiftInvert(a, target, EPS_TARGET_REAL, false, deflate, 1e-10, 1000, &kr, &ki, nullptr));
+  PetscCall(
+      ShiftInvert(a, target, EPS_TARGET_REAL, false, deflate, 1e-10, 1000, &kr, &ki, nullptr));
   PetscCheck(PetscRealPart(kr) < target, PetscObjectComm((PetscObject)a), PETSC_ERR_ARG_OUTOFRANGE,
-             "An eigenvalue %g lies right of the target %g: the target must bound the spectrum", (double)PetscRealPart(kr), target);
+             "An eigenvalue %g lies right of the target %g: the target must bound the spectrum",
+             (double)PetscRealPart(kr), target);
   *lambda = PetscRealPart(kr);
   if (imag) *imag = PetscRealPart(ki);
   PetscFunctionReturn(0);
 }
 
-static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, double *lambda, double *imag, Vec deflate = nullptr,
-                                        double tol = 1e-8, PetscInt maxit = 2000) {
+static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, double *lambda,
+                                        double *imag, Vec deflate = nullptr, double tol = 1e-8,
+                                        PetscInt maxit = 2000) {
   EPS eps;
   PetscInt nconv;
   PetscScalar kr, ki;
@@ -89,7 +96,8 @@ static PetscErrorCode ExtremeEigenvalue(Mat a, bool symmetric, EPSWhich which, d
   PetscCall(EPSSolve(eps));
   PetscCall(EPSGetConverged(eps, &nconv));
   if (nconv == 0) PetscCall(EPSDestroy(&eps));
-  PetscCheck(nconv > 0, PetscObjectComm((PetscObject)a), PETSC_ERR_NOT_CONVERGED, "Extreme eigenvalue did not converge");
+  PetscCheck(nconv > 0, PetscObjectComm((PetscObject)a), PETSC_ERR_NOT_CONVERGED,
+             "Extreme eigenvalue did not converge");
   PetscCall(EPSGetEigenpair(eps, 0, &kr, &ki, nullptr, nullptr));
   *lambda = PetscRealPart(kr);
   if (imag) *imag = PetscRealPart(ki);
@@ -119,7 +127,8 @@ PetscErrorCode SurfaceEigenvalues(Mat lap, Vec weights, PetscInt nev, std::vecto
   PetscCall(EPSSetFromOptions(eps));
   PetscCall(EPSSolve(eps));
   PetscCall(EPSGetConverged(eps, &nconv));
-  PetscCheck(nconv >= nev, comm, PETSC_ERR_NOT_CONVERGED, "Only %" PetscInt_FMT " of %" PetscInt_FMT " eigenvalues converged", nconv, nev);
+  PetscCheck(nconv >= nev, comm, PETSC_ERR_NOT_CONVERGED,
+             "Only %" PetscInt_FMT " of %" PetscInt_FMT " eigenvalues converged", nconv, nev);
   eig->resize(nev);
   for (PetscInt k = 0; k < nev; ++k) {
     PetscScalar kr, ki;
@@ -134,10 +143,12 @@ PetscErrorCode SurfaceEigenvalues(Mat lap, Vec weights, PetscInt nev, std::vecto
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode LargestRealEigenvalue(Mat a, Vec deflate, double *lambda, double *imag, bool *converged) {
+PetscErrorCode LargestRealEigenvalue(Mat a, Vec deflate, double *lambda, double *imag,
+                                     bool *converged) {
   PetscFunctionBeginUser;
   PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);
-  const PetscErrorCode ierr = ExtremeEigenvalue(a, false, EPS_LARGEST_REAL, lambda, imag, deflate, 1e-6, 300);
+  const PetscErrorCode ierr =
+      ExtremeEigenvalue(a, false, EPS_LARGEST_REAL, lambda, imag, deflate, 1e-6, 300);
   PetscPopErrorHandler();
   *converged = ierr == 0;
   if (ierr != PETSC_ERR_NOT_CONVERGED) PetscCall(ierr);

@@ -33,7 +33,8 @@ public:
       const double q = 3.0 + r;
       double *pa = a_.data();
       const double *pb = b_.data(), *pc = c_.data();
-      for (PetscInt i = 0; i < n; ++i) pa[i] = pb[i] + q * pc[i];
+      for (PetscInt i = 0; i < n; ++i)
+        pa[i] = pb[i] + q * pc[i];
       PetscCallMPI(MPI_Barrier(comm_));
       best = std::min(best, MPI_Wtime() - t0);
     }
@@ -66,8 +67,8 @@ struct ApplyTiming {
 // best over the rounds. Bandwidth counts the minimum traffic of a CSR product, 12 bytes per
 // nonzero (value and column index) plus 20 per row (row pointer, x and y once each) [GB/s];
 // padding is not counted as traffic.
-static PetscErrorCode TimeApplies(Mat a0, const std::vector<std::string> &formats, PetscInt per_round, StreamTriad &triad,
-                                  ApplyTiming *out) {
+static PetscErrorCode TimeApplies(Mat a0, const std::vector<std::string> &formats,
+                                  PetscInt per_round, StreamTriad &triad, ApplyTiming *out) {
   const std::size_t nf = formats.size();
   std::vector<Mat> a(nf, nullptr);
   std::vector<double> best(nf, 1e300);
@@ -76,10 +77,13 @@ static PetscErrorCode TimeApplies(Mat a0, const std::vector<std::string> &format
   PetscInt m, n;
   MPI_Comm comm = PetscObjectComm((PetscObject)a0);
   PetscFunctionBeginUser;
-  for (std::size_t k = 0; k < nf; ++k) PetscCall(MatConvert(a0, formats[k].c_str(), MAT_INITIAL_MATRIX, &a[k])); // the names are MatTypes
+  for (std::size_t k = 0; k < nf; ++k)
+    PetscCall(
+        MatConvert(a0, formats[k].c_str(), MAT_INITIAL_MATRIX, &a[k])); // the names are MatTypes
   PetscCall(MatCreateVecs(a0, &x, &y));
   PetscCall(VecSet(x, 1.0));
-  for (std::size_t k = 0; k < nf; ++k) PetscCall(MatMult(a[k], x, y)); // ghost scatters set up
+  for (std::size_t k = 0; k < nf; ++k)
+    PetscCall(MatMult(a[k], x, y)); // ghost scatters set up
   out->triad = 0.0;
   for (int round = 0; round < kApplyRounds; ++round) {
     double t = 0.0;
@@ -120,28 +124,38 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscCall(g.SetFromOptions(comm));
   PetscOptionsBegin(comm, nullptr, "SPAM benchmark", "spamguv");
-  PetscCall(PetscOptionsIntArray("-bench_n", "Particle counts of the benchmark [-]", nullptr, nlist, &nn, &set));
+  PetscCall(PetscOptionsIntArray("-bench_n", "Particle counts of the benchmark [-]", nullptr, nlist,
+                                 &nn, &set));
   if (!set) nn = 3;
-  PetscCall(PetscOptionsInt("-bench_repeat", "Repetitions of each timing (the best is kept) [-]", nullptr, reps, &reps, nullptr));
-  PetscCall(PetscOptionsInt("-bench_products", "Operator applies y = L x timed per operator and format, in 5 rounds of products/5 against a STREAM triad (0: none) [-]", nullptr,
-                            products, &products, nullptr));
+  PetscCall(PetscOptionsInt("-bench_repeat", "Repetitions of each timing (the best is kept) [-]",
+                            nullptr, reps, &reps, nullptr));
+  PetscCall(PetscOptionsInt("-bench_products",
+                            "Operator applies y = L x timed per operator and format, in 5 rounds "
+                            "of products/5 against a STREAM triad (0: none) [-]",
+                            nullptr, products, &products, nullptr));
   PetscCall(PetscOptionsStringArray("-bench_mat_type",
-                                    "Matrix formats of the timed operator applies, a list of: aij (CSR, as assembled), sell (sliced "
+                                    "Matrix formats of the timed operator applies, a list of: aij "
+                                    "(CSR, as assembled), sell (sliced "
                                     "ELLPACK, the CH products' default)",
                                     nullptr, types, &ntypes, &set));
   if (!set) ntypes = 0;
-  PetscCall(PetscOptionsInt("-bench_triad_n", "Doubles per array and rank of the STREAM triad [-]", nullptr, triad_n, &triad_n, nullptr));
+  PetscCall(PetscOptionsInt("-bench_triad_n", "Doubles per array and rank of the STREAM triad [-]",
+                            nullptr, triad_n, &triad_n, nullptr));
   PetscOptionsEnd();
   std::string unknown;
   for (PetscInt k = 0; k < ntypes; ++k) {
-    if (std::find(kApplyFormats.begin(), kApplyFormats.end(), std::string(types[k])) != kApplyFormats.end()) formats.push_back(types[k]);
-    else if (unknown.empty()) unknown = types[k];
+    if (std::find(kApplyFormats.begin(), kApplyFormats.end(), std::string(types[k])) !=
+        kApplyFormats.end())
+      formats.push_back(types[k]);
+    else if (unknown.empty())
+      unknown = types[k];
     PetscCall(PetscFree(types[k]));
   }
-  PetscCheck(unknown.empty(), comm, PETSC_ERR_USER_INPUT, "Unknown value '%s' for option -bench_mat_type; known values: aij, sell (a list)",
+  PetscCheck(unknown.empty(), comm, PETSC_ERR_USER_INPUT,
+             "Unknown value '%s' for option -bench_mat_type; known values: aij, sell (a list)",
              unknown.c_str());
-  PetscCheck(ntypes < kMaxTypes, comm, PETSC_ERR_USER_INPUT, "Option -bench_mat_type takes at most %" PetscInt_FMT " formats",
-             kMaxTypes - 1);
+  PetscCheck(ntypes < kMaxTypes, comm, PETSC_ERR_USER_INPUT,
+             "Option -bench_mat_type takes at most %" PetscInt_FMT " formats", kMaxTypes - 1);
   if (formats.empty()) formats = kApplyFormats;
   const PetscInt per_round = std::max<PetscInt>(1, products / kApplyRounds);
   PetscCall(CheckIntRange(comm, "-bench_repeat", reps, 1, 100));
@@ -155,10 +169,13 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   std::vector<Apply> rows;
   PetscCallMPI(MPI_Comm_size(comm, &size));
   StreamTriad triad(comm, products > 0 ? triad_n : 1);
-  PetscCall(PetscPrintf(comm, "SPAM core benchmark on %d rank(s): sphere R = %g um, rho* = %g, jittered lattice (no anneal)\n",
+  PetscCall(PetscPrintf(comm,
+                        "SPAM core benchmark on %d rank(s): sphere R = %g um, rho* = %g, jittered "
+                        "lattice (no anneal)\n",
                         size, g.radius, g.rho_star));
-  PetscCall(PetscPrintf(comm, "%10s %8s %8s %12s %14s %10s %10s %10s %10s %9s\n", "N", "sigma", "nbrs", "search [s]",
-                        "search [1/s/core]", "seed [s]", "brook [s]", "corr [s]", "rebuild", "mem [MiB]"));
+  PetscCall(PetscPrintf(comm, "%10s %8s %8s %12s %14s %10s %10s %10s %10s %9s\n", "N", "sigma",
+                        "nbrs", "search [s]", "search [1/s/core]", "seed [s]", "brook [s]",
+                        "corr [s]", "rebuild", "mem [MiB]"));
   for (PetscInt q = 0; q < nn; ++q) {
     GeometryParams gq = g;
     gq.n_particles = nlist[q];
@@ -200,30 +217,45 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
       }
     double mem = PeakMemoryMiB(), mem_max;
     PetscCallMPI(MPIU_Allreduce(&mem, &mem_max, 1, MPI_DOUBLE, MPI_MAX, comm));
-    PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %8.4f %8.2f %12.4f %14.3e %10.3f %10.3f %10.3f %10" PetscInt_FMT " %9.1f\n",
-                          ps.size(), sp.sigma, nbr, best_search, ps.size() / best_search / size, t_op[0], t_op[1], t_op[2],
-                          nl.builds(), mem_max));
+    PetscCall(PetscPrintf(comm,
+                          "%10" PetscInt_FMT
+                          " %8.4f %8.2f %12.4f %14.3e %10.3f %10.3f %10.3f %10" PetscInt_FMT
+                          " %9.1f\n",
+                          ps.size(), sp.sigma, nbr, best_search, ps.size() / best_search / size,
+                          t_op[0], t_op[1], t_op[2], nl.builds(), mem_max));
     for (int t = 0; t < 3 && products > 0; ++t)
       rows.push_back({ps.size(), (LaplacianType)t, timing[t]});
   }
   if (products > 0) {
-    PetscCall(PetscPrintf(comm, "\nOperator apply y = L x (best of %" PetscInt_FMT " in %d rounds) against the STREAM triad (%" PetscInt_FMT
-                                " doubles per rank, best of 2 at the start of each round) on %d rank(s)\n",
-                          kApplyRounds * per_round, kApplyRounds, triad_n, size));
+    PetscCall(
+        PetscPrintf(comm,
+                    "\nOperator apply y = L x (best of %" PetscInt_FMT
+                    " in %d rounds) against the STREAM triad (%" PetscInt_FMT
+                    " doubles per rank, best of 2 at the start of each round) on %d rank(s)\n",
+                    kApplyRounds * per_round, kApplyRounds, triad_n, size));
     PetscCall(PetscPrintf(comm, "%10s %10s %12s", "N", "operator", "triad GB/s"));
-    for (const auto &f : formats) PetscCall(PetscPrintf(comm, " %7s [ms] %7s GB/s %8s", f.c_str(), f.c_str(), "of triad"));
+    for (const auto &f : formats)
+      PetscCall(PetscPrintf(comm, " %7s [ms] %7s GB/s %8s", f.c_str(), f.c_str(), "of triad"));
     PetscCall(PetscPrintf(comm, "\n"));
     for (const auto &row : rows) {
       const ApplyTiming &a = row.timing;
-      PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.2f", row.n, LaplacianNames()[(int)row.op].c_str(), a.triad));
+      PetscCall(PetscPrintf(comm, "%10" PetscInt_FMT " %10s %12.2f", row.n,
+                            LaplacianNames()[(int)row.op].c_str(), a.triad));
       for (std::size_t k = 0; k < formats.size(); ++k)
-        PetscCall(PetscPrintf(comm, " %12.3f %12.2f %7.0f%%", 1e3 * a.seconds[k], a.gbs[k], 100 * a.gbs[k] / a.triad));
+        PetscCall(PetscPrintf(comm, " %12.3f %12.2f %7.0f%%", 1e3 * a.seconds[k], a.gbs[k],
+                              100 * a.gbs[k] / a.triad));
       PetscCall(PetscPrintf(comm, "\n"));
     }
-    PetscCall(PetscPrintf(comm, "traffic model: 12 bytes per nonzero + 20 per row (CSR values, column indices, row pointers, x and y once)\n"));
-    PetscCall(PetscPrintf(comm, "mem includes the triad's arrays (3 x %" PetscInt_FMT " doubles; -bench_products 0 leaves them out)\n", triad_n));
+    PetscCall(PetscPrintf(comm, "traffic model: 12 bytes per nonzero + 20 per row (CSR values, "
+                                "column indices, row pointers, x and y once)\n"));
+    PetscCall(PetscPrintf(comm,
+                          "mem includes the triad's arrays (3 x %" PetscInt_FMT
+                          " doubles; -bench_products 0 leaves them out)\n",
+                          triad_n));
   }
-  PetscCall(PetscPrintf(comm, "search: cell list + sorted rows within sigma + skin; seed = G, D and D*G; corr = degree-%d least squares\n",
+  PetscCall(PetscPrintf(comm,
+                        "search: cell list + sorted rows within sigma + skin; seed = G, D and D*G; "
+                        "corr = degree-%d least squares\n",
                         (int)SpamParams{}.corrected_degree));
   PetscFunctionReturn(0);
 }

@@ -46,7 +46,8 @@ struct MembraneFixture {
 inline double PeriodFromCrossings(const std::vector<double> &t, const std::vector<double> &x) {
   std::vector<double> c;
   for (size_t k = 1; k < x.size(); ++k)
-    if ((x[k - 1] < 0) != (x[k] < 0)) c.push_back(t[k - 1] + (t[k] - t[k - 1]) * x[k - 1] / (x[k - 1] - x[k]));
+    if ((x[k - 1] < 0) != (x[k] < 0))
+      c.push_back(t[k - 1] + (t[k] - t[k - 1]) * x[k - 1] / (x[k - 1] - x[k]));
   if (c.size() < 3) return NAN;
   return 2.0 * (c.back() - c.front()) / (double)(c.size() - 1);
 }

@@ -17,17 +17,20 @@ inline PetscErrorCode Quietly(const std::function<PetscErrorCode()> &f) {
 }
 
 /// Fills a field from a function of position.
-inline PetscErrorCode FillField(const ParticleSet &ps, Vec v, const std::function<double(const Vec3 &)> &f) {
+inline PetscErrorCode FillField(const ParticleSet &ps, Vec v,
+                                const std::function<double(const Vec3 &)> &f) {
   PetscScalar *a;
   PetscFunctionBeginUser;
   PetscCall(VecGetArray(v, &a));
-  for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = f(ps.pos()[i]);
+  for (PetscInt i = 0; i < ps.owned(); ++i)
+    a[i] = f(ps.pos()[i]);
   PetscCall(VecRestoreArray(v, &a));
   PetscFunctionReturn(0);
 }
 
 /// A sphere of radius 12.6 um with the given particle count, density and anneal preset.
-inline GeometryParams Sphere(PetscInt n, double rho_star, Surface surface = Surface::Smooth, PetscInt steps = 400) {
+inline GeometryParams Sphere(PetscInt n, double rho_star, Surface surface = Surface::Smooth,
+                             PetscInt steps = 400) {
   GeometryParams g;
   g.n_particles = n;
   g.rho_star = rho_star;

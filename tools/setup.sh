@@ -6,7 +6,7 @@ here="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build="${1:-$here/build}"
 pkgs=(build-essential cmake pkg-config git petsc-dev slepc-dev libhdf5-openmpi-dev libeigen3-dev
       libgtest-dev libmuparser-dev libqhull-dev python3-matplotlib python3-h5py python3-numpy python3-scipy
-      python3-paraview xvfb xauth)
+      python3-paraview xvfb xauth clang-format)
 missing=()
 for p in "${pkgs[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

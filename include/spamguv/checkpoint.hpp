@@ -25,10 +25,10 @@ struct RunState {
   PetscInt step = 0;               ///< [-]
   double alpha = 0.0, mean0 = 0.0; ///< composition-stat integral [1/um^2] and reference <phi>_0 [-]
   MonitorState monitor;
-  std::string output_file;         ///< series the run was writing ("" for none)
+  std::string output_file; ///< series the run was writing ("" for none)
   OutputCursor output;
-  PetscInt particles = 0;          ///< N [-]
-  std::string positions_checksum;  ///< PositionsChecksum of the vesicle
+  PetscInt particles = 0;         ///< N [-]
+  std::string positions_checksum; ///< PositionsChecksum of the vesicle
   PetscInt init_seed = 0, geom_seed = 0;
   std::string ts_type;
 };
@@ -38,7 +38,8 @@ PetscErrorCode PositionsChecksum(const ParticleSet &ps, std::string *hex);
 
 /// Reads phi and the state of the checkpoint file. Fails naming -restart and the file when it is
 /// missing, not HDF5, damaged or not a checkpoint, or when its vesicle differs from ps.
-PetscErrorCode ReadCheckpoint(const ParticleSet &ps, const std::string &file, Vec phi, RunState *state);
+PetscErrorCode ReadCheckpoint(const ParticleSet &ps, const std::string &file, Vec phi,
+                              RunState *state);
 /// Sets the time, step, dt and composition-stat of a new TS to continue from state.
 PetscErrorCode ApplyRunState(const RunState &state, TS ts, CompositionProblem &problem);
 
@@ -46,9 +47,11 @@ class Checkpointer {
 public:
   /// identity: the fields of RunState that do not change during the run (N, checksum, seeds,
   /// TS type, output file).
-  Checkpointer(const CheckpointParams &cp, const Provenance &prov, const CompositionProblem &problem,
-               const CompositionMonitor &monitor, const OutputSeries &output, const RunState &identity)
-      : cp_(cp), prov_(prov), problem_(problem), monitor_(monitor), output_(output), state_(identity) {}
+  Checkpointer(const CheckpointParams &cp, const Provenance &prov,
+               const CompositionProblem &problem, const CompositionMonitor &monitor,
+               const OutputSeries &output, const RunState &identity)
+      : cp_(cp), prov_(prov), problem_(problem), monitor_(monitor), output_(output),
+        state_(identity) {}
   bool enabled() const { return !cp_.file.empty(); }
   /// Attaches the TS monitor (after the output's, so a checkpoint records the output just made).
   /// The first checkpoint is at the first multiple of the interval after t0 [us].

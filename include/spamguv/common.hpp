@@ -35,7 +35,8 @@ PetscErrorCode VecRange(Vec x, PetscReal *lo, PetscReal *hi);
 const char *Revision();
 
 struct LogEvents {
-  PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study, output, checkpoint;
+  PetscLogEvent geometry, anneal, ghosts, neighbours, assemble, curvature, study, output,
+      checkpoint;
   PetscLogEvent membrane_step, membrane_forces, refill, coupled, triangulate;
   PetscLogEvent ch_factor_make, ch_factor_apply; // the CH preconditioner's factors: made, applied
 };

@@ -31,10 +31,11 @@ const std::string &FormulationName(Formulation f);
 
 struct CompositionParams {
   Dynamics dynamics = Dynamics::CahnHilliard;
-  double mobility = 20.0;     ///< M* (Table 1) [um^4/us]
-  double gamma = 2.0;         ///< Gamma* (Table 1) [um^2/us]
+  double mobility = 20.0; ///< M* (Table 1) [um^4/us]
+  double gamma = 2.0;     ///< Gamma* (Table 1) [um^2/us]
   CompositionStat stat = CompositionStat::Projection;
-  double stat_gain = 1.0;     ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
+  double stat_gain =
+      1.0; ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
   /// CH linear solves: factored (P = shift (I - L S0)(I - S1 L), ILU per factor;
   /// ch_preconditioner.hpp), mixed (exact, through the sparse (phi, mu) block system) or
   /// assembled (-pc_type on the Jacobian)
@@ -62,7 +63,8 @@ struct CompositionParams {
   /// the Newton iteration whose iterate is the newton_bound_its-th one that newton_bound clipped
   /// in the stage (0, the default: the stage fails only at -snes_max_it)
   int newton_bound_its = 0;
-  double fault_nan_time = INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
+  double fault_nan_time =
+      INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
   /// The run stops when a step (other than the last, which meets the end time) would be smaller
   /// than this; negative: 1e-12 of -ts_max_time [us]
   double dt_min = -1.0;
@@ -84,7 +86,8 @@ struct CompositionParams {
 /// Clips x to [lo, hi]. With keep_sum the clipped-off amount is added back to every entry as
 /// one constant, so that sum_i w_i x_i is unchanged (w: weights, nullptr for 1; the entries may
 /// then lie that constant outside the range). *count: entries clipped, summed over the ranks.
-PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count, Vec weights = nullptr);
+PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count,
+                           Vec weights = nullptr);
 
 /// A scene's -ts_time_span (the times a run lands on exactly) sets the end time to its last entry;
 /// a -ts_max_time given on the command line wins and cuts the span, and a restarted run's span
@@ -177,23 +180,25 @@ public:
   // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L
   static PetscErrorCode ChJacobianMult(Mat, Vec, Vec);
   static PetscErrorCode ClipGuess(SNES, Vec, void *);
-  static PetscErrorCode NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *, void *);
+  static PetscErrorCode NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *,
+                                        void *);
   /// [min phi, max phi] of the TS's last accepted state
   PetscErrorCode StateRange(PetscReal *lo, PetscReal *hi) const;
-  static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal, SNESConvergedReason *, void *);
+  static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal,
+                                        SNESConvergedReason *, void *);
 
 private:
   PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
   PetscErrorCode ExplicitPart(Vec phi, Vec r) const;              // R minus its stiff linear part
   PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
-  PetscErrorCode ScaleStiff();                                    // stiff_ = its operator, from L (or L^2)
+  PetscErrorCode ScaleStiff(); // stiff_ = its operator, from L (or L^2)
   PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
   PetscErrorCode AttachFunctions(TS ts, Vec phi); // Jacobian and functions for the formulation used
   /// The formulation for the TS's type (ts_types.hpp), or a refusal naming -ts_type.
   PetscErrorCode ChooseFormulation(MPI_Comm comm, TSType type, TsTypeTraits *traits);
   /// Without -ts_dt, an explicit run starts at the stability limit of its linearisation at phi.
   PetscErrorCode ExplicitDefaultStep(TS ts, Vec phi);
-  PetscErrorCode FillCoupling();                  // dC/dphi(H) from the curvature field
+  PetscErrorCode FillCoupling(); // dC/dphi(H) from the curvature field
   PetscErrorCode CheckStepMoved(TS ts, Vec u, PetscReal t0, PetscReal t);
 
   const SpamSurface *surface_ = nullptr;
@@ -204,42 +209,46 @@ private:
   Mat lap_sell_ = nullptr; // -comp_lap_format sell: the copy of L for products
   Mat Products() const { return lap_sell_ ? lap_sell_ : lap_; }
   PetscErrorCode RefreshProducts();
-  Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr, res2_ = nullptr;
+  Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr,
+      res2_ = nullptr;
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
-  TS ts_ = nullptr;      // the TS of NewtonConverged and ClipGuess (not owned)
-  bool newton_clipped_ = false; // NewtonPostCheck clipped Newton's last iterate
-  int clipped_its_ = 0;         // iterates of this Newton solve that NewtonPostCheck clipped
-  PetscInt bound_failures_ = 0; // stages failed by -comp_newton_bound_its
+  TS ts_ = nullptr;               // the TS of NewtonConverged and ClipGuess (not owned)
+  bool newton_clipped_ = false;   // NewtonPostCheck clipped Newton's last iterate
+  int clipped_its_ = 0;           // iterates of this Newton solve that NewtonPostCheck clipped
+  PetscInt bound_failures_ = 0;   // stages failed by -comp_newton_bound_its
   PetscInt range_rejections_ = 0; // stages and steps outside -comp_range_margin
   bool range_on_stages_ = true;   // the type passes states to FiniteStage (not rosw's increments)
-  mutable PetscInt function_calls_ = 0; // calls of the TS functions (CheckStepMoved)
-  PetscInt step_calls_ = 0;             // ... at the start of the step
-  PetscInt step_range_rejections_ = 0;  // range_rejections_ at the start of the step
-  PetscReal coupling_max_ = 0.0;  // max_i |dC/dphi_i|
+  mutable PetscInt function_calls_ = 0;             // calls of the TS functions (CheckStepMoved)
+  PetscInt step_calls_ = 0;                         // ... at the start of the step
+  PetscInt step_range_rejections_ = 0;              // range_rejections_ at the start of the step
+  PetscReal coupling_max_ = 0.0;                    // max_i |dC/dphi_i|
   double seen_lo_ = INFINITY, seen_hi_ = -INFINITY; // phi range over the accepted steps
-  PetscInt clipped_ = 0, iterate_clipped_ = 0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
+  PetscInt clipped_ = 0,
+           iterate_clipped_ =
+               0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
   Vec newton_prev_ = nullptr;
-  Vec step_prev_ = nullptr; // the state before the last step: a step that leaves it unchanged is an error
+  Vec step_prev_ =
+      nullptr; // the state before the last step: a step that leaves it unchanged is an error
   std::function<double(double)> landing_; // SetLandingTimes
-  double unclipped_dt_ = 0.0; // a fixed step shortened by PreStep to land on a time (0: none)
-  Vec imex_d_ = nullptr;    // the V*'' in the IMEX implicit part now (linearised split)
-  Mat imex_ld_ = nullptr;   // work: L diag(change of V*''), in K's pattern
-  Mat imex_lap_ = nullptr;  // L in K's pattern (linearised split)
+  double unclipped_dt_ = 0.0;   // a fixed step shortened by PreStep to land on a time (0: none)
+  Vec imex_d_ = nullptr;        // the V*'' in the IMEX implicit part now (linearised split)
+  Mat imex_ld_ = nullptr;       // work: L diag(change of V*''), in K's pattern
+  Mat imex_lap_ = nullptr;      // L in K's pattern (linearised split)
   bool imex_lap_fresh_ = false; // imex_lap_ holds L's current values
   PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi
-  Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
-  Mat mixed_ = nullptr; // mixed: [[shift I, -M* L], [-B, I]] interleaved
-  KSP mixed_ksp_ = nullptr;            // its exact solve
+  Mat shell_ = nullptr;     // matrix-free CH IJacobian (factored and mixed preconditioners)
+  Mat mixed_ = nullptr;     // mixed: [[shift I, -M* L], [-B, I]] interleaved
+  KSP mixed_ksp_ = nullptr; // its exact solve
   ChFactorPreconditioner factored_;
   PetscErrorCode SetUpMixedSolver(PC pc);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i
   PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)
-  Vec rw_ = nullptr;           // relative weights w_i = W_i / mean W (nullptr: all 1)
-  double total_weight_ = 0.0;  // sum_i w_i
+  Vec rw_ = nullptr;          // relative weights w_i = W_i / mean W (nullptr: all 1)
+  double total_weight_ = 0.0; // sum_i w_i
   Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
   bool imex_b_ = false; // B = S - kappa L (IMEX implicit part) rather than the full linearisation
-  double stab_ = 0.0;    // the IMEX stabilisation S in use
+  double stab_ = 0.0;   // the IMEX stabilisation S in use
   PetscErrorCode AssembleMixed();
   PetscInt n_ = 0;
   double dt_floor_ = 0.0;  // -comp_dt_min in effect

@@ -16,7 +16,8 @@ enum class Advection { None, Seed };
 
 struct CouplingParams {
   Splitting splitting = Splitting::Lie;
-  Advection advection = Advection::None; ///< the seed's extra u . grad phi term (Eqs 41, 42), or none
+  Advection advection =
+      Advection::None;         ///< the seed's extra u . grad phi term (Eqs 41, 42), or none
   double interval = 0.5;       ///< coupling interval while the membrane moves [us]
   double rest_interval = 20.0; ///< coupling interval while it rests [us]
   std::string file;            ///< CSV series of the membrane ("" for none)
@@ -34,8 +35,9 @@ struct CoupledCounters {
 
 class CoupledStepper {
 public:
-  CoupledStepper(ParticleSet &ps, SpamSurface &surf, Membrane &mem, CompositionProblem &problem, const GeometryParams &g,
-                 const SpamParams &sp, const CurvatureParams *cp, const CouplingParams &cpl)
+  CoupledStepper(ParticleSet &ps, SpamSurface &surf, Membrane &mem, CompositionProblem &problem,
+                 const GeometryParams &g, const SpamParams &sp, const CurvatureParams *cp,
+                 const CouplingParams &cpl)
       : ps_(ps), surf_(surf), mem_(mem), problem_(problem), g_(g), sp_(sp), cp_(cp), cpl_(cpl) {}
   ~CoupledStepper();
   /// Advances membrane and composition from the TS time to tend. lap is the run's Laplacian (it

@@ -11,8 +11,8 @@ enum class CurvatureEstimator { Density, Quadric };
 
 struct CurvatureParams {
   CurvatureEstimator estimator = CurvatureEstimator::Density;
-  double width = 3.0;  ///< sigma_c / sigma, kernel width of the estimators [-]
-  double omega = 0.0;  ///< Omega of H = Omega lap(rho) [um^4/m_u]; 0 calibrates it by Eq 45
+  double width = 3.0; ///< sigma_c / sigma, kernel width of the estimators [-]
+  double omega = 0.0; ///< Omega of H = Omega lap(rho) [um^4/m_u]; 0 calibrates it by Eq 45
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -21,8 +21,8 @@ struct CurvatureParams {
 /// Per-particle result of the weighted quadric fit z = c0 + c1 x + c2 y + c3 x^2 + c4 xy + c5 y^2
 /// in a local frame from principal component analysis of the neighbourhood.
 struct LocalSurface {
-  Vec3 normal;        ///< outward unit normal
-  double mean = 0.0;  ///< sum of principal curvatures (-2/R on a sphere of radius R) [1/um]
+  Vec3 normal;       ///< outward unit normal
+  double mean = 0.0; ///< sum of principal curvatures (-2/R on a sphere of radius R) [1/um]
 };
 
 /// Fits the local surface of every owned particle from its neighbours within radius [um] of list
@@ -31,8 +31,8 @@ PetscErrorCode FitLocalSurfaces(const ParticleSet &ps, const NeighbourList &nl, 
                                 std::vector<LocalSurface> &fit);
 
 struct CurvatureReport {
-  double mean_lap_rho = 0.0;   ///< <lap rho> over particles [m_u/um^4]
-  double omega = 0.0;          ///< Omega used [um^4/m_u]
+  double mean_lap_rho = 0.0;    ///< <lap rho> over particles [m_u/um^4]
+  double omega = 0.0;           ///< Omega used [um^4/m_u]
   double apparent_radius = 0.0; ///< -2/<lap rho> with Omega = 1 um^4/m_u (seed's diagnostic) [um]
   double mean_h = 0.0, min_h = 0.0, max_h = 0.0, rms_dev_h = 0.0; ///< statistics of H [1/um]
 };

@@ -13,11 +13,11 @@ enum class Coupling { None, Quadratic, Linear };
 
 struct FreeEnergyParams {
   Potential potential = Potential::Landau;
-  double a_star = 0.2;     ///< demixing strength a* = b* of V* = a*(phi^n/n - phi^m/m) (Eq 15) [1/um^2]
-  PetscInt n = 10, m = 2;  ///< exponents of the Landau potential, n > m >= 1 [-]
-  double rho_s = 1.0;      ///< quartic well height: rho_s (c - c_a)^2 (c_b - c)^2 [1/um^2]
+  double a_star = 0.2; ///< demixing strength a* = b* of V* = a*(phi^n/n - phi^m/m) (Eq 15) [1/um^2]
+  PetscInt n = 10, m = 2; ///< exponents of the Landau potential, n > m >= 1 [-]
+  double rho_s = 1.0;     ///< quartic well height: rho_s (c - c_a)^2 (c_b - c)^2 [1/um^2]
   double c_alpha = -1.0, c_beta = 1.0; ///< quartic well minima [-]
-  double kappa = 1.0;      ///< gradient coefficient (1 in the seed's scaled form) [-]
+  double kappa = 1.0;                  ///< gradient coefficient (1 in the seed's scaled form) [-]
   Coupling coupling = Coupling::Quadratic;
   double lambda_star = 8.0; ///< curvature coupling Lambda* (quadratic: [-], linear: [1/um])
 
@@ -40,11 +40,13 @@ struct FreeEnergyParams {
 
 /// Parts of the scaled free energy [um^0, i.e. per unit of zeta^2/2].
 struct FreeEnergy {
-  double mixing = 0.0;   ///< int kappa/2 |grad phi|^2, as -kappa/2 phi.(L phi) with the run's Laplacian
+  double mixing =
+      0.0; ///< int kappa/2 |grad phi|^2, as -kappa/2 phi.(L phi) with the run's Laplacian
   double demixing = 0.0; ///< int V*(phi)
   double coupling = 0.0; ///< int C(phi, H)
   double total() const { return mixing + demixing + coupling; }
-  double seed_eq46 = 0.0; ///< the seed's plotted quantity, Eq 46: sum_j |grad phi_j|^2 + V*_j + Lambda* phi_j H_j^2
+  double seed_eq46 = 0.0; ///< the seed's plotted quantity, Eq 46: sum_j |grad phi_j|^2 + V*_j +
+                          ///< Lambda* phi_j H_j^2
 };
 
 } // namespace spamguv

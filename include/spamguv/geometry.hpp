@@ -11,30 +11,31 @@ enum class Shape { Sphere, Ellipsoid, Patch };
 enum class Surface { Smooth, Rough, Raw };
 /// Global order of the particles on closed shapes: lattice (the Fibonacci lattice's index, which
 /// runs from pole to pole at the golden angle, so that successive particles lie far apart) or
-/// bands (the lattice cut into latitude bands of BandSize(N, band_rows) consecutive sites, each ordered by
-/// azimuth, so that neighbours lie close in index). The patch's lattice is row by row in both.
+/// bands (the lattice cut into latitude bands of BandSize(N, band_rows) consecutive sites, each
+/// ordered by azimuth, so that neighbours lie close in index). The patch's lattice is row by row in
+/// both.
 enum class ParticleOrder { Lattice, Bands };
 
 struct GeometryParams {
   Shape shape = Shape::Sphere;
-  double radius = 12.6;                    ///< sphere radius R [um]
-  Vec3 axes = Vec3(12.6, 12.6, 9.0);       ///< ellipsoid semi-axes [um]
-  double patch_side = 24.0;                ///< flat patch side length L [um]
-  double rho_star = 2.0;                   ///< reduced density N sigma^2 / A (Eq 44) [-]
-  PetscInt n_particles = 0;                ///< N; 0 means from rho_star [-]
-  PetscInt seed = 1;                       ///< seed of the initial random placement [-]
-  double jitter = 1.0;                     ///< random displacement of the initial lattice [spacing]
-  Surface surface = Surface::Smooth;       ///< annealing preset
+  double radius = 12.6;              ///< sphere radius R [um]
+  Vec3 axes = Vec3(12.6, 12.6, 9.0); ///< ellipsoid semi-axes [um]
+  double patch_side = 24.0;          ///< flat patch side length L [um]
+  double rho_star = 2.0;             ///< reduced density N sigma^2 / A (Eq 44) [-]
+  PetscInt n_particles = 0;          ///< N; 0 means from rho_star [-]
+  PetscInt seed = 1;                 ///< seed of the initial random placement [-]
+  double jitter = 1.0;               ///< random displacement of the initial lattice [spacing]
+  Surface surface = Surface::Smooth; ///< annealing preset
   ParticleOrder order = ParticleOrder::Lattice; ///< global order of the particles
-  double band_rows = 4.0;                  ///< height of a band of the band order [rows of particles at the equator]
-  double anneal_a = 5.0;                   ///< pressure constant a of Eq 43 [um^4/(m_u us^2)]
-  PetscInt anneal_steps = 3000;            ///< annealing steps [-]
-  double anneal_cfl = 0.05;                ///< step as a fraction of sigma^2/sqrt(a m) [-]
-  double anneal_damping = 2.0;             ///< velocity damping rate [1/us]
-  double constraint_tol = 1e-9;            ///< allowed distance off the surface before projection [um]
-  PetscInt bumps = 0;                      ///< seeded Gaussian dents and bulges added after the anneal [-]
-  double bump_amplitude = 0.15;            ///< largest height of a bump [um]
-  double bump_width = 1.5;                 ///< standard deviation of a bump [um]
+  double band_rows = 4.0; ///< height of a band of the band order [rows of particles at the equator]
+  double anneal_a = 5.0;  ///< pressure constant a of Eq 43 [um^4/(m_u us^2)]
+  PetscInt anneal_steps = 3000; ///< annealing steps [-]
+  double anneal_cfl = 0.05;     ///< step as a fraction of sigma^2/sqrt(a m) [-]
+  double anneal_damping = 2.0;  ///< velocity damping rate [1/us]
+  double constraint_tol = 1e-9; ///< allowed distance off the surface before projection [um]
+  PetscInt bumps = 0;           ///< seeded Gaussian dents and bulges added after the anneal [-]
+  double bump_amplitude = 0.15; ///< largest height of a bump [um]
+  double bump_width = 1.5;      ///< standard deviation of a bump [um]
   /// Directory of the annealed-vesicle cache (geometry_cache.hpp); "" for none. Empty unless
   /// set here or by SetFromOptions (-geom_cache, whose default comes from the environment).
   std::string cache;

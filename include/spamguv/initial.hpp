@@ -11,15 +11,16 @@ enum class InitialType { Random, Noise, Expression, File };
 
 struct InitialParams {
   InitialType type = InitialType::Random;
-  PetscInt seed = 1;          ///< seed of the random values [-]
-  double mean = 0.0;          ///< constant of the noise type [-]
-  double amplitude = 1.0;     ///< noise amplitude: values in mean +- amplitude [-]
+  PetscInt seed = 1;      ///< seed of the random values [-]
+  double mean = 0.0;      ///< constant of the noise type [-]
+  double amplitude = 1.0; ///< noise amplitude: values in mean +- amplitude [-]
   /// > 0: the random and noise values are instead a seeded Gaussian random field with covariance
   /// exp(-d^2 / (2 l^2)) (d the distance in space) and the variance amplitude^2 / 3 of the
   /// uniform values; the same field at every N [um]
   double correlation_length = 0.0;
-  std::string expression;     ///< phi(x, y, z, theta, phi); x, y, z in um, angles in rad
-  std::string file;           ///< HDF5 file with a dataset "phi" of the same N (e.g. from -phi_final_view hdf5:F)
+  std::string expression; ///< phi(x, y, z, theta, phi); x, y, z in um, angles in rad
+  std::string
+      file; ///< HDF5 file with a dataset "phi" of the same N (e.g. from -phi_final_view hdf5:F)
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;

@@ -13,14 +13,17 @@ namespace spamguv {
 class Probe;
 
 struct MembraneParams {
-  double lambda0 = 5.4;     ///< modulus lambda0 (Table 1 value in program units, see theory.md) [m_u/us^2]
-  double eps = 10.0;        ///< eps of lambda = lambda0 + (lambda0/eps) phi (Eq 25) [-]
-  double damping = 0.0;     ///< velocity damping rate gamma [1/us]
-  double cfl = 0.25;        ///< substep as a fraction of sigma / c_max [-]
-  PetscInt substeps = 0;    ///< forced substeps per coupling interval (0: from the CFL) [-]
-  double rest_tol = 1e-8;   ///< kinetic energy per particle below which the membrane is at rest [m_u um^2/us^2]
-  double wake_tol = 1e-4;   ///< change of the stress since rest, relative to lambda0, that sets it moving again [-]
-  double skin = 0.3;        ///< Verlet skin of the membrane's neighbour list [sigma]
+  double lambda0 =
+      5.4;           ///< modulus lambda0 (Table 1 value in program units, see theory.md) [m_u/us^2]
+  double eps = 10.0; ///< eps of lambda = lambda0 + (lambda0/eps) phi (Eq 25) [-]
+  double damping = 0.0;  ///< velocity damping rate gamma [1/us]
+  double cfl = 0.25;     ///< substep as a fraction of sigma / c_max [-]
+  PetscInt substeps = 0; ///< forced substeps per coupling interval (0: from the CFL) [-]
+  double rest_tol =
+      1e-8; ///< kinetic energy per particle below which the membrane is at rest [m_u um^2/us^2]
+  double wake_tol =
+      1e-4; ///< change of the stress since rest, relative to lambda0, that sets it moving again [-]
+  double skin = 0.3; ///< Verlet skin of the membrane's neighbour list [sigma]
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;

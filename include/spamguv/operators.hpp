@@ -17,9 +17,9 @@ enum class NormalSource { Fit, Exact };
 const std::vector<std::string> &LaplacianNames();
 
 struct SpamParams {
-  double sigma = 1.0;                       ///< kernel cutoff sigma [um]
+  double sigma = 1.0; ///< kernel cutoff sigma [um]
   LaplacianType laplacian = LaplacianType::Seed;
-  double corrected_support = 0.0;           ///< support radius of the corrected operator [sigma]; 0: by count
+  double corrected_support = 0.0; ///< support radius of the corrected operator [sigma]; 0: by count
   double corrected_neighbours = 30.0;       ///< mean neighbour count in that support [-]
   PetscInt corrected_degree = 4;            ///< polynomial degree of the corrected operator [-]
   double skin = 0.3;                        ///< Verlet skin of the neighbour lists [sigma]
@@ -53,7 +53,8 @@ public:
   /// After particles moved: refreshes ghosts, rebuilds the lists when needed, and recomputes
   /// densities, normals and curvature in place; *pattern_changed tells whether the pairs closer
   /// than sigma differ from those of the last assembled Laplacian. Collective.
-  PetscErrorCode Refresh(const GeometryParams &geom, const CurvatureParams *curv, bool *pattern_changed);
+  PetscErrorCode Refresh(const GeometryParams &geom, const CurvatureParams *curv,
+                         bool *pattern_changed);
 
   /// Assembles a Laplacian of the given type (caller destroys it). The cotangent Laplacian also
   /// sets lumped_areas().
@@ -77,9 +78,9 @@ public:
   const SpamParams &params() const { return params_; }
   const NeighbourList &neighbours() const { return nl_; }
   double corrected_support() const { return support_; } ///< [um]
-  Vec density() const { return rho_; }       ///< rho_i [m_u/um^2]
-  Vec normals() const { return normal_; }    ///< outward unit normals, block size 3
-  Vec curvature() const { return h_; }       ///< H_i [1/um] (nullptr without curvature)
+  Vec density() const { return rho_; }                  ///< rho_i [m_u/um^2]
+  Vec normals() const { return normal_; }               ///< outward unit normals, block size 3
+  Vec curvature() const { return h_; }                  ///< H_i [1/um] (nullptr without curvature)
   const CurvatureReport &curvature_report() const { return curv_report_; }
   /// Area weights V_i = m / rho_i [um^2] (owned).
   const std::vector<double> &areas() const { return area_; }
@@ -95,12 +96,13 @@ private:
   PetscErrorCode FillGradient(Mat g) const;
   PetscErrorCode FillDivergence(Mat d) const;
   PetscErrorCode FillBrookshaw(Mat l) const;
-  PetscErrorCode Assembled(PetscInt row_dof, PetscInt col_dof, PetscErrorCode (SpamSurface::*fill)(Mat) const,
-                           const char name[], Mat *out) const;
+  PetscErrorCode Assembled(PetscInt row_dof, PetscInt col_dof,
+                           PetscErrorCode (SpamSurface::*fill)(Mat) const, const char name[],
+                           Mat *out) const;
   void SigmaPattern(std::vector<PetscInt> &offset, std::vector<PetscInt> &gid) const;
   PetscErrorCode Preallocated(PetscInt row_dof, PetscInt col_dof, double radius, Mat *a) const;
-  PetscErrorCode CorrectedWeights(PetscInt i, std::vector<PetscInt> &cols,
-                                  std::vector<double> &lap, std::vector<Vec3> &grad) const;
+  PetscErrorCode CorrectedWeights(PetscInt i, std::vector<PetscInt> &cols, std::vector<double> &lap,
+                                  std::vector<Vec3> &grad) const;
 
   ParticleSet *ps_ = nullptr;
   SpamParams params_;
@@ -108,7 +110,8 @@ private:
   Vec rho_ = nullptr, normal_ = nullptr, h_ = nullptr;
   double support_ = 0.0, fit_radius_ = 0.0; // corrected operator's support, local fits [um]
   bool refill_ = false;
-  mutable std::vector<PetscInt> pattern_offset_, pattern_gid_; // pairs closer than sigma at the last assembly
+  mutable std::vector<PetscInt> pattern_offset_,
+      pattern_gid_;                       // pairs closer than sigma at the last assembly
   mutable Mat g_ = nullptr, d_ = nullptr; // factors of the seed Laplacian, kept for refills
   mutable Vec lumped_ = nullptr;          // lumped areas of the cotangent Laplacian
   std::vector<double> rho_l_, area_;

@@ -76,13 +76,14 @@ std::string XdmfPath(const std::string &h5);
 
 /// Runs check on rank 0; a non-empty message it returns fails every rank with that message and
 /// the error code.
-PetscErrorCode CheckOnRoot(MPI_Comm comm, PetscErrorCode code, const std::function<std::string()> &check);
+PetscErrorCode CheckOnRoot(MPI_Comm comm, PetscErrorCode code,
+                           const std::function<std::string()> &check);
 /// Fails on every rank, naming the option, unless rank 0 can open path for appending.
 PetscErrorCode CheckWritable(MPI_Comm comm, const std::string &path, const char option[]);
 /// Runs write (an HDF5 write of path) and turns a failure inside it (a full disk, a file-size
 /// limit, an I/O error) into one clear error naming the option, the file and what is kept.
-PetscErrorCode GuardedWrite(MPI_Comm comm, const char option[], const std::string &path, const std::string &kept,
-                            const std::function<PetscErrorCode()> &write);
+PetscErrorCode GuardedWrite(MPI_Comm comm, const char option[], const std::string &path,
+                            const std::string &kept, const std::function<PetscErrorCode()> &write);
 
 class OutputSeries {
 public:

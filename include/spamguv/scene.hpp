@@ -12,9 +12,9 @@ namespace spamguv {
 struct SceneSpec {
   std::string name;
   std::string description;
-  bool curvature = true;    ///< build the curvature field H (composition scenes: only with a coupling)
+  bool curvature = true; ///< build the curvature field H (composition scenes: only with a coupling)
   bool composition = false; ///< evolve the composition (CH or LG)
-  bool membrane = false;    ///< move the membrane (elastic SPAM, probes) while the composition evolves
+  bool membrane = false; ///< move the membrane (elastic SPAM, probes) while the composition evolves
 };
 
 /// Known scenes.
@@ -28,6 +28,7 @@ PetscErrorCode LoadScene(MPI_Comm comm, SceneSpec *spec);
 /// (relative to the including file); later lines override earlier ones. Malformed lines fail
 /// with file and line number.
 PetscErrorCode ParseOptionsFile(MPI_Comm comm, const std::string &path,
-                                std::vector<std::pair<std::string, std::string>> &entries, int depth = 0);
+                                std::vector<std::pair<std::string, std::string>> &entries,
+                                int depth = 0);
 
 } // namespace spamguv

@@ -22,11 +22,11 @@ namespace spamguv {
 using OptionList = std::vector<std::pair<std::string, std::string>>;
 
 struct SchemeSpec {
-  std::string text;    ///< as given
-  std::string family;  ///< NAME[/SUBTYPE], with " fixed" for fixed steps
-  OptionList options;  ///< the -ts_* options the scheme sets for its run
+  std::string text;   ///< as given
+  std::string family; ///< NAME[/SUBTYPE], with " fixed" for fixed steps
+  OptionList options; ///< the -ts_* options the scheme sets for its run
   Formulation formulation = Formulation::Auto;
-  bool fixed = false;  ///< fixed steps (value = dt [us]) or adaptive (value = rtol = atol)
+  bool fixed = false; ///< fixed steps (value = dt [us]) or adaptive (value = rtol = atol)
   double value = 0.0;
   int design_order = 0; ///< the scheme's classical order (0: unknown)
   /// Fixed-step BDF of order k >= 3: the run starts with steps of dt^(k/2) (in us) growing by
@@ -38,16 +38,18 @@ struct SchemeSpec {
 constexpr double kStartupRatio = 1.2;
 
 /// Parses one scheme; an unknown name or malformed entry fails naming opt and the known names.
-PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text, SchemeSpec *spec);
+PetscErrorCode ParseScheme(MPI_Comm comm, const char opt[], const std::string &text,
+                           SchemeSpec *spec);
 /// Adds tight nonlinear and linear solver tolerances to spec (temporal convergence: the solver
 /// error stays below the truncation error).
 void TightSolves(SchemeSpec *spec);
 /// The same scheme with fixed steps of dt.
-PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::string &name, double dt, SchemeSpec *spec);
+PetscErrorCode FixedStepScheme(MPI_Comm comm, const char opt[], const std::string &name, double dt,
+                               SchemeSpec *spec);
 
 struct SchemeResult {
   bool ok = false;
-  std::string reason; ///< TS converged reason, or the error that stopped the run
+  std::string reason;      ///< TS converged reason, or the error that stopped the run
   std::string formulation; ///< -comp_formulation the run used
   bool refused = false;    ///< CreateTS refused the -ts_type before the first step
   double t_final = 0.0, wall = 0.0, cpu = 0.0; ///< wall and process CPU time of TSSolve [s]
@@ -63,28 +65,33 @@ struct SchemeContext {
   FreeEnergyParams fe;
   CompositionParams comp;
   double area = 0.0;
-  double t_end = 1.0;    ///< end time [us]
-  double blowup = 1e3;   ///< max |phi| bound of the blow-up check
+  double t_end = 1.0;  ///< end time [us]
+  double blowup = 1e3; ///< max |phi| bound of the blow-up check
   PetscInt max_steps = 100000000;
 };
 
 /// Advances spec from phi0 (unchanged) to ctx.t_end into phi. The scheme's options are set for the
 /// run only; options that were set before are restored.
-PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi, SchemeResult *result);
+PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi,
+                         SchemeResult *result);
 
 /// The largest stable fixed step of the explicit scheme name (e.g. euler, rk/4), by bisection in
-/// [lo, hi]: a step dt is unstable when `steps` steps from phi0 blow up past ctx.blowup. Fails unless
-/// lo is stable and hi unstable. *dt is the midpoint of the final bracket; *width its relative width.
-PetscErrorCode ObservedStabilityLimit(SchemeContext ctx, const std::string &name, Vec phi0, double lo, double hi, PetscInt steps,
-                                      int iterations, double *dt, double *width);
+/// [lo, hi]: a step dt is unstable when `steps` steps from phi0 blow up past ctx.blowup. Fails
+/// unless lo is stable and hi unstable. *dt is the midpoint of the final bracket; *width its
+/// relative width.
+PetscErrorCode ObservedStabilityLimit(SchemeContext ctx, const std::string &name, Vec phi0,
+                                      double lo, double hi, PetscInt steps, int iterations,
+                                      double *dt, double *width);
 
 /// Reads and checks the options of a composition problem (-geom_*, -spam_*, -fe_*, -comp_*,
-/// -init_*, and -curv_* when there is a coupling), so that bad input fails before anything is built.
-PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp, CurvatureParams &cp, FreeEnergyParams &fe,
+/// -init_*, and -curv_* when there is a coupling), so that bad input fails before anything is
+/// built.
+PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp,
+                                  CurvatureParams &cp, FreeEnergyParams &fe,
                                   CompositionParams &comp, InitialParams &ip);
 
-/// A composition problem built from the scene's options (-geom_*, -spam_*, -fe_*, -comp_*, -init_*):
-/// Read() the options, adjust the parameters if needed, then Build().
+/// A composition problem built from the scene's options (-geom_*, -spam_*, -fe_*, -comp_*,
+/// -init_*): Read() the options, adjust the parameters if needed, then Build().
 struct SceneProblem {
   GeometryParams g;
   SpamParams sp;
@@ -104,8 +111,9 @@ struct SceneProblem {
   SchemeContext Context(double t_end) const;
   /// Runs the reference ref (of option opt) from phi0 into a new *phi_ref; fails if it fails.
   /// *change = ||phi_ref - phi0|| / ||phi0||.
-  PetscErrorCode Reference(MPI_Comm comm, const char opt[], const SchemeSpec &ref, const SchemeContext &ctx, Vec *phi_ref,
-                           SchemeResult *rr, double *change) const;
+  PetscErrorCode Reference(MPI_Comm comm, const char opt[], const SchemeSpec &ref,
+                           const SchemeContext &ctx, Vec *phi_ref, SchemeResult *rr,
+                           double *change) const;
 };
 
 /// Relative L2 distance ||a - b|| / ||b||.

@@ -13,18 +13,21 @@ namespace spamguv {
 PetscErrorCode NearestEigenpair(Mat a, double target, bool symmetric, double *lambda, Vec v);
 
 /// Eigenvalue of largest magnitude (real part) of a; imag (may be nullptr) gets its imaginary part.
-PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda, double *imag = nullptr);
+PetscErrorCode LargestMagnitudeEigenvalue(Mat a, bool symmetric, double *lambda,
+                                          double *imag = nullptr);
 
 /// Rightmost eigenvalue (largest real part) of a by shift-and-invert about target, which must lie
 /// right of the whole spectrum. deflate (may be nullptr) is a known right eigenvector left out of
 /// the search, e.g. the constant null vector of a conservative operator.
-PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *lambda, double *imag = nullptr);
+PetscErrorCode RightmostEigenvalue(Mat a, double target, Vec deflate, double *lambda,
+                                   double *imag = nullptr);
 
 /// Eigenvalue of largest real part by Krylov-Schur on a itself (no shift), with deflate (may be
 /// nullptr) left out; *converged is false when it did not converge within a few hundred restarts.
 /// Finds an exterior eigenvalue well right of the rest, which shift-and-invert about a target
 /// near the continuum's bound would miss.
-PetscErrorCode LargestRealEigenvalue(Mat a, Vec deflate, double *lambda, double *imag, bool *converged);
+PetscErrorCode LargestRealEigenvalue(Mat a, Vec deflate, double *lambda, double *imag,
+                                     bool *converged);
 
 /// The nev eigenvalues nearest zero of a W-self-adjoint, negative semi-definite Laplacian lap
 /// (W lap symmetric, weights W > 0), in decreasing order (0 first), from the symmetric

@@ -68,7 +68,8 @@ TEST(CorrectedLaplacian, ObservedOrderUnderRefinement) {
   }
   for (int k = 0; k < 2; ++k) {
     const double rate = std::log2(e[k] / e[k + 1]);
-    std::printf("  N %d -> %d: pointwise error %.3e -> %.3e, observed order %.2f\n", (int)n[k], (int)n[k + 1], e[k], e[k + 1], rate);
+    std::printf("  N %d -> %d: pointwise error %.3e -> %.3e, observed order %.2f\n", (int)n[k],
+                (int)n[k + 1], e[k], e[k + 1], rate);
     EXPECT_GT(rate, 1.8);
   }
 }
@@ -104,9 +105,11 @@ TEST(CotangentLaplacian, EigenvaluesConvergeAtSecondOrder) {
   for (Surface surf : {Surface::Raw, Surface::Smooth}) {
     double e[2];
     const PetscInt n[2] = {10242, 40962};
-    for (int k = 0; k < 2; ++k) ASSERT_EQ(CotangentEigenvalueError(test::Sphere(n[k], 2.0, surf, 300), 10, &e[k]), 0);
+    for (int k = 0; k < 2; ++k)
+      ASSERT_EQ(CotangentEigenvalueError(test::Sphere(n[k], 2.0, surf, 300), 10, &e[k]), 0);
     const double order = std::log(e[0] / e[1]) / std::log(std::sqrt((double)n[1] / n[0]));
-    std::printf("  %s: l <= 10 eigenvalue error %.3f%% (N = 10242) -> %.3f%% (N = 40962), order %.2f in h\n",
+    std::printf("  %s: l <= 10 eigenvalue error %.3f%% (N = 10242) -> %.3f%% (N = 40962), order "
+                "%.2f in h\n",
                 surf == Surface::Raw ? "jittered" : "annealed", 100 * e[0], 100 * e[1], order);
     EXPECT_LT(e[1], 0.005);
     EXPECT_GT(order, 1.8);

@@ -16,7 +16,8 @@ static void SmoothSphere(SceneProblem &sc) {
 }
 
 // Runs the reference scheme from sc.phi0 to 2 us into ref; phi gets the same layout.
-static void Reference(const SceneProblem &sc, const SchemeContext &ctx, const char *scheme, Vec *ref, Vec *phi) {
+static void Reference(const SceneProblem &sc, const SchemeContext &ctx, const char *scheme,
+                      Vec *ref, Vec *phi) {
   VecDuplicate(sc.phi0, ref);
   VecDuplicate(sc.phi0, phi);
   SchemeSpec rs;
@@ -26,7 +27,9 @@ static void Reference(const SceneProblem &sc, const SchemeContext &ctx, const ch
   ASSERT_TRUE(rr.ok) << rr.reason;
 }
 
-static double Rate(double e0, double e1, double dt0, double dt1) { return std::log(e0 / e1) / std::log(dt0 / dt1); }
+static double Rate(double e0, double e1, double dt0, double dt1) {
+  return std::log(e0 / e1) / std::log(dt0 / dt1);
+}
 
 // Fixed steps 0.2 and 0.1 us against rk/5dp at rtol = atol = 1e-13: observed order above the
 // design order - 0.3. bdf3 and bdf4 start with steps of dt^(k/2) growing by 1.2 to dt (PETSc's
@@ -40,8 +43,8 @@ TEST(TemporalConvergence, FixedStepSchemesReachTheirDesignOrder) {
   Vec ref = nullptr, phi = nullptr;
   Reference(sc, ctx, "rk/5dp:1e-13", &ref, &phi);
   if (HasFatalFailure()) return;
-  for (const char *name :
-       {"beuler", "cn", "bdf2", "bdf3", "bdf4", "arkimexfi/2c", "arkimexfi/3", "arkimexfi/4", "rosw/ra34pw2", "rk/3bs", "rk/4"}) {
+  for (const char *name : {"beuler", "cn", "bdf2", "bdf3", "bdf4", "arkimexfi/2c", "arkimexfi/3",
+                           "arkimexfi/4", "rosw/ra34pw2", "rk/3bs", "rk/4"}) {
     double e[2];
     int order = 0;
     const double dt0 = std::string(name) == "bdf3" || std::string(name) == "bdf4" ? 0.1 : 0.2;
@@ -56,7 +59,8 @@ TEST(TemporalConvergence, FixedStepSchemesReachTheirDesignOrder) {
       ASSERT_EQ(RelativeDistance(phi, ref, &e[k]), 0);
     }
     const double p = Rate(e[0], e[1], dt0, dt0 / 2);
-    std::printf("  %-14s design %d: errors %.3e %.3e, observed order %.2f\n", name, order, e[0], e[1], p);
+    std::printf("  %-14s design %d: errors %.3e %.3e, observed order %.2f\n", name, order, e[0],
+                e[1], p);
     EXPECT_GT(p, order - 0.3) << name;
   }
   VecDestroy(&ref);

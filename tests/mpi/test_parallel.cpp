@@ -75,7 +75,8 @@ static PetscErrorCode SamePositions(Pair &p, bool *same) {
     const PetscScalar *a;
     PetscCall(VecGetArrayRead(x0, &a));
     for (PetscInt i = 0; i < p.ser.owned(); ++i)
-      for (int d = 0; d < 3; ++d) ok = ok && a[3 * i + d] == p.ser.pos()[i][d];
+      for (int d = 0; d < 3; ++d)
+        ok = ok && a[3 * i + d] == p.ser.pos()[i][d];
     PetscCall(VecRestoreArrayRead(x0, &a));
   }
   PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, PETSC_COMM_WORLD));
@@ -116,7 +117,8 @@ static void ExpectSameAreas(Pair &p) {
     const PetscScalar *a, *b;
     VecGetArrayRead(w0, &a);
     VecGetArrayRead(p.sser.lumped_areas(), &b);
-    for (PetscInt i = 0; i < p.ser.owned(); ++i) diff = std::max(diff, std::abs(PetscRealPart(a[i] - b[i])) / PetscRealPart(b[i]));
+    for (PetscInt i = 0; i < p.ser.owned(); ++i)
+      diff = std::max(diff, std::abs(PetscRealPart(a[i] - b[i])) / PetscRealPart(b[i]));
     VecRestoreArrayRead(p.sser.lumped_areas(), &b);
     VecRestoreArrayRead(w0, &a);
   }
@@ -137,7 +139,8 @@ static void CheckScene(Pair &p) {
   std::string sum_par, sum_ser;
   ASSERT_EQ(PositionsChecksum(p.par, &sum_par), 0);
   ASSERT_EQ(PositionsChecksum(p.ser, &sum_ser), 0);
-  EXPECT_EQ(sum_par, sum_ser) << "the checkpoint's checksum of the positions depends on the rank count";
+  EXPECT_EQ(sum_par, sum_ser)
+      << "the checkpoint's checksum of the positions depends on the rank count";
   std::vector<LaplacianType> types = {LaplacianType::Seed, LaplacianType::Brookshaw};
   if (p.sp.laplacian == LaplacianType::Corrected) types.push_back(LaplacianType::Corrected);
   types.push_back(LaplacianType::Cotangent); // last: its lumped areas are compared below
@@ -214,7 +217,8 @@ TEST(Parallel, OperatorsAfterLargeMotionMatchSerial) {
   bool changed_par = false, changed_ser = false;
   ASSERT_EQ(p.spar.Refresh(p.g, &p.cp, &changed_par), 0);
   ASSERT_EQ(p.sser.Refresh(p.g, &p.cp, &changed_ser), 0);
-  std::printf("  ghosts on this rank: %d before the twist, %d after\n", (int)ghosts_before, (int)p.par.ghosts());
+  std::printf("  ghosts on this rank: %d before the twist, %d after\n", (int)ghosts_before,
+              (int)p.par.ghosts());
   EXPECT_NE(ghosts_before, p.par.ghosts()) << "the twist should change the ghost layer";
   bool same = false;
   ASSERT_EQ(SamePositions(p, &same), 0);
@@ -305,4 +309,3 @@ TEST(Parallel, CompositionDynamicsMatchSerial) {
     VecDestroy(&ser);
   }
 }
-

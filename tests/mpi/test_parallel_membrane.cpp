@@ -6,7 +6,8 @@ using namespace spamguv;
 using namespace spamguv::test;
 
 // Largest |x_par - x_ser| over all particles, on every rank.
-static PetscErrorCode PositionDifference(const ParticleSet &par, const ParticleSet &ser, double *diff) {
+static PetscErrorCode PositionDifference(const ParticleSet &par, const ParticleSet &ser,
+                                         double *diff) {
   Vec x, x0;
   VecScatter sc;
   PetscMPIInt rank;
@@ -22,7 +23,8 @@ static PetscErrorCode PositionDifference(const ParticleSet &par, const ParticleS
     const PetscScalar *a;
     PetscCall(VecGetArrayRead(x0, &a));
     for (PetscInt i = 0; i < ser.owned(); ++i)
-      for (int d = 0; d < 3; ++d) *diff = std::max(*diff, std::abs(a[3 * i + d] - ser.pos()[i][d]));
+      for (int d = 0; d < 3; ++d)
+        *diff = std::max(*diff, std::abs(a[3 * i + d] - ser.pos()[i][d]));
     PetscCall(VecRestoreArrayRead(x0, &a));
   }
   PetscCallMPI(MPI_Bcast(diff, 1, MPI_DOUBLE, 0, PETSC_COMM_WORLD));
@@ -37,7 +39,8 @@ static PetscErrorCode PushBoth(MembraneFixture &f, MPI_Comm comm, double *radius
   f.ProbedSphere(1200, 1.0, 4.0, 0.5);
   PetscCall(f.Build(comm));
   bool moved;
-  for (int k = 0; k < 6; ++k) PetscCall(f.mem.Advance(k, k + 1.0, &moved));
+  for (int k = 0; k < 6; ++k)
+    PetscCall(f.mem.Advance(k, k + 1.0, &moved));
   PetscCall(f.mem.MeanRadius(radius));
   PetscFunctionReturn(0);
 }
@@ -48,7 +51,9 @@ TEST(ParallelMembrane, ProbedMembraneMatchesSerial) {
   ASSERT_EQ(PushBoth(par, PETSC_COMM_WORLD, &rp), 0);
   ASSERT_EQ(PushBoth(ser, PETSC_COMM_SELF, &rs), 0);
   ASSERT_EQ(PositionDifference(par.ps, ser.ps, &diff), 0);
-  PetscPrintf(PETSC_COMM_WORLD, "  largest position difference 1 vs 2 ranks %.2e um; mean radius %.6f vs %.6f um\n", diff, rs, rp);
+  PetscPrintf(PETSC_COMM_WORLD,
+              "  largest position difference 1 vs 2 ranks %.2e um; mean radius %.6f vs %.6f um\n",
+              diff, rs, rp);
   EXPECT_LT(diff, 1e-12);
   EXPECT_NEAR(rp, rs, 1e-12);
   EXPECT_EQ(par.mem.counters().substeps, ser.mem.counters().substeps);

@@ -12,10 +12,12 @@ using DynRun = test::CompositionRun;
 
 // Sets options for one run (cleared again by the caller).
 static void SetOptions(const std::vector<std::pair<const char *, const char *>> &opts) {
-  for (const auto &o : opts) PetscOptionsSetValue(nullptr, o.first, o.second);
+  for (const auto &o : opts)
+    PetscOptionsSetValue(nullptr, o.first, o.second);
 }
 static void ClearOptions(const std::vector<std::pair<const char *, const char *>> &opts) {
-  for (const auto &o : opts) PetscOptionsClearValue(nullptr, o.first);
+  for (const auto &o : opts)
+    PetscOptionsClearValue(nullptr, o.first);
 }
 
 struct Outcome {
@@ -27,8 +29,9 @@ struct Outcome {
 };
 
 // stop_on_failure: a failed step ends the solve with its reason instead of an error
-static PetscErrorCode Evolve(DynRun &r, const std::vector<std::pair<const char *, const char *>> &opts, Outcome *o,
-                             bool stop_on_failure = false) {
+static PetscErrorCode Evolve(DynRun &r,
+                             const std::vector<std::pair<const char *, const char *>> &opts,
+                             Outcome *o, bool stop_on_failure = false) {
   TS ts;
   MonitorParams mp;
   mp.file = "";
@@ -83,8 +86,10 @@ TEST(CahnHilliard, ConservesCompositionForEveryImplicitType) {
     Outcome o;
     ASSERT_EQ(Evolve(r, opts, &o), 0) << t[0].second;
     std::string name;
-    for (const auto &kv : t) name += std::string(kv.first) + " " + kv.second + " ";
-    std::printf("  %-60s steps %5d drift %.2e energy increases %d\n", name.c_str(), (int)o.steps, o.drift, (int)o.increases);
+    for (const auto &kv : t)
+      name += std::string(kv.first) + " " + kv.second + " ";
+    std::printf("  %-60s steps %5d drift %.2e energy increases %d\n", name.c_str(), (int)o.steps,
+                o.drift, (int)o.increases);
     std::fflush(stdout);
     EXPECT_NEAR(o.tf, 700.0, 1e-9) << name;
     EXPECT_EQ(o.reason, TS_CONVERGED_TIME) << name;
@@ -104,7 +109,13 @@ TEST(CahnHilliard, RosenbrockConserves) {
   InitialParams ip;
   ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
   Outcome o;
-  ASSERT_EQ(Evolve(r, {{"-ts_type", "rosw"}, {"-ts_adapt_dt_max", "2"}, {"-ts_max_time", "700"}, {"-ts_dt", "1e-3"}}, &o), 0);
+  ASSERT_EQ(Evolve(r,
+                   {{"-ts_type", "rosw"},
+                    {"-ts_adapt_dt_max", "2"},
+                    {"-ts_max_time", "700"},
+                    {"-ts_dt", "1e-3"}},
+                   &o),
+            0);
   std::printf("  rosw, dt <= 2: steps %5d drift %.2e\n", (int)o.steps, o.drift);
   EXPECT_NEAR(o.tf, 700.0, 1e-9);
   EXPECT_LT(o.drift, 1e-10);
@@ -116,9 +127,11 @@ TEST(CahnHilliard, RosenbrockConserves) {
 // whose (I - dt J)^-1 amplifies the seed operator's growing modes at this fixed dt (the energy
 // reached 1e9 by 0.6 us; error control, which the fixed step lacks, keeps the adaptive runs right).
 TEST(CahnHilliard, ImexConservesAtFixedSteps) {
-  const std::vector<std::pair<ImexSplit, const char *>> cases = {
-      {ImexSplit::Stabilised, "1bee"}, {ImexSplit::Stabilised, "2c"}, {ImexSplit::Stabilised, "3"},
-      {ImexSplit::Linearised, "2c"}, {ImexSplit::Linearised, "3"}};
+  const std::vector<std::pair<ImexSplit, const char *>> cases = {{ImexSplit::Stabilised, "1bee"},
+                                                                 {ImexSplit::Stabilised, "2c"},
+                                                                 {ImexSplit::Stabilised, "3"},
+                                                                 {ImexSplit::Linearised, "2c"},
+                                                                 {ImexSplit::Linearised, "3"}};
   for (const auto &[split, scheme] : cases) {
     DynRun r;
     r.comp.formulation = Formulation::Imex;
@@ -128,12 +141,17 @@ TEST(CahnHilliard, ImexConservesAtFixedSteps) {
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
     Outcome o;
-    ASSERT_EQ(Evolve(r, {{"-ts_type", "arkimex"}, {"-ts_arkimex_type", scheme}, {"-ts_adapt_type", "none"},
-                         {"-ts_dt", "0.02"}, {"-ts_max_time", "50"}},
+    ASSERT_EQ(Evolve(r,
+                     {{"-ts_type", "arkimex"},
+                      {"-ts_arkimex_type", scheme},
+                      {"-ts_adapt_type", "none"},
+                      {"-ts_dt", "0.02"},
+                      {"-ts_max_time", "50"}},
                      &o),
               0);
     const char *name = split == ImexSplit::Linearised ? "linearised" : "stabilised";
-    std::printf("  arkimex %-5s IMEX %s, fixed dt 0.02: steps %5d drift %.2e\n", scheme, name, (int)o.steps, o.drift);
+    std::printf("  arkimex %-5s IMEX %s, fixed dt 0.02: steps %5d drift %.2e\n", scheme, name,
+                (int)o.steps, o.drift);
     EXPECT_NEAR(o.tf, 50.0, 1e-9) << scheme << " " << name;
     EXPECT_LT(o.drift, 1e-10) << scheme << " " << name;
   }
@@ -143,7 +161,8 @@ TEST(CahnHilliard, ImexConservesAtFixedSteps) {
 // discrete Laplacian (translation invariance); its growth rate must match the dispersion relation
 //   CH: s = M* lambda (-kappa lambda + V*''(0)),   LG: s = -Gamma* (-kappa lambda + V*''(0)),
 // with lambda the operator's own eigenvalue, to 1%.
-static PetscErrorCode GrowthRate(Dynamics dyn, LaplacianType lap, int k, double *measured, double *predicted) {
+static PetscErrorCode GrowthRate(Dynamics dyn, LaplacianType lap, int k, double *measured,
+                                 double *predicted) {
   DynRun r;
   PetscFunctionBeginUser;
   r.g.shape = Shape::Patch;
@@ -161,14 +180,22 @@ static PetscErrorCode GrowthRate(Dynamics dyn, LaplacianType lap, int k, double 
   ModeError me;
   PetscCall(LaplacianModeError(r.s, r.g, r.lap, k, &me));
   const double lam = me.rq, f2 = r.fe.d2V(0.0);
-  *predicted = dyn == Dynamics::CahnHilliard ? r.comp.mobility * lam * (-r.fe.kappa * lam + f2) : -r.comp.gamma * (-r.fe.kappa * lam + f2);
+  *predicted = dyn == Dynamics::CahnHilliard ? r.comp.mobility * lam * (-r.fe.kappa * lam + f2)
+                                             : -r.comp.gamma * (-r.fe.kappa * lam + f2);
   const double eps = 1e-7, tend = 1.0 / std::abs(*predicted);
   PetscCall(VecCopy(f, r.phi));
   PetscCall(VecScale(r.phi, eps));
   char tbuf[32];
   snprintf(tbuf, sizeof(tbuf), "%.10g", tend);
   Outcome o;
-  PetscCall(Evolve(r, {{"-ts_type", "bdf"}, {"-ts_bdf_order", "3"}, {"-ts_max_time", tbuf}, {"-ts_rtol", "1e-9"}, {"-ts_atol", "1e-16"}, {"-ts_dt", "1e-4"}}, &o));
+  PetscCall(Evolve(r,
+                   {{"-ts_type", "bdf"},
+                    {"-ts_bdf_order", "3"},
+                    {"-ts_max_time", tbuf},
+                    {"-ts_rtol", "1e-9"},
+                    {"-ts_atol", "1e-16"},
+                    {"-ts_dt", "1e-4"}},
+                   &o));
   PetscScalar a, ff;
   PetscCall(VecDot(r.phi, f, &a));
   PetscCall(VecDot(f, f, &ff));
@@ -183,8 +210,9 @@ TEST(LinearStability, FourierModesFollowTheDispersionRelation) {
       for (int k : {1, 2}) {
         double s = 0, p = 1;
         ASSERT_EQ(GrowthRate(dyn, lap, k, &s, &p), 0);
-        std::printf("  %s %-9s k = %d: growth rate %.6e, dispersion relation %.6e\n", dyn == Dynamics::CahnHilliard ? "CH" : "LG",
-                    LaplacianNames()[(int)lap].c_str(), k, s, p);
+        std::printf("  %s %-9s k = %d: growth rate %.6e, dispersion relation %.6e\n",
+                    dyn == Dynamics::CahnHilliard ? "CH" : "LG", LaplacianNames()[(int)lap].c_str(),
+                    k, s, p);
         EXPECT_NEAR(s / p, 1.0, 0.01);
       }
 }
@@ -211,20 +239,30 @@ TEST(LinearStability, SphericalModeFollowsTheDispersionRelation) {
     double lam = 0;
     ASSERT_EQ(NearestEigenpair(q.lap, -6.0 / (12.6 * 12.6), true, &lam, v), 0);
     const double f2 = q.fe.d2V(0.0);
-    const double pred = dyn == Dynamics::CahnHilliard ? q.comp.mobility * lam * (-lam + f2) : -q.comp.gamma * (-lam + f2);
+    const double pred = dyn == Dynamics::CahnHilliard ? q.comp.mobility * lam * (-lam + f2)
+                                                      : -q.comp.gamma * (-lam + f2);
     const double eps = 1e-7;
     VecCopy(v, q.phi);
     VecScale(q.phi, eps);
     char tbuf[32];
     snprintf(tbuf, sizeof(tbuf), "%.10g", 1.0 / std::abs(pred));
     Outcome o;
-    ASSERT_EQ(Evolve(q, {{"-ts_type", "bdf"}, {"-ts_bdf_order", "3"}, {"-ts_max_time", tbuf}, {"-ts_rtol", "1e-9"}, {"-ts_atol", "1e-16"}, {"-ts_dt", "1e-4"}}, &o), 0);
+    ASSERT_EQ(Evolve(q,
+                     {{"-ts_type", "bdf"},
+                      {"-ts_bdf_order", "3"},
+                      {"-ts_max_time", tbuf},
+                      {"-ts_rtol", "1e-9"},
+                      {"-ts_atol", "1e-16"},
+                      {"-ts_dt", "1e-4"}},
+                     &o),
+              0);
     PetscScalar a, vv;
     VecDot(q.phi, v, &a);
     VecDot(v, v, &vv);
     const double s = std::log(a / vv / eps) / o.tf;
-    std::printf("  %s on the sphere, eigenvalue %.6e (exact -6/R^2 = %.6e): growth %.6e, predicted %.6e\n", dyn == Dynamics::CahnHilliard ? "CH" : "LG",
-                lam, -6.0 / (12.6 * 12.6), s, pred);
+    std::printf(
+        "  %s on the sphere, eigenvalue %.6e (exact -6/R^2 = %.6e): growth %.6e, predicted %.6e\n",
+        dyn == Dynamics::CahnHilliard ? "CH" : "LG", lam, -6.0 / (12.6 * 12.6), s, pred);
     EXPECT_NEAR(s / pred, 1.0, 0.01);
     VecDestroy(&v);
   }
@@ -255,8 +293,9 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
     for (const auto &st : stages) {
       TS ts;
       if (std::atof(st.t_state) > t_now) { // the adaptive run up to the stage's state
-        std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"}, {"-ts_atol", "1e-3"},
-                                 {"-ts_dt", "1e-3"}, {"-ts_max_time", st.t_state}};
+        std::vector<std::pair<const char *, const char *>> opts = {
+            {"-ts_type", "bdf"},  {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"},
+            {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"},          {"-ts_max_time", st.t_state}};
         SetOptions(opts);
         ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
         ASSERT_EQ(TSSetTime(ts, t_now), 0);
@@ -267,8 +306,10 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
       }
       VecCopy(r.phi, phi);
       const std::string tmax = std::to_string(3 * std::atof(st.dt));
-      std::vector<std::pair<const char *, const char *>> opts = {
-          {"-ts_type", "bdf"}, {"-ts_adapt_type", "none"}, {"-ts_dt", st.dt}, {"-ts_max_time", tmax.c_str()}};
+      std::vector<std::pair<const char *, const char *>> opts = {{"-ts_type", "bdf"},
+                                                                 {"-ts_adapt_type", "none"},
+                                                                 {"-ts_dt", st.dt},
+                                                                 {"-ts_max_time", tmax.c_str()}};
       SetOptions(opts);
       ASSERT_EQ(r.problem.CreateTS(phi, &ts), 0);
       ASSERT_EQ(TSSolve(ts, phi), 0);
@@ -281,8 +322,8 @@ TEST(CahnHilliard, KrylovIterationsPerNewtonStepBounded) {
       TSDestroy(&ts);
       ClearOptions(opts);
       const double per = newton ? (double)krylov / newton : 0.0;
-      std::printf("  N %5d state t = %-3s dt %-5s steps %d Newton %3d Krylov %4d per Newton %.1f\n", (int)n, st.t_state, st.dt, (int)steps,
-                  (int)newton, (int)krylov, per);
+      std::printf("  N %5d state t = %-3s dt %-5s steps %d Newton %3d Krylov %4d per Newton %.1f\n",
+                  (int)n, st.t_state, st.dt, (int)steps, (int)newton, (int)krylov, per);
       std::fflush(stdout);
       EXPECT_EQ(reason, TS_CONVERGED_TIME) << "N " << n << " dt " << st.dt;
       EXPECT_EQ(steps, 3) << "N " << n << " dt " << st.dt;
@@ -312,8 +353,13 @@ TEST(CahnHilliard, ClippedNewtonSolvesTheSameSteps) {
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
     Outcome o;
-    ASSERT_EQ(Evolve(r, {{"-ts_type", "bdf"}, {"-ts_adapt_type", "basic"}, {"-ts_rtol", "1e-3"}, {"-ts_atol", "1e-3"}, {"-ts_dt", "1e-3"},
-                         {"-ts_max_time", "100"}},
+    ASSERT_EQ(Evolve(r,
+                     {{"-ts_type", "bdf"},
+                      {"-ts_adapt_type", "basic"},
+                      {"-ts_rtol", "1e-3"},
+                      {"-ts_atol", "1e-3"},
+                      {"-ts_dt", "1e-3"},
+                      {"-ts_max_time", "100"}},
                      &o),
               0);
     EXPECT_EQ(o.reason, TS_CONVERGED_TIME);
@@ -329,10 +375,12 @@ TEST(CahnHilliard, ClippedNewtonSolvesTheSameSteps) {
   ASSERT_EQ(VecNorm(phi[0], NORM_INFINITY, &size), 0);
   ASSERT_EQ(VecAXPY(phi[1], -1.0, phi[0]), 0);
   ASSERT_EQ(VecNorm(phi[1], NORM_INFINITY, &diff), 0);
-  std::printf("  guesses clipped at %d particle-solves, iterates at %d; largest difference of phi at 100 us %.2e\n", (int)clips[1][0],
-              (int)clips[1][1], (double)diff);
+  std::printf("  guesses clipped at %d particle-solves, iterates at %d; largest difference of phi "
+              "at 100 us %.2e\n",
+              (int)clips[1][0], (int)clips[1][1], (double)diff);
   EXPECT_LT(diff, 1e-3 * size); // the TS tolerance (rtol = atol = 1e-3); measured 3.6e-5
-  for (Vec &v : phi) VecDestroy(&v);
+  for (Vec &v : phi)
+    VecDestroy(&v);
 }
 
 // -comp_newton_bound_its: a stage fails (SNES_DIVERGED_FUNCTION_DOMAIN, so that the TS retries
@@ -351,12 +399,19 @@ TEST(CahnHilliard, ClippedIteratesFailTheStage) {
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
     Outcome o;
-    ASSERT_EQ(Evolve(r, {{"-ts_type", "beuler"}, {"-ts_adapt_type", "none"}, {"-ts_dt", "5"}, {"-ts_max_steps", "1"},
-                         {"-ts_max_snes_failures", "1"}, {"-snes_max_it", "12"}},
+    ASSERT_EQ(Evolve(r,
+                     {{"-ts_type", "beuler"},
+                      {"-ts_adapt_type", "none"},
+                      {"-ts_dt", "5"},
+                      {"-ts_max_steps", "1"},
+                      {"-ts_max_snes_failures", "1"},
+                      {"-snes_max_it", "12"}},
                      &o, true), // the failed stage ends the solve
               0);
-    std::printf("  -comp_newton_bound_its %d: %s after %d Newton iterations, %d particle-iterates clipped\n", k,
-                SNESConvergedReasons[o.snes_reason], (int)o.snes_its, (int)r.problem.iterate_clips());
+    std::printf("  -comp_newton_bound_its %d: %s after %d Newton iterations, %d particle-iterates "
+                "clipped\n",
+                k, SNESConvergedReasons[o.snes_reason], (int)o.snes_its,
+                (int)r.problem.iterate_clips());
     EXPECT_EQ(o.snes_reason, k ? SNES_DIVERGED_FUNCTION_DOMAIN : SNES_DIVERGED_MAX_IT);
     EXPECT_EQ(o.snes_its, k ? k : 12);
     EXPECT_EQ(r.problem.bound_failures(), k ? 1 : 0);

@@ -25,7 +25,8 @@ TEST(Stiffness, CorrectedLaplacianEigenvaluesMatchTheSphere) {
     const double exact = -l * (l + 1.0) / (12.6 * 12.6);
     double lam = 0;
     ASSERT_EQ(NearestEigenpair(sc.lap, exact, false, &lam, v), 0);
-    std::printf("  l = %d: SLEPc %.10e, exact %.10e, relative error %.2e\n", l, lam, exact, std::abs(lam / exact - 1));
+    std::printf("  l = %d: SLEPc %.10e, exact %.10e, relative error %.2e\n", l, lam, exact,
+                std::abs(lam / exact - 1));
     EXPECT_NEAR(lam / exact, 1.0, 1e-3) << "l = " << l;
   }
   VecDestroy(&v);
@@ -58,12 +59,17 @@ TEST(Stiffness, ExplicitLimitMatchesTheSpectrum) {
     ASSERT_EQ(LargestMagnitudeEigenvalue(j, false, &lmax, &imag), 0);
     EXPECT_LT(lmax, 0.0);
     EXPECT_LT(std::abs(imag), 1e-8 * std::abs(lmax));
-    for (const auto &[name, boundary] : std::vector<std::pair<std::string, double>>{{"euler", 2.0}, {"rk/4", 2.785293563405282}}) {
+    for (const auto &[name, boundary] :
+         std::vector<std::pair<std::string, double>>{{"euler", 2.0}, {"rk/4", 2.785293563405282}}) {
       const double pred = boundary / std::abs(lmax);
       double obs = 0, width = 1;
-      ASSERT_EQ(ObservedStabilityLimit(ctx, name, sc.phi0, 0.5 * pred, 2.0 * pred, 400, 6, &obs, &width), 0);
-      std::printf("  %s %-5s lambda_max %.5g: predicted dt %.4e, observed %.4e (ratio %.3f, bracket %.1f%%)\n",
-                  dyn == Dynamics::CahnHilliard ? "CH" : "LG", name.c_str(), lmax, pred, obs, obs / pred, 100 * width);
+      ASSERT_EQ(
+          ObservedStabilityLimit(ctx, name, sc.phi0, 0.5 * pred, 2.0 * pred, 400, 6, &obs, &width),
+          0);
+      std::printf("  %s %-5s lambda_max %.5g: predicted dt %.4e, observed %.4e (ratio %.3f, "
+                  "bracket %.1f%%)\n",
+                  dyn == Dynamics::CahnHilliard ? "CH" : "LG", name.c_str(), lmax, pred, obs,
+                  obs / pred, 100 * width);
       EXPECT_NEAR(obs / pred, 1.0, 0.1) << name;
     }
   }
@@ -96,9 +102,11 @@ TEST(Stiffness, RightmostEigenvalueIsTheSphereLinearRate) {
       Mat j;
       double right = 0, imag = 1, sphere = 0;
       ASSERT_EQ(problem.Linearisation(u, &j), 0);
-      ASSERT_EQ(JacobianRightmost(sc.g.radius, sc.fe, cp, phi_u, j, ones, &right, &imag, &sphere), 0);
-      std::printf("  %s phi = %g: rightmost %.8g, sphere %.8g, relative error %.2e\n", dyn == Dynamics::CahnHilliard ? "CH" : "LG",
-                  phi_u, right, sphere, std::abs(right / sphere - 1));
+      ASSERT_EQ(JacobianRightmost(sc.g.radius, sc.fe, cp, phi_u, j, ones, &right, &imag, &sphere),
+                0);
+      std::printf("  %s phi = %g: rightmost %.8g, sphere %.8g, relative error %.2e\n",
+                  dyn == Dynamics::CahnHilliard ? "CH" : "LG", phi_u, right, sphere,
+                  std::abs(right / sphere - 1));
       EXPECT_NEAR(right / sphere, 1.0, 3e-3);
       // the corrected operator is not symmetric: the split (2l+1)-fold cluster may carry imaginary
       // parts of the order of its splitting (measured 1.8e-6 relative for l = 3)
@@ -149,7 +157,8 @@ static PetscErrorCode RunExtreme(const Extreme &x, SchemeResult *r, double *drif
   PetscFunctionReturn(0);
 }
 
-// Implicit BDF (adaptive) stays bounded (|phi| <= 1.5; the wells sit at +-1) and conservative (1e-10).
+// Implicit BDF (adaptive) stays bounded (|phi| <= 1.5; the wells sit at +-1) and conservative
+// (1e-10).
 TEST(StiffCases, ImplicitRunsStayBoundedAndConservative) {
   const std::vector<Extreme> cases = {
       {"mobility x 1000", 1000, 1, 1},
@@ -162,8 +171,9 @@ TEST(StiffCases, ImplicitRunsStayBoundedAndConservative) {
     SchemeResult r;
     double drift = 1, pmax = 0;
     ASSERT_EQ(RunExtreme(x, &r, &drift, &pmax), 0) << x.what;
-    std::printf("  %-32s %s: %4d steps, %3d rejected, max |phi| %.4f, drift %.1e, cpu %.2f s %s\n", x.what, r.ok ? "ok" : "FAILED",
-                (int)r.steps, (int)r.rejections, pmax, drift, r.cpu, r.reason.c_str());
+    std::printf("  %-32s %s: %4d steps, %3d rejected, max |phi| %.4f, drift %.1e, cpu %.2f s %s\n",
+                x.what, r.ok ? "ok" : "FAILED", (int)r.steps, (int)r.rejections, pmax, drift, r.cpu,
+                r.reason.c_str());
     EXPECT_TRUE(r.ok) << x.what << ": " << r.reason;
     EXPECT_LT(pmax, 1.5) << x.what;
     EXPECT_LT(drift, 1e-10) << x.what;
@@ -178,7 +188,8 @@ TEST(StiffCases, ExplicitPastItsLimitIsStopped) {
   Extreme x{"euler at 1 us"};
   x.scheme = "euler@1";
   ASSERT_EQ(RunExtreme(x, &r, &drift, &pmax), 0);
-  std::printf("  euler@1: %s after %d steps (t = %g us), max |phi| %.3g\n", r.reason.c_str(), (int)r.steps, r.t_final, pmax);
+  std::printf("  euler@1: %s after %d steps (t = %g us), max |phi| %.3g\n", r.reason.c_str(),
+              (int)r.steps, r.t_final, pmax);
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.reason.find("phi left the physical range"), std::string::npos);
   EXPECT_TRUE(std::isfinite(pmax));

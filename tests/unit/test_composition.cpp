@@ -55,8 +55,10 @@ static PetscErrorCode TaylorRates(CompFixture &f, double *rate, double *remainde
     const double e = 1e-4 / (1 << k);
     PetscCall(VecWAXPY(u1, e, v, f.phi));
     PetscCall(VecWAXPY(udot1, shift * e, v, udot));
-    if (explicit_form) PetscCall(TSComputeRHSFunction(ts, 0.0, u1, f1));
-    else PetscCall(TSComputeIFunction(ts, 0.0, u1, udot1, f1, imex));
+    if (explicit_form)
+      PetscCall(TSComputeRHSFunction(ts, 0.0, u1, f1));
+    else
+      PetscCall(TSComputeIFunction(ts, 0.0, u1, udot1, f1, imex));
     PetscCall(VecAXPY(f1, -1.0, f0));
     PetscCall(VecAXPY(f1, -e, jv));
     PetscCall(VecNorm(f1, NORM_2, &err[k]));
@@ -65,7 +67,8 @@ static PetscErrorCode TaylorRates(CompFixture &f, double *rate, double *remainde
   double jn;
   PetscCall(VecNorm(jv, NORM_2, &jn));
   *remainder = err[1] / (0.5e-4 * jn);
-  for (Vec *w : {&v, &u1, &udot, &udot1, &f0, &f1, &jv}) PetscCall(VecDestroy(w));
+  for (Vec *w : {&v, &u1, &udot, &udot1, &f0, &f1, &jv})
+    PetscCall(VecDestroy(w));
   PetscCall(TSDestroy(&ts));
   PetscFunctionReturn(0);
 }
@@ -76,7 +79,8 @@ struct JacCase {
   Coupling cpl;
   CompositionStat stat;
   Formulation form;
-  ChPreconditioner pc = ChPreconditioner::Factored; // CH: factored and mixed use the matrix-free Jacobian
+  ChPreconditioner pc =
+      ChPreconditioner::Factored; // CH: factored and mixed use the matrix-free Jacobian
 };
 
 TEST(Composition, JacobiansAreExact) {
@@ -85,12 +89,15 @@ TEST(Composition, JacobiansAreExact) {
     for (auto pot : {Potential::Landau, Potential::Quartic})
       for (auto cpl : {Coupling::Quadratic, Coupling::Linear})
         cases.push_back({dyn, pot, cpl, CompositionStat::Feedback, Formulation::Implicit});
-  cases.push_back({Dynamics::LandauGinzburg, Potential::Landau, Coupling::Quadratic, CompositionStat::Projection, Formulation::Implicit});
+  cases.push_back({Dynamics::LandauGinzburg, Potential::Landau, Coupling::Quadratic,
+                   CompositionStat::Projection, Formulation::Implicit});
   for (auto pot : {Potential::Landau, Potential::Quartic}) // the assembled CH Jacobian
-    cases.push_back({Dynamics::CahnHilliard, pot, Coupling::Quadratic, CompositionStat::Feedback, Formulation::Implicit,
-                     ChPreconditioner::Assembled});
-  cases.push_back({Dynamics::CahnHilliard, Potential::Landau, Coupling::Quadratic, CompositionStat::Feedback, Formulation::Imex});
-  cases.push_back({Dynamics::LandauGinzburg, Potential::Quartic, Coupling::Linear, CompositionStat::Feedback, Formulation::Imex});
+    cases.push_back({Dynamics::CahnHilliard, pot, Coupling::Quadratic, CompositionStat::Feedback,
+                     Formulation::Implicit, ChPreconditioner::Assembled});
+  cases.push_back({Dynamics::CahnHilliard, Potential::Landau, Coupling::Quadratic,
+                   CompositionStat::Feedback, Formulation::Imex});
+  cases.push_back({Dynamics::LandauGinzburg, Potential::Quartic, Coupling::Linear,
+                   CompositionStat::Feedback, Formulation::Imex});
   for (const auto &c : cases) {
     CompFixture f;
     test::SmallRoughVesicle(f);
@@ -109,7 +116,9 @@ TEST(Composition, JacobiansAreExact) {
       PetscOptionsClearValue(nullptr, "-ts_type");
       EXPECT_LT(rem, 1e-9); // linear: the Taylor remainder is round-off
     } else {
-      EXPECT_GT(rate, 1.9) << "dynamics " << (int)c.dyn << " potential " << (int)c.pot << " coupling " << (int)c.cpl << " stat " << (int)c.stat << " pc " << (int)c.pc;
+      EXPECT_GT(rate, 1.9) << "dynamics " << (int)c.dyn << " potential " << (int)c.pot
+                           << " coupling " << (int)c.cpl << " stat " << (int)c.stat << " pc "
+                           << (int)c.pc;
     }
   }
 }
@@ -196,7 +205,8 @@ TEST(Composition, ClipToRangeKeepsTheSum) {
     EXPECT_EQ(count, 2);
     const PetscScalar *a;
     ASSERT_EQ(VecGetArrayRead(x, &a), 0);
-    for (int i = 0; i < 4; ++i) EXPECT_NEAR(PetscRealPart(a[i]), keep ? kept[i] : plain[i], 1e-15) << i;
+    for (int i = 0; i < 4; ++i)
+      EXPECT_NEAR(PetscRealPart(a[i]), keep ? kept[i] : plain[i], 1e-15) << i;
     ASSERT_EQ(VecRestoreArrayRead(x, &a), 0);
     // a second clip of the plain result has nothing to do
     if (!keep) {
@@ -209,7 +219,8 @@ TEST(Composition, ClipToRangeKeepsTheSum) {
 
 TEST(InitialComposition, RandomHasZeroMeanAndExpressionsEvaluate) {
   ParticleSet ps;
-  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, test::Sphere(500, 2.0, Surface::Raw), 1.0, ps, nullptr), 0);
+  ASSERT_EQ(BuildVesicle(PETSC_COMM_SELF, test::Sphere(500, 2.0, Surface::Raw), 1.0, ps, nullptr),
+            0);
   Vec phi;
   ps.CreateField("phi", &phi);
   InitialParams ip;
@@ -246,17 +257,22 @@ TEST(InitialComposition, CorrelatedNoiseHasTheGaussianCovariance) {
       const RandomField f(seed, l);
       double c = 0.0;
       for (int p = 0; p < pairs; ++p) {
-        const Vec3 x(20.0 * Uniform01(99, 0, p), 20.0 * Uniform01(99, 1, p), 20.0 * Uniform01(99, 2, p));
-        const double z = 2.0 * Uniform01(99, 3, p) - 1.0, a = 2.0 * M_PI * Uniform01(99, 4, p), r = std::sqrt(1.0 - z * z);
+        const Vec3 x(20.0 * Uniform01(99, 0, p), 20.0 * Uniform01(99, 1, p),
+                     20.0 * Uniform01(99, 2, p));
+        const double z = 2.0 * Uniform01(99, 3, p) - 1.0, a = 2.0 * M_PI * Uniform01(99, 4, p),
+                     r = std::sqrt(1.0 - z * z);
         c += f(x) * f(x + d * Vec3(r * std::cos(a), r * std::sin(a), z));
       }
       per_seed.push_back(c / pairs);
     }
     double mean = 0.0, var = 0.0;
-    for (double c : per_seed) mean += c / seeds;
-    for (double c : per_seed) var += (c - mean) * (c - mean) / (seeds - 1);
+    for (double c : per_seed)
+      mean += c / seeds;
+    for (double c : per_seed)
+      var += (c - mean) * (c - mean) / (seeds - 1);
     const double exact = std::exp(-0.5 * d * d / (l * l)), se = std::sqrt(var / seeds);
-    std::printf("  d = %.2f um: covariance %.4f, exact %.4f, standard error %.4f\n", d, mean, exact, se);
+    std::printf("  d = %.2f um: covariance %.4f, exact %.4f, standard error %.4f\n", d, mean, exact,
+                se);
     EXPECT_NEAR(mean, exact, 0.04);
   }
 }

@@ -37,7 +37,8 @@ TEST(Curvature, QuadricFitOnTheSphere) {
   double herr = 0, nerr = 0;
   for (PetscInt i = 0; i < f.ps.owned(); ++i) {
     herr = std::max(herr, std::abs(h[i] * 12.6 / 2 + 1));
-    nerr = std::max(nerr, (Vec3(n[3 * i], n[3 * i + 1], n[3 * i + 2]) - f.ps.pos()[i].normalized()).norm());
+    nerr = std::max(
+        nerr, (Vec3(n[3 * i], n[3 * i + 1], n[3 * i + 2]) - f.ps.pos()[i].normalized()).norm());
   }
   VecRestoreArrayRead(f.s.curvature(), &h);
   VecRestoreArrayRead(f.s.normals(), &n);
@@ -76,7 +77,8 @@ TEST(Curvature, QuadricFitOnTheEllipsoid) {
   double e3 = 1, e15 = 1;
   ASSERT_EQ(EllipsoidError(3.0, &e3), 0);
   ASSERT_EQ(EllipsoidError(1.5, &e15), 0);
-  std::printf("  ellipsoid H rms error: width 3 sigma %.3e, 1.5 sigma %.3e, order %.2f\n", e3, e15, std::log2(e3 / e15));
+  std::printf("  ellipsoid H rms error: width 3 sigma %.3e, 1.5 sigma %.3e, order %.2f\n", e3, e15,
+              std::log2(e3 / e15));
   EXPECT_LT(e15, 0.01);
   EXPECT_GT(std::log2(e3 / e15), 1.8);
 }

@@ -50,7 +50,9 @@ TEST(Vesicle, SmoothAnnealStaysOnTheSphereWithUniformDensity) {
   EXPECT_LT(st.rho_max, 1.20);
   // rho* = 8: ~25 neighbours, within 5% of rho0 (the SPH density is biased high by ~1%)
   VesicleStats dense;
-  ASSERT_EQ(Stats(test::Sphere(4000, 8.0, Surface::Smooth, 1500), std::sqrt(8.0 * 4 * M_PI * 12.6 * 12.6 / 4000), &dense), 0);
+  ASSERT_EQ(Stats(test::Sphere(4000, 8.0, Surface::Smooth, 1500),
+                  std::sqrt(8.0 * 4 * M_PI * 12.6 * 12.6 / 4000), &dense),
+            0);
   EXPECT_GT(dense.rho_min, 0.95);
   EXPECT_LT(dense.rho_max, 1.05);
 }
@@ -97,7 +99,9 @@ TEST(Vesicle, DeterministicFromTheSeed) {
   EXPECT_TRUE(differs);
 }
 
-static double Azimuth(const Vec3 &x) { return std::atan2(x.y(), x.x()); }
+static double Azimuth(const Vec3 &x) {
+  return std::atan2(x.y(), x.x());
+}
 
 // The band order permutes the lattice: particle k sits exactly at lattice site site(k), each band
 // of BandSize(N) sites keeps its own sites, ordered by azimuth, and the seeded random composition
@@ -139,7 +143,8 @@ TEST(Vesicle, BandOrderPermutesTheLattice) {
   VecGetArrayRead(pl, &a);
   VecGetArrayRead(pb, &c);
   double diff = 0;
-  for (PetscInt k = 0; k < n; ++k) diff = std::max(diff, std::abs(c[k] - a[band.site(k)]));
+  for (PetscInt k = 0; k < n; ++k)
+    diff = std::max(diff, std::abs(c[k] - a[band.site(k)]));
   EXPECT_LT(diff, 1e-15); // the removed mean is summed in another order
   VecRestoreArrayRead(pl, &a);
   VecRestoreArrayRead(pb, &c);
@@ -188,8 +193,9 @@ TEST(Vesicle, BandOrderPutsNeighboursCloseInIndex) {
   const PetscInt b = BandSize(20000, g.band_rows);
   EXPECT_LT(max_band, 2 * b);
   EXPECT_LT(lines_band, 0.5 * lines_lat) << "bands " << lines_band << ", lattice " << lines_lat;
-  std::printf("x lines per slice of 8 rows: lattice %.1f, bands %.1f; largest |i - j|: lattice %d, bands %d\n", lines_lat,
-              lines_band, (int)max_lat, (int)max_band);
+  std::printf("x lines per slice of 8 rows: lattice %.1f, bands %.1f; largest |i - j|: lattice %d, "
+              "bands %d\n",
+              lines_lat, lines_band, (int)max_lat, (int)max_band);
 }
 
 TEST(Vesicle, BadInputIsRejected) {

@@ -17,7 +17,8 @@ static double SurfaceIntegral(const LucyKernel &w) {
 }
 
 TEST(LucyKernel, NormalisedOnTheSurface) {
-  for (double s : {0.25, 1.0, 3.0}) EXPECT_NEAR(SurfaceIntegral(LucyKernel(s)), 1.0, 1e-6) << "sigma " << s;
+  for (double s : {0.25, 1.0, 3.0})
+    EXPECT_NEAR(SurfaceIntegral(LucyKernel(s)), 1.0, 1e-6) << "sigma " << s;
 }
 
 TEST(LucyKernel, CompactAndSmooth) {

@@ -12,8 +12,9 @@ PetscErrorCode Displace(MembraneFixture &f, double amp, std::uint64_t stream) {
   PetscFunctionBeginUser;
   for (PetscInt i = 0; i < f.ps.owned(); ++i) {
     const PetscInt gi = f.ps.begin() + i;
-    f.ps.pos()[i] += amp * Vec3(Uniform01(7, stream, 3 * gi) - 0.5, Uniform01(7, stream, 3 * gi + 1) - 0.5,
-                                Uniform01(7, stream, 3 * gi + 2) - 0.5);
+    f.ps.pos()[i] +=
+        amp * Vec3(Uniform01(7, stream, 3 * gi) - 0.5, Uniform01(7, stream, 3 * gi + 1) - 0.5,
+                   Uniform01(7, stream, 3 * gi + 2) - 0.5);
   }
   f.ps.WrapOwned();
   PetscFunctionReturn(0);
@@ -36,17 +37,21 @@ PetscErrorCode ForceGradientCheck(double *rel) {
   PetscFunctionBeginUser;
   PetscCall(f.Build(PETSC_COMM_WORLD));
   PetscCall(f.ps.CreateField("phi", &phi));
-  PetscCall(FillField(f.ps, phi, [](const Vec3 &x) { return std::sin(0.3 * x.x()) * std::cos(0.2 * x.z()); }));
+  PetscCall(FillField(f.ps, phi,
+                      [](const Vec3 &x) { return std::sin(0.3 * x.x()) * std::cos(0.2 * x.z()); }));
   PetscCall(f.mem.SetComposition(phi));
   PetscCall(Displace(f, 0.1 * f.sigma, 1));
-  std::vector<Vec3> x(f.ps.pos().begin(), f.ps.pos().begin() + f.ps.owned()), v(x.size()), xp = x, xm = x;
+  std::vector<Vec3> x(f.ps.pos().begin(), f.ps.pos().begin() + f.ps.owned()), v(x.size()), xp = x,
+                                                                                           xm = x;
   for (size_t i = 0; i < x.size(); ++i) {
     const PetscInt gi = f.ps.begin() + (PetscInt)i;
-    v[i] = Vec3(Uniform01(9, 1, 3 * gi) - 0.5, Uniform01(9, 1, 3 * gi + 1) - 0.5, Uniform01(9, 1, 3 * gi + 2) - 0.5);
+    v[i] = Vec3(Uniform01(9, 1, 3 * gi) - 0.5, Uniform01(9, 1, 3 * gi + 1) - 0.5,
+                Uniform01(9, 1, 3 * gi + 2) - 0.5);
   }
   PetscCall(f.mem.ComputeForces(0.0));
   double loc = 0.0, work;
-  for (size_t i = 0; i < x.size(); ++i) loc += f.ps.mass() * f.mem.accelerations()[i].dot(v[i]);
+  for (size_t i = 0; i < x.size(); ++i)
+    loc += f.ps.mass() * f.mem.accelerations()[i].dot(v[i]);
   PetscCallMPI(MPIU_Allreduce(&loc, &work, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD));
   const double h = 1e-5;
   for (size_t i = 0; i < x.size(); ++i) {
@@ -95,7 +100,8 @@ TEST(Membrane, VerletEnergyErrorIsSecondOrder) {
   ASSERT_EQ(EnergyError(0.2, 20.0, &e1), 0);
   ASSERT_EQ(EnergyError(0.1, 20.0, &e2), 0);
   ASSERT_EQ(EnergyError(0.05, 20.0, &e4), 0);
-  PetscPrintf(PETSC_COMM_WORLD, "  energy error: dt 0.2 %.3e, 0.1 %.3e, 0.05 %.3e; rates %.2f %.2f\n", e1, e2, e4,
+  PetscPrintf(PETSC_COMM_WORLD,
+              "  energy error: dt 0.2 %.3e, 0.1 %.3e, 0.05 %.3e; rates %.2f %.2f\n", e1, e2, e4,
               std::log2(e1 / e2), std::log2(e2 / e4));
   EXPECT_GT(std::log2(e1 / e2), 1.8);
   EXPECT_GT(std::log2(e2 / e4), 1.8);
@@ -117,7 +123,8 @@ PetscErrorCode WaveSpeedError(double rho_star, Surface surface, double *err) {
   PetscFunctionBeginUser;
   PetscCall(f.Build(PETSC_COMM_WORLD));
   const double L = f.g.patch_side, k = 2 * M_PI / L, u0 = 1e-3;
-  for (PetscInt i = 0; i < f.ps.owned(); ++i) f.ps.pos()[i].x() += u0 * std::sin(k * f.x0[i].x());
+  for (PetscInt i = 0; i < f.ps.owned(); ++i)
+    f.ps.pos()[i].x() += u0 * std::sin(k * f.x0[i].x());
   f.ps.WrapOwned();
   PetscCall(f.mem.ComputeForces(0.0));
   const double c = std::sqrt(f.mp.lambda0 / f.SurfaceDensity()), period = L / c;
@@ -151,7 +158,8 @@ PetscErrorCode BreathingError(double rho_star, PetscInt n_particles, double *err
   PetscCall(f.Build(PETSC_COMM_WORLD));
   double r0;
   PetscCall(f.mem.MeanRadius(&r0));
-  for (PetscInt i = 0; i < f.ps.owned(); ++i) f.ps.pos()[i] *= 1.0 + 1e-4;
+  for (PetscInt i = 0; i < f.ps.owned(); ++i)
+    f.ps.pos()[i] *= 1.0 + 1e-4;
   PetscCall(f.mem.ComputeForces(0.0));
   const double c = std::sqrt(f.mp.lambda0 / f.SurfaceDensity()), period = M_PI * f.g.radius / c;
   double dt;
@@ -184,12 +192,16 @@ TEST(Membrane, StableLimit) {
     double dt, e0, k0, e, k;
     ASSERT_EQ(f.mem.StableStep(cfl, &dt), 0);
     f.mem.Energies(&e0, &k0);
-    for (int s = 0; s < 2000; ++s) ASSERT_EQ(f.mem.Substep(s * dt, dt), 0);
+    for (int s = 0; s < 2000; ++s)
+      ASSERT_EQ(f.mem.Substep(s * dt, dt), 0);
     f.mem.Energies(&e, &k);
     const double ratio = (e + k) / (e0 + k0);
-    PetscPrintf(PETSC_COMM_WORLD, "  cfl %.2f: energy ratio after 2000 substeps %.3e\n", cfl, ratio);
-    if (cfl == kMembraneStableCfl) EXPECT_LT(std::abs(ratio - 1), 0.1);
-    else EXPECT_GT(ratio, 10.0);
+    PetscPrintf(PETSC_COMM_WORLD, "  cfl %.2f: energy ratio after 2000 substeps %.3e\n", cfl,
+                ratio);
+    if (cfl == kMembraneStableCfl)
+      EXPECT_LT(std::abs(ratio - 1), 0.1);
+    else
+      EXPECT_GT(ratio, 10.0);
   }
 }
 
@@ -229,7 +241,8 @@ PetscErrorCode ProbeMomentum(double *rel, double *dr, double *fx) {
   Vec3 p;
   PetscCall(f.mem.Momentum(&p));
   double loc = 0.0, scale;
-  for (const Vec3 &v : f.mem.velocities()) loc += f.ps.mass() * v.norm();
+  for (const Vec3 &v : f.mem.velocities())
+    loc += f.ps.mass() * v.norm();
   PetscCallMPI(MPIU_Allreduce(&loc, &scale, 1, MPI_DOUBLE, MPI_SUM, PETSC_COMM_WORLD));
   PetscCall(f.mem.MeanRadius(&r1));
   *rel = p.norm() / scale;
@@ -243,7 +256,9 @@ PetscErrorCode ProbeMomentum(double *rel, double *dr, double *fx) {
 TEST(Membrane, ProbeKeepsMomentumZero) {
   double rel, dr, fx;
   ASSERT_EQ(ProbeMomentum(&rel, &dr, &fx), 0);
-  PetscPrintf(PETSC_COMM_WORLD, "  |P| / sum m|v| = %.2e, mean radius change %.4f um, largest +x probe force %.3f\n", rel, dr, fx);
+  PetscPrintf(PETSC_COMM_WORLD,
+              "  |P| / sum m|v| = %.2e, mean radius change %.4f um, largest +x probe force %.3f\n",
+              rel, dr, fx);
   EXPECT_LT(rel, 1e-12);
   EXPECT_LT(dr, 0.0);
   EXPECT_LT(fx, 0.0); // the +x probe pushes towards -x
@@ -262,7 +277,8 @@ PetscErrorCode RestAndWake(PetscInt *rested, bool *still, bool *woke) {
   PetscFunctionBeginUser;
   PetscCall(f.Build(PETSC_COMM_WORLD));
   double t = 0.0;
-  for (int k = 0; k < 200 && (moved || t < 3.0); ++k, t += 1.0) PetscCall(f.mem.Advance(t, t + 1.0, &moved));
+  for (int k = 0; k < 200 && (moved || t < 3.0); ++k, t += 1.0)
+    PetscCall(f.mem.Advance(t, t + 1.0, &moved));
   const PetscInt before = f.mem.counters().substeps;
   PetscCall(f.mem.Advance(t, t + 1.0, &moved));
   *still = !moved && f.mem.counters().substeps == before;

@@ -7,7 +7,8 @@
 using namespace spamguv;
 
 // Compares the cell-list result with an O(N^2) search over all local particles.
-static PetscErrorCode CompareWithBruteForce(const GeometryParams &g, double sigma, PetscInt *mismatches) {
+static PetscErrorCode CompareWithBruteForce(const GeometryParams &g, double sigma,
+                                            PetscInt *mismatches) {
   ParticleSet ps;
   NeighbourList nl;
   PetscFunctionBeginUser;

@@ -47,8 +47,10 @@ TEST(Operators, ConservativeLaplaciansHaveZeroColumnSums) {
     ASSERT_EQ(f.s.AssembleLaplacian(t, &lap), 0);
     ASSERT_EQ(Sums(lap, &col, &row), 0);
     EXPECT_LT(row, 1e-12) << LaplacianNames()[(int)t];
-    if (t != LaplacianType::Corrected) EXPECT_LT(col, 1e-12) << LaplacianNames()[(int)t];
-    else EXPECT_GT(col, 1e-6); // stated: the corrected operator is consistent, not conservative
+    if (t != LaplacianType::Corrected)
+      EXPECT_LT(col, 1e-12) << LaplacianNames()[(int)t];
+    else
+      EXPECT_GT(col, 1e-6); // stated: the corrected operator is consistent, not conservative
     MatDestroy(&lap);
   }
   Mat d;
@@ -94,9 +96,12 @@ TEST(Operators, CorrectedExactForPolynomialsOnThePlane) {
     return 1 + 2 * x.x() - x.y() + 0.3 * x.x() * x.x() - 0.2 * x.x() * x.y() + 0.5 * x.y() * x.y() +
            0.01 * std::pow(x.x(), 4) - 0.02 * x.x() * x.x() * x.y() * x.y();
   };
-  auto lap_exact = [](const Vec3 &x) { return 0.6 + 1.0 + 0.12 * x.x() * x.x() - 0.04 * (x.x() * x.x() + x.y() * x.y()); };
+  auto lap_exact = [](const Vec3 &x) {
+    return 0.6 + 1.0 + 0.12 * x.x() * x.x() - 0.04 * (x.x() * x.x() + x.y() * x.y());
+  };
   auto grad_exact = [](const Vec3 &x) {
-    return Vec3(2 + 0.6 * x.x() - 0.2 * x.y() + 0.04 * std::pow(x.x(), 3) - 0.04 * x.x() * x.y() * x.y(),
+    return Vec3(2 + 0.6 * x.x() - 0.2 * x.y() + 0.04 * std::pow(x.x(), 3) -
+                    0.04 * x.x() * x.y() * x.y(),
                 -1 - 0.2 * x.x() + x.y() - 0.04 * x.x() * x.x() * x.y(), 0.0);
   };
   Mat lap, grad;
@@ -116,7 +121,8 @@ TEST(Operators, CorrectedExactForPolynomialsOnThePlane) {
   PetscInt tested = 0;
   for (PetscInt i = 0; i < f.ps.owned(); ++i) {
     const Vec3 &x = f.ps.pos()[i];
-    if (x.x() < h + 0.1 || x.y() < h + 0.1 || x.x() > 20 - h - 0.1 || x.y() > 20 - h - 0.1) continue;
+    if (x.x() < h + 0.1 || x.y() < h + 0.1 || x.x() > 20 - h - 0.1 || x.y() > 20 - h - 0.1)
+      continue;
     ++tested;
     lerr = std::max(lerr, std::abs(l[i] - lap_exact(x)));
     gerr = std::max(gerr, (Vec3(gr[3 * i], gr[3 * i + 1], gr[3 * i + 2]) - grad_exact(x)).norm());
@@ -193,13 +199,15 @@ TEST(Operators, CorrectedNeedsNeighbours) {
   ASSERT_EQ(f.s.CorrectedAvailable(&ok), 0);
   EXPECT_FALSE(ok);
   Mat lap = nullptr;
-  EXPECT_NE(test::Quietly([&] { return f.s.AssembleLaplacian(LaplacianType::Corrected, &lap); }), 0);
+  EXPECT_NE(test::Quietly([&] { return f.s.AssembleLaplacian(LaplacianType::Corrected, &lap); }),
+            0);
   MatDestroy(&lap); // the failed assembly has already created the matrix
 }
 
 // After a small motion the refilled Laplacian (same pattern) equals a fresh assembly; after a
 // larger one the pattern change is reported.
-static PetscErrorCode RefillAgainstFresh(LaplacianType type, double amp, bool *changed, double *diff) {
+static PetscErrorCode RefillAgainstFresh(LaplacianType type, double amp, bool *changed,
+                                         double *diff) {
   SurfaceFixture f;
   f.g = test::Sphere(1500, 2.0, Surface::Smooth, 200);
   f.sp.sigma = test::SigmaFor(f.g); // rho* = 2: no particle without neighbours
@@ -211,7 +219,8 @@ static PetscErrorCode RefillAgainstFresh(LaplacianType type, double amp, bool *c
   PetscCall(BuildVesicle(PETSC_COMM_SELF, f.g, f.sp.sigma, f.ps, nullptr));
   PetscCall(f.s.Setup(f.ps, f.sp, f.g, &cp));
   PetscCall(f.s.AssembleLaplacian(type, &lap));
-  for (PetscInt i = 0; i < f.ps.owned(); ++i) f.ps.pos()[i] *= 1.0 + amp * std::sin(0.7 * f.ps.pos()[i].z());
+  for (PetscInt i = 0; i < f.ps.owned(); ++i)
+    f.ps.pos()[i] *= 1.0 + amp * std::sin(0.7 * f.ps.pos()[i].z());
   PetscCall(f.s.Refresh(f.g, &cp, changed));
   *diff = -1;
   if (!*changed) {

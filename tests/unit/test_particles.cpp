@@ -24,18 +24,22 @@ static PetscErrorCode GatherRoundTrip(bool *ok) {
   ParticleSet ps;
   PetscFunctionBeginUser;
   PetscCall(ps.Create(PETSC_COMM_WORLD, 50, 1.0, Periodicity{}));
-  for (PetscInt i = 0; i < ps.owned(); ++i) ps.pos()[i] = Vec3(ps.begin() + i, 0.0, 0.0);
-  PetscCall(ps.BuildGhostLayer(1e9)); // a halo that reaches everything: every other particle is a ghost
+  for (PetscInt i = 0; i < ps.owned(); ++i)
+    ps.pos()[i] = Vec3(ps.begin() + i, 0.0, 0.0);
+  PetscCall(
+      ps.BuildGhostLayer(1e9)); // a halo that reaches everything: every other particle is a ghost
   Vec f;
   PetscCall(ps.CreateField("f", &f));
   PetscScalar *a;
   PetscCall(VecGetArray(f, &a));
-  for (PetscInt i = 0; i < ps.owned(); ++i) a[i] = 10.0 * (ps.begin() + i);
+  for (PetscInt i = 0; i < ps.owned(); ++i)
+    a[i] = 10.0 * (ps.begin() + i);
   PetscCall(VecRestoreArray(f, &a));
   std::vector<double> loc;
   PetscCall(ps.GatherScalar(f, loc));
   *ok = ps.local() == 50;
-  for (PetscInt k = 0; k < ps.local(); ++k) *ok = *ok && loc[k] == 10.0 * ps.gid(k) && ps.pos()[k].x() == ps.gid(k);
+  for (PetscInt k = 0; k < ps.local(); ++k)
+    *ok = *ok && loc[k] == 10.0 * ps.gid(k) && ps.pos()[k].x() == ps.gid(k);
   PetscCall(VecDestroy(&f));
   PetscFunctionReturn(0);
 }

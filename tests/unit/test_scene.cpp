@@ -14,7 +14,8 @@ static std::string Write(const std::string &name, const std::string &text) {
 
 TEST(OptionsFile, IncludesCommentsAndOverrides) {
   Write("part.opts", "-geom_radius 10 # a part\n-spam_sigma 2\n");
-  const std::string top = Write("top.opts", "# scene\ninclude spamguv_test_part.opts\n\n-spam_sigma 0.5\n-flag\n");
+  const std::string top =
+      Write("top.opts", "# scene\ninclude spamguv_test_part.opts\n\n-spam_sigma 0.5\n-flag\n");
   std::vector<std::pair<std::string, std::string>> e;
   ASSERT_EQ(ParseOptionsFile(PETSC_COMM_SELF, top, e), 0);
   ASSERT_EQ(e.size(), 4u);
@@ -31,13 +32,18 @@ TEST(OptionsFile, MalformedLinesFailWithFileAndLine) {
   EXPECT_NE(test::Quietly([&] { return ParseOptionsFile(PETSC_COMM_SELF, bin, e); }), 0);
   const std::string loop = Write("loop.opts", "include spamguv_test_loop.opts\n");
   EXPECT_NE(test::Quietly([&] { return ParseOptionsFile(PETSC_COMM_SELF, loop, e); }), 0);
-  EXPECT_NE(test::Quietly([&] { return ParseOptionsFile(PETSC_COMM_SELF, "/nonexistent/x.opts", e); }), 0);
+  EXPECT_NE(
+      test::Quietly([&] { return ParseOptionsFile(PETSC_COMM_SELF, "/nonexistent/x.opts", e); }),
+      0);
 }
 
 TEST(Scenes, EveryRegisteredSceneHasAFile) {
   for (const auto &s : SceneRegistry()) {
     std::vector<std::pair<std::string, std::string>> e;
-    EXPECT_EQ(ParseOptionsFile(PETSC_COMM_SELF, std::string(SPAMGUV_SOURCE_DIR) + "/options/" + s.name + ".opts", e), 0) << s.name;
+    EXPECT_EQ(ParseOptionsFile(PETSC_COMM_SELF,
+                               std::string(SPAMGUV_SOURCE_DIR) + "/options/" + s.name + ".opts", e),
+              0)
+        << s.name;
     EXPECT_FALSE(e.empty()) << s.name;
   }
 }

@@ -1,0 +1,18 @@
+#!/usr/bin/env bash
+# Fails (listing the files) when a C++ source of the tree is not as clang-format (.clang-format,
+# 100 columns) would write it. Fix with: clang-format -i FILE...
+set -euo pipefail
+cd "$(dirname "${BASH_SOURCE[0]}")/.."
+command -v clang-format > /dev/null || { echo "clang-format is not installed (tools/setup.sh installs it)"; exit 1; }
+mapfile -t files < <(find src include tests -name '*.cpp' -o -name '*.hpp' | sort)
+bad=()
+for f in "${files[@]}"; do
+  clang-format --dry-run --Werror "$f" > /dev/null 2>&1 || bad+=("$f")
+done
+if [ ${#bad[@]} -gt 0 ]; then
+  echo "not clang-formatted (${#bad[@]} of ${#files[@]}): ${bad[*]}"
+  exit 1
+fi
+long=$(wc -l src/*.cpp include/spamguv/*.hpp | awk '$2 != "total" && $1 > 700 {print $2 " (" $1 " lines)"}')
+if [ -n "$long" ]; then echo "files over 700 lines: $long"; exit 1; fi
+echo "PASS: ${#files[@]} files clang-formatted, none in src/ or include/ over 700 lines"
