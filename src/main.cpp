@@ -42,6 +42,14 @@ static PetscErrorCode StudyRegistry(PetscFunctionList *list, PetscFunctionList *
   PetscFunctionReturn(0);
 }
 
+// Ends the process with status 1 at once: no atexit handlers (HDF5's closing of open files, the
+// leak check), but what was printed reaches the terminal.
+[[noreturn]] static void ExitNow() {
+  std::fflush(stdout);
+  std::fflush(stderr);
+  std::_Exit(1);
+}
+
 static PetscErrorCode Run() {
   using namespace spamguv;
   PetscFunctionList studies = nullptr, on_scene = nullptr;
@@ -95,11 +103,8 @@ int main(int argc, char **argv) {
               ierr); // an internal error (traceback printed) or one rank's input error
     return (int)ierr;
   }
-  if (ierr && FileWriteFailed()) { // finalising would close the damaged file over its outputs
-    std::fflush(stdout);
-    std::fflush(stderr);
-    std::_Exit(1);
-  }
+  if (ierr && FileWriteFailed())
+    ExitNow(); // finalising would close the damaged file over its outputs
   if (!ierr) PetscCall(WarnUnusedOptions(PETSC_COMM_WORLD));
   PetscBool left = PETSC_FALSE;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-options_left", &left));
@@ -107,10 +112,8 @@ int main(int argc, char **argv) {
     PetscCall(
         PetscOptionsSetValue(nullptr, "-options_left", "0")); // the warnings above say it better
   PetscCall(SlepcFinalize());
-  if (ierr) { // an input error unwound the run without freeing what it had made: the process
-    std::fflush(stdout); // ends here, as an abort would, without a leak check of that unwinding
-    std::fflush(stderr);
-    std::_Exit(1);
-  }
+  // an input error unwound the run without freeing what it had made: the process ends here, as an
+  // abort would, without a leak check of that unwinding
+  if (ierr) ExitNow();
   return 0;
 }

@@ -108,10 +108,10 @@ PetscErrorCode SpamSurface::Setup(ParticleSet &ps, const SpamParams &params,
   if (curv) PetscCall(ps.CreateField("H", &h_));
   PetscCall(ComputeFields(geom, curv));
   if (curv) {
-    PetscReal lo, hi;
-    PetscCall(VecMin(h_, nullptr, &lo));
-    PetscCall(VecMax(h_, nullptr, &hi));
-    PetscCheck(std::isfinite(lo) && std::isfinite(hi), ps.comm(), PETSC_ERR_USER_INPUT,
+    PetscReal lo, hi, sum; // a NaN anywhere makes the 1-norm NaN; min and max may skip it
+    PetscCall(VecNorm(h_, NORM_1, &sum));
+    PetscCall(VecRange(h_, &lo, &hi));
+    PetscCheck(std::isfinite(sum), ps.comm(), PETSC_ERR_USER_INPUT,
                "The curvature estimate is not finite (H in [%g, %g] 1/um) with -curv_estimator on "
                "this vesicle; "
                "Remedy: more particles (-geom_n, -geom_rho_star) or a wider -curv_width",
