@@ -55,8 +55,8 @@ PetscErrorCode ChFactorPreconditioner::SetOperators(Mat lap, Vec weights) {
 // aggressive coarsening, extended+i interpolation of at most 4 entries per row, strong threshold
 // 0.5, and a symmetric cycle of one forward and one backward l1-Gauss-Seidel sweep (half the time
 // of a symmetric sweep each way at the same GMRES counts; docs/performance.md). Options given
-// with -ch_factor_pc_hypre_boomeramg_ win.
-PetscErrorCode ChFactorPreconditioner::SetMultigrid(PC pc) {
+// with the prefix win. Without hypre: GAMG.
+PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix) {
   PetscFunctionBeginUser;
 #if defined(PETSC_HAVE_HYPRE)
   const char *defaults[][2] = {{"coarsen_type", "PMIS"},
@@ -68,7 +68,7 @@ PetscErrorCode ChFactorPreconditioner::SetMultigrid(PC pc) {
                                {"relax_type_up", "backward-l1-Gauss-Seidel"},
                                {"relax_type_coarse", "Gaussian-elimination"}};
   for (const auto &kv : defaults) {
-    const std::string name = std::string("-ch_factor_pc_hypre_boomeramg_") + kv[0];
+    const std::string name = std::string("-") + prefix + "pc_hypre_boomeramg_" + kv[0];
     PetscBool set;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
     if (!set) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), kv[1]));
@@ -76,6 +76,7 @@ PetscErrorCode ChFactorPreconditioner::SetMultigrid(PC pc) {
   PetscCall(PCSetType(pc, PCHYPRE));
   PetscCall(PCHYPRESetType(pc, "boomeramg"));
 #else
+  (void)prefix;
   PetscCall(PCSetType(pc, PCGAMG));
 #endif
   PetscFunctionReturn(0);
@@ -115,7 +116,7 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
     PetscMPIInt size;
     PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)lap_), &size));
     if (amg)
-      PetscCall(SetMultigrid(pc));
+      PetscCall(SetSurfaceMultigrid(pc, prefix));
     else {
       const PetscInt levels = k == 0 ? 2 : 0;
       PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));

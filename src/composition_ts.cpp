@@ -267,7 +267,10 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
     PetscCall(ScaleStiff());
   }
   PetscCall(RefreshProducts());
-  PetscCall(factored_.SetOperators(lap_, rw_)); // made again at its next set-up
+  if (cp_.ch_pc == ChPreconditioner::Hessian) // made again at its next set-up
+    PetscCall(hessian_.SetOperators(lap_, rw_));
+  else
+    PetscCall(factored_.SetOperators(lap_, rw_));
   PetscFunctionReturn(0);
 }
 
@@ -458,9 +461,10 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PCShellSetContext(pc, this));
     PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
     PetscCall(PCShellSetApply(pc, ChPcApply));
-    PetscCall(PCShellSetName(pc, cp_.ch_pc == ChPreconditioner::Mixed
-                                     ? "exact (phi, mu) block solve"
-                                     : "shift (I - L S0)(I - S1 L)"));
+    PetscCall(PCShellSetName(
+        pc, cp_.ch_pc == ChPreconditioner::Mixed     ? "exact (phi, mu) block solve"
+            : cp_.ch_pc == ChPreconditioner::Hessian ? "M (K + alpha W) W^-1 (H + kappa beta W)"
+                                                     : "shift (I - L S0)(I - S1 L)"));
   } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
     PetscCall(KSPSetType(ksp, KSPPREONLY));
     PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it

@@ -19,7 +19,8 @@ endfunction()
 spamguv_gtest(unit_tests unit
   unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
   unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp unit/test_output.cpp
-  unit/test_membrane.cpp unit/test_cotangent.cpp unit/test_geometry_cache.cpp)
+  unit/test_membrane.cpp unit/test_cotangent.cpp unit/test_geometry_cache.cpp
+  unit/test_ch_preconditioner.cpp)
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
 spamguv_gtest(time_space_convergence_tests convergence convergence/test_time_space_convergence.cpp)
 

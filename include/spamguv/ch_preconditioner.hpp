@@ -14,6 +14,10 @@
 
 namespace spamguv {
 
+/// Makes pc one BoomerAMG V-cycle tuned for surface Laplacians (GAMG without hypre); options
+/// with the prefix (e.g. "ch_factor_") win over the defaults.
+PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix);
+
 class ChFactorPreconditioner {
 public:
   ChFactorPreconditioner() = default;
@@ -36,7 +40,6 @@ public:
 
 private:
   PetscErrorCode MakeFactor(int k);
-  PetscErrorCode SetMultigrid(PC pc);
 
   Mat lap_ = nullptr;                   // L (not owned)
   Vec w_ = nullptr;                     // weights (not owned; nullptr: all 1)

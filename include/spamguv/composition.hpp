@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "spamguv/ch_preconditioner.hpp"
+#include "spamguv/ch_schur_preconditioner.hpp"
 #include "spamguv/free_energy.hpp"
 #include "spamguv/operators.hpp"
 #include "spamguv/ts_types.hpp"
@@ -22,7 +23,7 @@ namespace spamguv {
 enum class Dynamics { CahnHilliard, LandauGinzburg };
 enum class CompositionStat { Feedback, Projection, None };
 enum class Formulation { Auto, Implicit, Imex, Explicit };
-enum class ChPreconditioner { Mixed, Factored, Assembled };
+enum class ChPreconditioner { Mixed, Factored, Assembled, Hessian };
 /// The IMEX splitting's implicit part: the linearisation at the start of each step
 /// (linearised), or the linearisation with V*'' = S constant (stabilised)
 enum class ImexSplit { Linearised, Stabilised };
@@ -240,6 +241,7 @@ private:
   Mat mixed_ = nullptr;     // mixed: [[shift I, -M* L], [-B, I]] interleaved
   KSP mixed_ksp_ = nullptr; // its exact solve
   ChFactorPreconditioner factored_;
+  ChSchurPreconditioner hessian_;
   PetscErrorCode SetUpMixedSolver(PC pc);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i

@@ -1,0 +1,53 @@
+// The Cahn-Hilliard Newton preconditioner built on the Hessian (docs/theory.md 7.4). With
+// K = -W L and the stage Jacobian J = shift I + M W^-1 K W^-1 H, H = W D + kappa K
+// (D = diag(V'')), it approximates W J by
+//   P = M (K + alpha W) W^-1 (H + kappa beta W),  alpha beta = shift / (M kappa),
+// the Bosch-Kay-Stoll-Wathen Schur-complement factorisation with V'' kept in the second factor.
+// P - W J = M kappa (alpha + beta) K + M alpha W D, so P is exact both where shift dominates
+// (alpha large) and where the Hessian does (alpha -> 0, the long steps of coarsening).
+#pragma once
+
+#include <petscksp.h>
+
+namespace spamguv {
+
+class ChSchurPreconditioner {
+public:
+  ChSchurPreconditioner() = default;
+  ChSchurPreconditioner(const ChSchurPreconditioner &) = delete;
+  ChSchurPreconditioner &operator=(const ChSchurPreconditioner &) = delete;
+  ~ChSchurPreconditioner();
+
+  /// lap: L (referenced); weights: w_i with W L symmetric (nullptr: all 1). New operators make
+  /// both factors again at the next Update.
+  PetscErrorCode SetOperators(Mat lap, Vec weights);
+  /// Makes P for this shift and d2v (V'' at the linearisation point; nullptr: 0). The shifted
+  /// Laplacian K + alpha W is kept while alpha stays within a factor kReuse of the one it was
+  /// made for (beta then absorbs the change, so that alpha beta is exact); H + kappa beta W is
+  /// made at every call.
+  PetscErrorCode Update(double shift, double mobility, double kappa, Vec d2v);
+  /// y = P^-1 W x on the W-mean-free part of x, plus the W-mean of x / shift (as J^-1 x has).
+  PetscErrorCode Apply(Vec x, Vec y);
+
+  PetscErrorCode View(PetscViewer viewer) const;
+
+private:
+  PetscErrorCode MakeKsp(int k, const char *prefix);
+
+  Mat lap_ = nullptr;                   // L (not owned)
+  Vec w_ = nullptr;                     // weights (not owned; nullptr: all 1)
+  Vec ones_ = nullptr;                  // w, or all 1
+  double total_weight_ = 0.0;           // sum_i w_i
+  Mat stiff_ = nullptr;                 // K = -W L
+  Mat factor_[2] = {nullptr, nullptr};  // K + alpha W, kappa K + W (D + kappa beta)
+  KSP ksp_[2] = {nullptr, nullptr};     // an approximate solve of each
+  Vec t_ = nullptr, z_ = nullptr;       // work
+  double alpha_ = 0.0;                  // the alpha factor_[0] was made for (0: not made)
+  double beta_ = 0.0, mobility_ = 1.0;  // of the last Update
+  double shift_ = 0.0;                  // the shift in use (0: P not made yet)
+  static constexpr double kReuse = 1.5; // K + alpha W kept while alpha stays within this factor
+  bool remake_ = true;                  // the operators changed since the factors were made
+  PetscInt made_[2] = {0, 0};           // how often each factor was made (for View)
+};
+
+} // namespace spamguv
