@@ -1,4 +1,4 @@
-// The Cahn-Hilliard Newton preconditioner built on the Hessian (docs/theory.md 7.4). With
+// The Cahn-Hilliard Newton preconditioner built on the Hessian (docs/theory.md 7.3). With
 // K = -W L and the stage Jacobian J = shift I + M W^-1 K W^-1 H, H = W D + kappa K
 // (D = diag(V'')), it approximates W J by
 //   P = M (K + alpha W) W^-1 (H + kappa beta W),  alpha beta = shift / (M kappa),
