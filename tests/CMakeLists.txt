@@ -315,8 +315,15 @@ spamguv_bad_input(restart_text "Option -restart [^ ]*/README.md: not an HDF5 fil
 set(SPAMGUV_REFERENCE_RUN -geom_radius 5 -ts_max_time 5 -ts_rtol 1e-5 -ts_atol 1e-5 -mon_progress 0)
 set(SPAMGUV_REFERENCE_RTOL 1e-5)
 set(SPAMGUV_REFERENCE_DIR ${CMAKE_CURRENT_SOURCE_DIR}/reference)
+# spamguv_reference(SCENE NP [SUFFIX OPTION...]): a variant with a suffix runs with the options
+# after it against the same reference (numerical changes that must keep the answer)
 function(spamguv_reference scene np)
   set(name final_state_${scene}_np${np})
+  set(extra ${ARGN})
+  if(extra)
+    list(POP_FRONT extra suffix)
+    set(name ${name}_${suffix})
+  endif()
   set(cmd $<TARGET_FILE:spamguv>)
   set(labels reference)
   if(np GREATER 1)
@@ -324,7 +331,7 @@ function(spamguv_reference scene np)
     set(labels "reference;mpi")
   endif()
   add_test(NAME ${name} COMMAND ${cmd} -scene ${scene} ${SPAMGUV_REFERENCE_RUN} -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${name}.csv
-    -compare_final_state ${SPAMGUV_REFERENCE_DIR}/${scene}.h5 -compare_final_state_rtol ${SPAMGUV_REFERENCE_RTOL} -options_left)
+    -compare_final_state ${SPAMGUV_REFERENCE_DIR}/${scene}.h5 -compare_final_state_rtol ${SPAMGUV_REFERENCE_RTOL} ${extra} -options_left)
   # the pass line is printed only within the tolerance (ctest ignores the exit code under a
   # PASS_REGULAR_EXPRESSION; a mismatch prints the error instead)
   set_tests_properties(${name} PROPERTIES LABELS "${labels}" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
@@ -335,6 +342,9 @@ spamguv_reference(smooth-static-ch 2)
 spamguv_reference(smooth-static-lg 1)
 spamguv_reference(smooth-dent-ch 1)
 spamguv_reference(smooth-dent-ch 2)
+# the Hessian CH preconditioner gives the same answer (measured: phi within 1.4e-7 and 1.8e-7)
+spamguv_reference(smooth-static-ch 1 hessian -comp_ch_pc hessian)
+spamguv_reference(smooth-dent-ch 2 hessian -comp_ch_pc hessian)
 # the comparison bites: the smallest behaviour change measured above (-fe_lambda 7.99) fails
 add_test(NAME final_state_smooth-static-ch_changed COMMAND ${SPAMGUV_EXPECT_FAIL}
   "Option -compare_final_state [^ ]*/smooth-static-ch.h5: the final state differs from the reference beyond -compare_final_state_rtol 1e-05: phi by [0-9.]+e-0[34]"

@@ -7,6 +7,7 @@
 #   [end time of the PFHub 1(d) series, default 1000 us] [N list of that series, default the N list]
 #   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
 #   BENCH_SCENE=0 tools/bench_ch.sh build/spamguv "" 20 1,2 1000 2562,10242,40962,163842   # PFHub 1(d) series only
+#   BENCH_HESSIAN=1 adds a row with the Hessian CH preconditioner to each PFHub 1(d) row
 set -euo pipefail
 exe="${1:-build/spamguv}"
 list="${2:-}"
@@ -54,6 +55,7 @@ if [ -n "$plist" ]; then
     sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", 1.25 * sqrt(163842 / n) }')"
     for np in ${nps//,/ }; do
       row "$np" "$n" "$tp" "pfhub1d (cotangent Laplacian, scene default)" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma"
+      [ "${BENCH_HESSIAN:-0}" = 0 ] || row "$np" "$n" "$tp" "pfhub1d, -comp_ch_pc hessian" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma" -comp_ch_pc hessian
     done
   done
 fi
