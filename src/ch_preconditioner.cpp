@@ -56,6 +56,14 @@ PetscErrorCode ChFactorPreconditioner::SetOperators(Mat lap, Vec weights) {
 // 0.5, and a symmetric cycle of one forward and one backward l1-Gauss-Seidel sweep (half the time
 // of a symmetric sweep each way at the same GMRES counts; docs/performance.md). Options given
 // with the prefix win. Without hypre: GAMG.
+PetscErrorCode SetOptionDefault(const std::string &name, const char *value) {
+  PetscBool set;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
+  if (!set) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), value));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix) {
   PetscFunctionBeginUser;
 #if defined(PETSC_HAVE_HYPRE)
@@ -67,12 +75,8 @@ PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix) {
                                {"relax_type_down", "l1-Gauss-Seidel"},
                                {"relax_type_up", "backward-l1-Gauss-Seidel"},
                                {"relax_type_coarse", "Gaussian-elimination"}};
-  for (const auto &kv : defaults) {
-    const std::string name = std::string("-") + prefix + "pc_hypre_boomeramg_" + kv[0];
-    PetscBool set;
-    PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
-    if (!set) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), kv[1]));
-  }
+  for (const auto &kv : defaults)
+    PetscCall(SetOptionDefault(std::string("-") + prefix + "pc_hypre_boomeramg_" + kv[0], kv[1]));
   PetscCall(PCSetType(pc, PCHYPRE));
   PetscCall(PCHYPRESetType(pc, "boomeramg"));
 #else
@@ -122,11 +126,8 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
       PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
       if (size > 1) {
         PetscCall(PCASMSetOverlap(pc, k == 0 ? 2 : 1));
-        const std::string name = std::string("-") + prefix + "sub_pc_factor_levels";
-        PetscBool set;
-        PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
-        if (!set)
-          PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), std::to_string(levels).c_str()));
+        PetscCall(SetOptionDefault(std::string("-") + prefix + "sub_pc_factor_levels",
+                                   std::to_string(levels).c_str()));
       } else
         PetscCall(PCFactorSetLevels(pc, levels));
     }

@@ -8,19 +8,6 @@
 
 namespace spamguv {
 
-namespace {
-
-// An option's default that the user's value wins over
-PetscErrorCode SetDefault(const std::string &name, const char *value) {
-  PetscBool set;
-  PetscFunctionBeginUser;
-  PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
-  if (!set) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), value));
-  PetscFunctionReturn(0);
-}
-
-} // namespace
-
 ChSchurPreconditioner::~ChSchurPreconditioner() {
   for (int k = 0; k < 2; ++k) {
     MatDestroy(&factor_[k]);
@@ -77,12 +64,13 @@ PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
     PetscCall(KSPSetOptionsPrefix(ksp_[k], prefix));
     PetscCall(KSPSetType(ksp_[k], KSPPREONLY));
     PetscCall(KSPGetPC(ksp_[k], &pc));
-    const std::string pre = std::string("-") + prefix;
-    if (k == 0) {
+    if (k == 0)
       PetscCall(SetSurfaceMultigrid(pc, prefix));
-    } else {
+    else {
       PetscCall(PCSetType(pc, size > 1 ? PCBJACOBI : PCILU));
-      PetscCall(SetDefault(pre + (size > 1 ? "sub_pc_factor_levels" : "pc_factor_levels"), "2"));
+      PetscCall(SetOptionDefault(std::string("-") + prefix +
+                                     (size > 1 ? "sub_pc_factor_levels" : "pc_factor_levels"),
+                                 "2"));
     }
     PetscCall(KSPSetFromOptions(ksp_[k]));
   }

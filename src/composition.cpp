@@ -205,10 +205,7 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   PetscCall(UseWeights(surface.lumped_areas()));
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
   PetscCall(RefreshProducts());
-  if (cp_.ch_pc == ChPreconditioner::Hessian)
-    PetscCall(hessian_.SetOperators(lap_, rw_));
-  else
-    PetscCall(factored_.SetOperators(lap_, rw_));
+  PetscCall(SetPcOperators());
   factored_.set_amg_above(cp_.factor_amg_above);
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));

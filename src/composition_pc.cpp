@@ -69,6 +69,16 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
   PetscFunctionReturn(0);
 }
 
+// The CH preconditioner in use gets L and the weights (both classes make their factors anew)
+PetscErrorCode CompositionProblem::SetPcOperators() {
+  PetscFunctionBeginUser;
+  if (cp_.ch_pc == ChPreconditioner::Hessian)
+    PetscCall(hessian_.SetOperators(lap_, rw_));
+  else
+    PetscCall(factored_.SetOperators(lap_, rw_));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   CompositionProblem *p;
   PetscFunctionBeginUser;

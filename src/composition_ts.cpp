@@ -267,10 +267,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
     PetscCall(ScaleStiff());
   }
   PetscCall(RefreshProducts());
-  if (cp_.ch_pc == ChPreconditioner::Hessian) // made again at its next set-up
-    PetscCall(hessian_.SetOperators(lap_, rw_));
-  else
-    PetscCall(factored_.SetOperators(lap_, rw_));
+  PetscCall(SetPcOperators()); // made again at its next set-up
   PetscFunctionReturn(0);
 }
 

@@ -11,9 +11,12 @@
 #include <petscksp.h>
 
 #include <cmath>
+#include <string>
 
 namespace spamguv {
 
+/// Sets the option name (with its '-') to value unless the user gave it
+PetscErrorCode SetOptionDefault(const std::string &name, const char *value);
 /// Makes pc one BoomerAMG V-cycle tuned for surface Laplacians (GAMG without hypre); options
 /// with the prefix (e.g. "ch_factor_") win over the defaults.
 PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix);

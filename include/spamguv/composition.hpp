@@ -176,6 +176,7 @@ public:
   static PetscErrorCode FiniteStage(TS, PetscReal, Vec, PetscBool *);
   static PetscErrorCode StepFloor(TS, PetscReal);
   // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
+  PetscErrorCode SetPcOperators(); // L and the weights to the CH preconditioner in use
   static PetscErrorCode ChPcSetUp(PC);
   static PetscErrorCode ChPcApply(PC, Vec, Vec);
   // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L
