@@ -127,6 +127,7 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
       "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
       nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
+  PetscCall(noise.SetFromOptions(comm));
   if (dt_min_set)
     PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
   ch_pc = (ChPreconditioner)pcv;
@@ -156,6 +157,7 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
     PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false,
                          "us (or inf: none)"));
+  PetscCall(noise.Check(comm));
   PetscFunctionReturn(0);
 }
 
@@ -185,6 +187,7 @@ CompositionProblem::~CompositionProblem() {
   VecDestroy(&d2v_);
   MatDestroy(&lap_sell_);
   VecDestroy(&mixed_b_);
+  VecDestroy(&noise_rate_);
 }
 
 PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h,
@@ -210,6 +213,7 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));
   PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry
+  if (cp_.noise.on()) PetscCall(SetUpNoise());
   PetscFunctionReturn(0);
 }
 
@@ -414,7 +418,8 @@ PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal t, Vec u, Vec
   ++p->function_calls_;
   PetscCall(p->RightHandSide(u, f));
   PetscCall(p->InjectFault(t, f));
-  PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - R(u)
+  if (p->noise_rate_) PetscCall(VecAXPY(f, 1.0, p->noise_rate_)); // R + eta / dt
+  PetscCall(VecAYPX(f, -1.0, udot));                              // F = udot - R(u)
   PetscFunctionReturn(0);
 }
 

@@ -24,6 +24,14 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   if (p->landing_) PetscCall(p->LandOnTime(ts));
   if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised)
     PetscCall(p->RelineariseImex(u));
+  if (p->noise_rate_) { // the increment over this step (after LandOnTime set its length)
+    PetscInt step;
+    PetscReal dt;
+    PetscCall(TSGetStepNumber(ts, &step));
+    PetscCall(TSGetTimeStep(ts, &dt));
+    PetscCall(p->noise_.Increment(step, dt, p->noise_rate_));
+    PetscCall(VecScale(p->noise_rate_, 1.0 / dt));
+  }
   PetscFunctionReturn(0);
 }
 
@@ -268,6 +276,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   }
   PetscCall(RefreshProducts());
   PetscCall(SetPcOperators()); // made again at its next set-up
+  if (cp_.noise.on()) PetscCall(SetUpNoise());
   PetscFunctionReturn(0);
 }
 
@@ -529,6 +538,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
                (double)lo, (double)hi, r0, r1, cp_.range_margin);
   }
   PetscCall(AttachFunctions(*ts, phi0));
+  if (cp_.noise.on()) PetscCall(CheckNoiseStepper(*ts));
   if (used_ == Formulation::Explicit) PetscCall(ExplicitDefaultStep(*ts, phi0));
   ts_ = *ts;
   newton_clipped_ = false;

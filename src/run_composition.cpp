@@ -70,6 +70,11 @@ static std::string RunDescription(const SceneSpec &scene, const FreeEnergyParams
                   fe.coupling == Coupling::Quadratic ? "quadratic" : "linear", fe.lambda_star);
     d += buf;
   }
+  if (comp.noise.on()) {
+    std::snprintf(buf, sizeof(buf), ", thermal noise kT = %g (seed %" PetscInt_FMT ")",
+                  comp.noise.kT, comp.noise.seed);
+    d += buf;
+  }
   if (scene.membrane)
     d += probe ? ", moving membrane dented by the probe" : ", moving membrane (no probe)";
   PetscReal tmax = 0.0;

@@ -16,6 +16,10 @@ const std::vector<SceneSpec> &SceneRegistry() {
       {"smooth-static-ch",
        "Smooth static vesicle, Cahn-Hilliard, a* = 0.2, Lambda* = 8, 700 us (Figs 1b, 2a)", true,
        true},
+      {"smooth-static-ch-noise",
+       "Smooth static vesicle, Cahn-Hilliard with thermal noise at the seed's k_B T, on the "
+       "cotangent Laplacian, 700 us",
+       true, true},
       {"smooth-static-lg",
        "Smooth static vesicle, Landau-Ginzburg with composition-stat, a* = 0.2, Lambda* = 8, 700 "
        "us (Figs 1b, 2a)",
@@ -45,6 +49,10 @@ const std::vector<SceneSpec> &SceneRegistry() {
       {"pfhub1a",
        "PFHub benchmark 1a: Cahn-Hilliard spinodal decomposition on the flat periodic square 200 x "
        "200",
+       false, true},
+      {"pfhub1a-noise",
+       "PFHub benchmark 1a with thermal noise (kT = 1e-3): the implicit midpoint rule at fixed "
+       "steps",
        false, true},
       {"pfhub1d",
        "PFHub benchmark 1d: Cahn-Hilliard spinodal decomposition on the sphere of radius 100",

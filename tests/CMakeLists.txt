@@ -21,6 +21,12 @@ spamguv_gtest(unit_tests unit
   unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp unit/test_output.cpp
   unit/test_membrane.cpp unit/test_cotangent.cpp unit/test_geometry_cache.cpp
   unit/test_ch_preconditioner.cpp)
+# thermal noise against the equilibrium mode statistics, on one rank and (the same binary) on two
+spamguv_gtest(statistics_tests statistics statistics/test_noise_statistics.cpp)
+add_test(NAME statistics_tests_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
+  $<TARGET_FILE:statistics_tests> -options_left)
+set_tests_properties(statistics_tests_np2 PROPERTIES LABELS "statistics" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}|\\[  FAILED  \\]")
 spamguv_gtest(convergence_tests convergence convergence/test_laplacian_convergence.cpp)
 spamguv_gtest(time_space_convergence_tests convergence convergence/test_time_space_convergence.cpp)
 
@@ -44,7 +50,7 @@ foreach(scene vesicle rough-vesicle patch)
 endforeach()
 
 # composition scenes: a short stretch of each on 1 and 2 ranks
-foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
+foreach(scene smooth-static-ch smooth-static-ch-noise pfhub1a-noise smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
   add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 2
     -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv -options_left)
   add_test(NAME scene_${scene}_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>

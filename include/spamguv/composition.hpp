@@ -14,6 +14,7 @@
 #include "spamguv/ch_schur_preconditioner.hpp"
 #include "spamguv/free_energy.hpp"
 #include "spamguv/operators.hpp"
+#include "spamguv/thermal_noise.hpp"
 #include "spamguv/ts_types.hpp"
 
 #include <petscts.h>
@@ -79,6 +80,7 @@ struct CompositionParams {
   /// either side ([-1.5, 1.5] for the Landau potential without a coupling). A stage or step
   /// outside it is rejected (retried with a smaller step); negative: only non-finite values are [-]
   double range_margin = 0.25;
+  NoiseParams noise; ///< thermal noise (-comp_noise_kT; thermal_noise.hpp)
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -245,6 +247,10 @@ private:
   ChSchurPreconditioner hessian_;
   PetscErrorCode SetUpMixedSolver(PC pc);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
+  ThermalNoise noise_;
+  Vec noise_rate_ = nullptr;   // the step's noise increment over its length (nullptr: no noise)
+  PetscErrorCode SetUpNoise(); // noise_ for the particles' current weights and Laplacian
+  PetscErrorCode CheckNoiseStepper(TS ts) const; // the TS can step the noise (fixed steps)
   PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i
   PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)
   Vec rw_ = nullptr;          // relative weights w_i = W_i / mean W (nullptr: all 1)
