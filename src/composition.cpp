@@ -187,7 +187,7 @@ CompositionProblem::~CompositionProblem() {
   VecDestroy(&d2v_);
   MatDestroy(&lap_sell_);
   VecDestroy(&mixed_b_);
-  VecDestroy(&noise_rate_);
+  VecDestroy(&noise_unit_);
 }
 
 PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h,
@@ -411,15 +411,19 @@ PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::IFunctionImplicit(TS, PetscReal t, Vec u, Vec udot, Vec f,
+PetscErrorCode CompositionProblem::IFunctionImplicit(TS ts, PetscReal t, Vec u, Vec udot, Vec f,
                                                      void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   ++p->function_calls_;
   PetscCall(p->RightHandSide(u, f));
   PetscCall(p->InjectFault(t, f));
-  if (p->noise_rate_) PetscCall(VecAXPY(f, 1.0, p->noise_rate_)); // R + eta / dt
-  PetscCall(VecAYPX(f, -1.0, udot));                              // F = udot - R(u)
+  if (p->noise_unit_) { // R + eta / dt, eta = sqrt(dt) (the step's unit increment)
+    PetscReal dt;
+    PetscCall(TSGetTimeStep(ts, &dt)); // a retried step is shorter: its increment too
+    PetscCall(VecAXPY(f, 1.0 / std::sqrt(dt), p->noise_unit_));
+  }
+  PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - R(u)
   PetscFunctionReturn(0);
 }
 

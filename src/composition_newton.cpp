@@ -2,6 +2,7 @@
 #include "spamguv/composition.hpp"
 
 #include <algorithm>
+#include <cmath>
 
 namespace spamguv {
 
@@ -39,6 +40,13 @@ PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) cons
   PetscFunctionBeginUser;
   PetscCall(TSGetSolution(ts_, &u));
   PetscCall(VecRange(u, lo, hi));
+  if (noise_unit_) { // the step's increment moves particles beyond that range by up to its size
+    PetscReal reach, dt;
+    PetscCall(VecNorm(noise_unit_, NORM_INFINITY, &reach));
+    PetscCall(TSGetTimeStep(ts_, &dt));
+    *lo -= reach * std::sqrt(dt);
+    *hi += reach * std::sqrt(dt);
+  }
   PetscFunctionReturn(0);
 }
 

@@ -1,7 +1,9 @@
 // The thermal noise of the composition dynamics in the TS (docs/theory.md, "Thermal
-// fluctuations"): PreStep draws the step's increment eta, and the implicit IFunction adds eta / dt
-// to R, constant over the step, so that the implicit midpoint rule (-ts_type theta) gives every
-// mode of the linearised dynamics its exact stationary variance at any step.
+// fluctuations"): PreStep draws the step's deviates (the increment of a unit step), and the
+// implicit IFunction adds eta / dt to R, constant over the step, with eta scaled to the length of
+// the attempt (a step retried after a failed solve is shorter), so that the trapezoidal rule
+// (-ts_type cn) and the implicit midpoint rule (theta) give every mode of the linearised dynamics
+// its exact stationary variance at any step.
 #include "spamguv/composition.hpp"
 
 #include <cstring>
@@ -25,8 +27,8 @@ PetscErrorCode CompositionProblem::SetUpNoise() {
     PetscCall(noise_.SetupLocal(areas, cp_.noise.kT, cp_.gamma,
                                 cp_.stat == CompositionStat::Projection, seed));
   PetscCall(VecDestroy(&areas));
-  if (!noise_rate_) PetscCall(VecDuplicate(work_, &noise_rate_));
-  PetscCall(VecSet(noise_rate_, 0.0));
+  if (!noise_unit_) PetscCall(VecDuplicate(work_, &noise_unit_));
+  PetscCall(VecSet(noise_unit_, 0.0));
   PetscFunctionReturn(0);
 }
 
@@ -43,7 +45,7 @@ PetscErrorCode CompositionProblem::CheckNoiseStepper(TS ts) const {
   const bool one_stage =
       !std::strcmp(type, TSTHETA) || !std::strcmp(type, TSBEULER) || !std::strcmp(type, TSCN);
   PetscCheck(one_stage && used_ == Formulation::Implicit, comm, PETSC_ERR_USER_INPUT,
-             "-comp_noise_kT > 0 needs -ts_type theta (the implicit midpoint rule), cn or beuler "
+             "-comp_noise_kT > 0 needs -ts_type cn (the trapezoidal rule), theta or beuler "
              "with -comp_formulation implicit or auto (given -ts_type %s)",
              type);
   PetscCall(TSGetAdapt(ts, &adapt));

@@ -24,13 +24,10 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   if (p->landing_) PetscCall(p->LandOnTime(ts));
   if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised)
     PetscCall(p->RelineariseImex(u));
-  if (p->noise_rate_) { // the increment over this step (after LandOnTime set its length)
+  if (p->noise_unit_) { // this step's deviates; the IFunction scales them to the step's length
     PetscInt step;
-    PetscReal dt;
     PetscCall(TSGetStepNumber(ts, &step));
-    PetscCall(TSGetTimeStep(ts, &dt));
-    PetscCall(p->noise_.Increment(step, dt, p->noise_rate_));
-    PetscCall(VecScale(p->noise_rate_, 1.0 / dt));
+    PetscCall(p->noise_.Increment(step, 1.0, p->noise_unit_));
   }
   PetscFunctionReturn(0);
 }

@@ -51,8 +51,12 @@ const std::vector<SceneSpec> &SceneRegistry() {
        "200",
        false, true},
       {"pfhub1a-noise",
-       "PFHub benchmark 1a with thermal noise (kT = 1e-3): the implicit midpoint rule at fixed "
+       "PFHub benchmark 1a with thermal noise (kT = 1e-3): the trapezoidal rule at fixed "
        "steps",
+       false, true},
+      {"nucleation",
+       "A metastable mixture (c0 = 0.38) on the flat periodic square 100 x 100: a domain "
+       "nucleates only with thermal noise",
        false, true},
       {"pfhub1d",
        "PFHub benchmark 1d: Cahn-Hilliard spinodal decomposition on the sphere of radius 100",

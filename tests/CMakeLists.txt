@@ -50,7 +50,7 @@ foreach(scene vesicle rough-vesicle patch)
 endforeach()
 
 # composition scenes: a short stretch of each on 1 and 2 ranks
-foreach(scene smooth-static-ch smooth-static-ch-noise pfhub1a-noise smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
+foreach(scene smooth-static-ch smooth-static-ch-noise pfhub1a-noise nucleation smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
   add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -ts_max_time 2
     -mon_file ${CMAKE_CURRENT_BINARY_DIR}/${scene}_np1.csv -options_left)
   add_test(NAME scene_${scene}_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>

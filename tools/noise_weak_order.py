@@ -20,6 +20,7 @@ import tempfile
 import numpy as np
 
 KT, SIDE = 2e-3, 50
+EXTRA = os.environ.get("NOISE_EXTRA", "").split()
 
 
 def potential(c):
@@ -35,12 +36,14 @@ def exact_mean_v():
 def run(exe, dt, tmax, path):
     opts = ["-scene", "pfhub1a", "-geom_patch_side", str(SIDE), "-geom_n", str(SIDE * SIDE),
             "-comp_dynamics", "lg", "-comp_gamma", "1", "-comp_stat", "none", "-fe_kappa", "1e-9",
-            "-init_type", "expression", "-init_expression", "0.3", "-ts_type", "theta",
+            "-init_type", "expression", "-init_expression", "0.3", "-ts_type", os.environ.get("NOISE_TS", "theta"),
             "-ts_adapt_type", "none", "-ts_dt", str(dt), "-ts_max_time", str(tmax),
             "-ts_rtol", "1e-9", "-ts_atol", "1e-9", "-comp_noise_kT", str(KT),
-            "-comp_range_margin", "-1", "-mon_progress", "0", "-mon_file", path]
+            "-comp_range_margin", "-1", "-ts_time_span", f"0,{tmax}"] + EXTRA + ["-mon_progress", "0", "-mon_file", path]
     subprocess.run([exe] + opts, check=True, stdout=subprocess.DEVNULL)
     rows = list(csv.DictReader(open(path)))
+    if int(rows[-1]["rejections"]) > 0:  # a retried step is shorter, and so are all after it
+        sys.exit(f"dt = {dt}: {rows[-1]['rejections']} steps were rejected; the step is not fixed")
     t = np.array([float(r["time"]) for r in rows])
     v = np.array([float(r["demixing"]) for r in rows]) / (SIDE * SIDE)
     v = v[t > 50.0]  # the wells are reached within a few us; 50 us of burn-in

@@ -186,7 +186,8 @@ public:
   static PetscErrorCode ClipGuess(SNES, Vec, void *);
   static PetscErrorCode NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *,
                                         void *);
-  /// [min phi, max phi] of the TS's last accepted state
+  /// [min phi, max phi] of the TS's last accepted state, widened by the largest noise increment of
+  /// the step when there is noise
   PetscErrorCode StateRange(PetscReal *lo, PetscReal *hi) const;
   static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal,
                                         SNESConvergedReason *, void *);
@@ -248,7 +249,7 @@ private:
   PetscErrorCode SetUpMixedSolver(PC pc);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   ThermalNoise noise_;
-  Vec noise_rate_ = nullptr;   // the step's noise increment over its length (nullptr: no noise)
+  Vec noise_unit_ = nullptr;   // the step's noise increment for a unit step (nullptr: no noise)
   PetscErrorCode SetUpNoise(); // noise_ for the particles' current weights and Laplacian
   PetscErrorCode CheckNoiseStepper(TS ts) const; // the TS can step the noise (fixed steps)
   PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i

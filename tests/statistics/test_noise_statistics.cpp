@@ -5,13 +5,17 @@
 //   <a_k^2> = kT / (V'' + kappa lambda_k) and lag-one correlation (1 - x_k) / (1 + x_k)
 // under the implicit midpoint rule, x_k = r_k dt / 2 with the mode's rate r_k (CH: M* lambda_k
 // (V'' + kappa lambda_k), LG: Gamma* (V'' + kappa lambda_k)), at any step. Backward Euler gives
-// the variance times 2 / (2 + r_k dt) and the correlation 1 / (1 + r_k dt). Every bound is four
-// standard errors of the measured mean (batch means over the run); CH keeps a_0. The seed is 7
-// (SPAMGUV_TEST_SEED draws another realisation).
+// the variance times 2 / (2 + r_k dt) and the correlation 1 / (1 + r_k dt); the trapezoidal
+// rule equals the midpoint rule here. The modes are taken in groups of 2l + 1 (the shells
+// l = 1..10 on the sphere); on the periodic square they are the discrete Fourier modes. Every
+// bound is four standard errors of the measured mean (batch means over the run); CH keeps a_0.
+// The seed is 7 (SPAMGUV_TEST_SEED draws another realisation; SPAMGUV_NOISE_SPECTRUM=PREFIX
+// writes the per-mode spectra that tools/plot_noise_spectrum.py draws).
 #include "composition_fixture.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>
+#include <cstdio>
 #include <string>
 #include <vector>
 
@@ -131,12 +135,19 @@ struct Case {
   Dynamics dynamics;
   const char *ts_type, *dt;
   PetscInt steps;
+  bool patch = false; // the periodic square lattice 24 x 24 (its modes are Fourier modes)
 };
 
 void CheckModeStatistics(const Case &c) {
   test::CompositionRun r;
   r.g = test::Sphere(642, 2.0, Surface::Raw);
   r.g.radius = 5.0;
+  if (c.patch) {
+    r.g.shape = Shape::Patch;
+    r.g.patch_side = 24.0;
+    r.g.n_particles = 576;
+    r.g.jitter = 0.0;
+  }
   r.sp.sigma = test::SigmaFor(r.g);
   r.sp.laplacian = LaplacianType::Cotangent;
   r.fe.potential = Potential::Quartic; // rho_s (phi^2 - 1)^2, V''(-1) = 8
@@ -155,8 +166,8 @@ void CheckModeStatistics(const Case &c) {
   const std::string steps = std::to_string(c.steps);
   const std::vector<std::pair<const char *, const char *>> opts = {
       {"-ts_type", c.ts_type}, {"-ts_adapt_type", "none"},       {"-ts_dt", c.dt},
-      {"-ts_max_time", "1e9"}, {"-ts_max_steps", steps.c_str()}, {"-ts_rtol", "1e-9"},
-      {"-ts_atol", "1e-9"}};
+      {"-ts_max_time", "1e9"}, {"-ts_max_steps", steps.c_str()}, {"-ts_rtol", "1e-7"},
+      {"-ts_atol", "1e-7"}};
   for (const auto &o : opts)
     PetscOptionsSetValue(nullptr, o.first, o.second);
   TS ts;
@@ -172,8 +183,28 @@ void CheckModeStatistics(const Case &c) {
   ASSERT_EQ(rec.a.size(), (size_t)(c.steps - kBurn));
 
   const double d2v = r.fe.d2V(-1.0), dt = std::atof(c.dt);
-  const bool midpoint = std::string(c.ts_type) == "theta",
+  // the trapezoidal rule (cn) equals the midpoint rule on a linear problem
+  const bool midpoint = std::string(c.ts_type) == "theta" || std::string(c.ts_type) == "cn",
              ch = c.dynamics == Dynamics::CahnHilliard;
+  if (const char *path = std::getenv("SPAMGUV_NOISE_SPECTRUM")) { // per mode, for the figure
+    PetscMPIInt rank;
+    MPI_Comm_rank(PETSC_COMM_WORLD, &rank);
+    FILE *f = rank == 0 ? std::fopen((std::string(path) + "_" + c.ts_type + (ch ? "_ch" : "_lg") +
+                                      (c.patch ? "_patch" : "") + ".txt")
+                                         .c_str(),
+                                     "w")
+                        : nullptr;
+    if (f)
+      std::fprintf(f, "# mode lambda_k [1/um^2] measured <a_k^2> theory kT/(V''+kappa lambda_k)\n");
+    for (int k = 0; f && k < modes; ++k) {
+      double sum = 0;
+      for (const auto &a : rec.a)
+        sum += a[k] * a[k];
+      std::fprintf(f, "%d %.10g %.10g %.10g\n", k, rec.lambda[k], sum / rec.a.size(),
+                   kT / (d2v + r.fe.kappa * rec.lambda[k]));
+    }
+    if (f) std::fclose(f);
+  }
   if (ch) { // a_0 is kept
     EXPECT_LE(std::abs(total - total0), 1e-12 * std::abs(total0));
   }
@@ -208,10 +239,10 @@ void CheckModeStatistics(const Case &c) {
     }
     const Estimate v = BatchMean(var_num, var_den), q = BatchMean(cor_num, cor_den);
     const double q_theory = cor_theory_num / cor_theory_den;
-    PetscPrintf(
-        PETSC_COMM_WORLD,
-        "  l = %2d: variance ratio %.4f +- %.4f, lag-one correlation %.4f +- %.4f (theory %.4f)\n",
-        l, v.mean, v.se, q.mean, q.se, q_theory);
+    PetscPrintf(PETSC_COMM_WORLD,
+                "  modes %3d-%3d: variance ratio %.4f +- %.4f, lag-one correlation %.4f +- %.4f "
+                "(theory %.4f)\n",
+                l * l, (l + 1) * (l + 1) - 1, v.mean, v.se, q.mean, q.se, q_theory);
     EXPECT_LT(v.se, 0.1) << "shell " << l;
     EXPECT_LE(std::abs(v.mean - 1.0), 4 * v.se) << "variance ratio, shell " << l << ": " << v.mean;
     EXPECT_LE(std::abs(q.mean - q_theory), 4 * q.se)
@@ -226,8 +257,16 @@ TEST(ThermalNoise, CahnHilliardMidpointModeSpectrumAndCorrelation) {
       {Dynamics::CahnHilliard, "theta", "0.3", 10000}); // and 1e4 steps keep sum W phi
 }
 
+TEST(ThermalNoise, CahnHilliardTrapezoidalModeSpectrumAndCorrelation) {
+  CheckModeStatistics({Dynamics::CahnHilliard, "cn", "0.3", 4000});
+}
+
 TEST(ThermalNoise, CahnHilliardBackwardEulerModeSpectrumAndCorrelation) {
   CheckModeStatistics({Dynamics::CahnHilliard, "beuler", "0.3", 4000});
+}
+
+TEST(ThermalNoise, CahnHilliardFourierModesOnThePatch) {
+  CheckModeStatistics({Dynamics::CahnHilliard, "cn", "0.3", 4000, true});
 }
 
 TEST(ThermalNoise, LandauGinzburgMidpointModeSpectrumAndCorrelation) {
