@@ -272,3 +272,76 @@ TEST(ThermalNoise, CahnHilliardFourierModesOnThePatch) {
 TEST(ThermalNoise, LandauGinzburgMidpointModeSpectrumAndCorrelation) {
   CheckModeStatistics({Dynamics::LandauGinzburg, "theta", "0.05", 4000});
 }
+
+// The increments depend on (seed, step, edge) only: a repeated run is bitwise the same, another
+// seed is not, and an increment keeps sum_i W_i eta_i = 0.
+TEST(ThermalNoise, RepeatedRunIsBitwiseEqual) {
+  auto run = [](PetscInt seed, Vec *out) {
+    test::CompositionRun r;
+    r.g = test::Sphere(642, 2.0, Surface::Raw);
+    r.g.radius = 5.0;
+    r.sp.sigma = test::SigmaFor(r.g);
+    r.sp.laplacian = LaplacianType::Cotangent;
+    r.fe.potential = Potential::Quartic;
+    r.fe.coupling = Coupling::None;
+    r.comp.noise.kT = kT;
+    r.comp.noise.seed = seed;
+    PetscFunctionBeginUser;
+    PetscCall(r.Build(PETSC_COMM_WORLD));
+    PetscCall(VecSet(r.phi, -1.0));
+    const std::vector<std::pair<const char *, const char *>> opts = {
+        {"-ts_type", "cn"}, {"-ts_adapt_type", "none"}, {"-ts_dt", "0.3"}, {"-ts_max_time", "15"}};
+    for (const auto &o : opts)
+      PetscCall(PetscOptionsSetValue(nullptr, o.first, o.second));
+    TS ts;
+    PetscCall(r.problem.CreateTS(r.phi, &ts));
+    PetscCall(TSSolve(ts, r.phi));
+    PetscCall(TSDestroy(&ts));
+    for (const auto &o : opts)
+      PetscCall(PetscOptionsClearValue(nullptr, o.first));
+    PetscCall(VecDuplicate(r.phi, out));
+    PetscCall(VecCopy(r.phi, *out));
+    PetscFunctionReturn(0);
+  };
+  Vec a, b, c;
+  ASSERT_EQ(run(3, &a), 0);
+  ASSERT_EQ(run(3, &b), 0);
+  ASSERT_EQ(run(4, &c), 0);
+  PetscBool same, other;
+  ASSERT_EQ(VecEqual(a, b, &same), 0);
+  ASSERT_EQ(VecEqual(a, c, &other), 0);
+  EXPECT_TRUE(same);
+  EXPECT_FALSE(other);
+  PetscReal lo, hi;
+  ASSERT_EQ(VecRange(a, &lo, &hi), 0);
+  EXPECT_GT(hi - lo, 1e-3); // the run moved
+  VecDestroy(&a);
+  VecDestroy(&b);
+  VecDestroy(&c);
+}
+
+TEST(ThermalNoise, ConservedIncrementHasZeroWeightedSum) {
+  test::CompositionRun r;
+  r.g = test::Sphere(642, 2.0, Surface::Raw);
+  r.sp.sigma = test::SigmaFor(r.g);
+  r.sp.laplacian = LaplacianType::Cotangent;
+  ASSERT_EQ(r.Build(PETSC_COMM_WORLD), 0);
+  ThermalNoise noise;
+  ASSERT_EQ(noise.SetupConserved(r.lap, r.s.lumped_areas(), 1.0, 1.0, 11), 0);
+  Vec eta;
+  ASSERT_EQ(VecDuplicate(r.phi, &eta), 0);
+  for (PetscInt step : {0, 1, 1000}) {
+    ASSERT_EQ(noise.Increment(step, 1.0, eta), 0);
+    PetscScalar sum;
+    PetscReal n1;
+    Vec weighted;
+    ASSERT_EQ(VecDuplicate(eta, &weighted), 0);
+    ASSERT_EQ(VecPointwiseMult(weighted, eta, r.s.lumped_areas()), 0);
+    ASSERT_EQ(VecSum(weighted, &sum), 0);
+    ASSERT_EQ(VecNorm(weighted, NORM_1, &n1), 0);
+    EXPECT_GT(n1, 1.0); // not zero
+    EXPECT_LE(std::abs(PetscRealPart(sum)), 1e-13 * n1) << "step " << step;
+    VecDestroy(&weighted);
+  }
+  VecDestroy(&eta);
+}
