@@ -43,7 +43,7 @@ def run(exe, dt, tmax, path):
     subprocess.run([exe] + opts, check=True, stdout=subprocess.DEVNULL)
     rows = list(csv.DictReader(open(path)))
     if int(rows[-1]["rejections"]) > 0:  # a retried step is shorter, and so are all after it
-        sys.exit(f"dt = {dt}: {rows[-1]['rejections']} steps were rejected; the step is not fixed")
+        return None, int(rows[-1]["rejections"])
     t = np.array([float(r["time"]) for r in rows])
     v = np.array([float(r["demixing"]) for r in rows]) / (SIDE * SIDE)
     v = v[t > 50.0]  # the wells are reached within a few us; 50 us of burn-in
@@ -64,6 +64,9 @@ def main():
     with tempfile.TemporaryDirectory() as tmp:
         for dt in dts:
             mean, se = run(exe, dt, tmax, os.path.join(tmp, "m.csv"))
+            if mean is None:
+                print(f"| {dt:g} | {se} steps rejected (Newton failed): not a fixed step | | | |")
+                continue
             bias = (mean - exact) / exact
             order = ""
             if last is not None and abs(bias) > 0 and abs(last[1]) > 0:
