@@ -41,11 +41,10 @@ PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) cons
   PetscCall(TSGetSolution(ts_, &u));
   PetscCall(VecRange(u, lo, hi));
   if (noise_unit_) { // the step's increment moves particles beyond that range by up to its size
-    PetscReal reach, dt;
-    PetscCall(VecNorm(noise_unit_, NORM_INFINITY, &reach));
+    PetscReal dt;
     PetscCall(TSGetTimeStep(ts_, &dt));
-    *lo -= reach * std::sqrt(dt);
-    *hi += reach * std::sqrt(dt);
+    *lo -= noise_reach_ * std::sqrt(dt);
+    *hi += noise_reach_ * std::sqrt(dt);
   }
   PetscFunctionReturn(0);
 }

@@ -28,6 +28,7 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
     PetscInt step;
     PetscCall(TSGetStepNumber(ts, &step));
     PetscCall(p->noise_.Increment(step, 1.0, p->noise_unit_));
+    PetscCall(VecNorm(p->noise_unit_, NORM_INFINITY, &p->noise_reach_));
   }
   PetscFunctionReturn(0);
 }

@@ -68,7 +68,7 @@ PetscErrorCode ThermalNoise::SetupConserved(Mat lap, Vec areas, double kT, doubl
   col_.clear();
   root_.clear();
   PetscInt positive = 0;
-  double worst = 0.0, diag_max = 0.0;
+  double worst = 0.0;
   for (PetscInt i = start_; i < end; ++i) {
     PetscInt nc;
     const PetscInt *cols;
@@ -77,7 +77,6 @@ PetscErrorCode ThermalNoise::SetupConserved(Mat lap, Vec areas, double kT, doubl
     double diag = 0.0;
     for (PetscInt c = 0; c < nc; ++c)
       if (cols[c] == i) diag = PetscRealPart(vals[c]);
-    diag_max = std::max(diag_max, std::abs(diag));
     for (PetscInt c = 0; c < nc; ++c) {
       const double v = PetscRealPart(vals[c]);
       if (cols[c] == i || v == 0.0) continue;

@@ -249,8 +249,9 @@ private:
   PetscErrorCode SetUpMixedSolver(PC pc);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   ThermalNoise noise_;
-  Vec noise_unit_ = nullptr;   // the step's noise increment for a unit step (nullptr: no noise)
-  PetscErrorCode SetUpNoise(); // noise_ for the particles' current weights and Laplacian
+  Vec noise_unit_ = nullptr;    // the step's noise increment for a unit step (nullptr: no noise)
+  PetscReal noise_reach_ = 0.0; // max_i |noise_unit_i| of the step
+  PetscErrorCode SetUpNoise();  // noise_ for the particles' current weights and Laplacian
   PetscErrorCode CheckNoiseStepper(TS ts) const; // the TS can step the noise (fixed steps)
   PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i
   PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)

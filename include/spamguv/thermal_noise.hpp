@@ -35,7 +35,6 @@ public:
   PetscErrorCode SetupLocal(Vec areas, double kT, double gamma, bool project, std::uint64_t seed);
   /// The increment over step number step of length dt [us] into eta (the layout of areas).
   PetscErrorCode Increment(PetscInt step, double dt, Vec eta) const;
-  bool conserved() const { return conserved_; }
 
 private:
   bool conserved_ = false, project_ = false;

@@ -208,26 +208,26 @@ void CheckModeStatistics(const Case &c) {
   if (ch) { // a_0 is kept
     EXPECT_LE(std::abs(total - total0), 1e-12 * std::abs(total0));
   }
+  // each mode's stationary variance and lag-one correlation under the scheme
+  std::vector<double> var(modes), rho(modes);
+  for (int k = 0; k < modes; ++k) {
+    const double stiff = d2v + r.fe.kappa * rec.lambda[k];
+    const double x = (ch ? r.comp.mobility * rec.lambda[k] * stiff : r.comp.gamma * stiff) * dt;
+    var[k] = kT / stiff * (midpoint ? 1.0 : 2.0 / (2.0 + x));
+    rho[k] = midpoint ? (1 - x / 2) / (1 + x / 2) : 1 / (1 + x);
+  }
   for (int l = 1; l <= kShells; ++l) {
     // per step: sum over the shell of a_k^2 / <a_k^2> and a_k(n) a_k(n+1) against its theory
     std::vector<double> var_num, var_den, cor_num, cor_den;
     double cor_theory_num = 0, cor_theory_den = 0;
     for (int k = l * l; k < (l + 1) * (l + 1); ++k) {
-      const double stiff = d2v + r.fe.kappa * rec.lambda[k];
-      const double rate = ch ? r.comp.mobility * rec.lambda[k] * stiff : r.comp.gamma * stiff;
-      const double x = rate * dt;
-      const double var = kT / stiff * (midpoint ? 1.0 : 2.0 / (2.0 + x));
-      const double rho = midpoint ? (1 - x / 2) / (1 + x / 2) : 1 / (1 + x);
-      cor_theory_num += var * rho;
-      cor_theory_den += var;
+      cor_theory_num += var[k] * rho[k];
+      cor_theory_den += var[k];
     }
     for (size_t n = 0; n + 1 < rec.a.size(); ++n) {
       double vn = 0, vd = 0, cn = 0, cd = 0;
       for (int k = l * l; k < (l + 1) * (l + 1); ++k) {
-        const double stiff = d2v + r.fe.kappa * rec.lambda[k];
-        const double rate = ch ? r.comp.mobility * rec.lambda[k] * stiff : r.comp.gamma * stiff;
-        const double var = kT / stiff * (midpoint ? 1.0 : 2.0 / (2.0 + rate * dt));
-        vn += rec.a[n][k] * rec.a[n][k] / var;
+        vn += rec.a[n][k] * rec.a[n][k] / var[k];
         vd += 1.0;
         cn += rec.a[n][k] * rec.a[n + 1][k];
         cd += rec.a[n][k] * rec.a[n][k];
