@@ -40,8 +40,8 @@ if(SPAMGUV_SANITIZE)
   target_link_options(spamguv_warnings INTERFACE -fsanitize=address,undefined)
 endif()
 
-file(GLOB SPAMGUV_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
-list(REMOVE_ITEM SPAMGUV_SOURCES ${CMAKE_SOURCE_DIR}/src/main.cpp)
+file(GLOB_RECURSE SPAMGUV_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM SPAMGUV_SOURCES ${CMAKE_SOURCE_DIR}/src/app/main.cpp)
 add_library(spamguv_core STATIC ${SPAMGUV_SOURCES} ${SPAMGUV_REVISION_SOURCE})
 add_dependencies(spamguv_core spamguv_revision)
 target_include_directories(spamguv_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
@@ -52,7 +52,7 @@ target_link_libraries(spamguv_core PUBLIC PkgConfig::SLEPC PkgConfig::PETSC MPI:
   hdf5::hdf5 Eigen3::Eigen PkgConfig::MUPARSER ${QHULL_R_LIBRARY} spamguv_warnings)
 target_include_directories(spamguv_core SYSTEM PRIVATE ${QHULL_INCLUDE_DIR})
 
-add_executable(spamguv src/main.cpp)
+add_executable(spamguv src/app/main.cpp)
 target_link_libraries(spamguv PRIVATE spamguv_core)
 
 if(SPAMGUV_TESTS)

@@ -278,9 +278,10 @@ spamguv_bad_input(checkpoint_interval_negative "Option -checkpoint_interval = -1
 spamguv_bad_input(out_dir_missing "Option -out_file: cannot write /nonexistent/dir/run.h5" -scene smooth-static-ch -geom_radius 5 -out_file /nonexistent/dir/run.h5)
 spamguv_bad_input(checkpoint_dir_missing "Option -checkpoint_file: cannot write /nonexistent/dir/ck.h5.tmp" -scene smooth-static-ch -geom_radius 5 -checkpoint_file /nonexistent/dir/ck.h5)
 spamguv_bad_input(restart_missing "Option -restart: cannot read /nonexistent/ck.h5" -scene smooth-static-ch -geom_radius 5 -restart /nonexistent/ck.h5)
-# one format over the tree (.clang-format, 100 columns) and no source file over 700 lines
+# one format over the tree (.clang-format, 100 columns), no source file over 700 lines, and the
+# layers kept (tools/check_layers.py)
 add_test(NAME format COMMAND ${CMAKE_SOURCE_DIR}/tools/check_format.sh)
-set_tests_properties(format PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "PASS")
+set_tests_properties(format PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "every spamguv include from its own layer")
 # what a user meets (docs/architecture.md, "Errors and warnings"): a vesicle whose kernel operators
 # would have an isolated particle, a value PETSc cannot parse (named by its option), and the full
 # traceback only on request

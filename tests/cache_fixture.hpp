@@ -2,7 +2,7 @@
 // comparisons of two records, and temporary cache directories.
 #pragma once
 
-#include "spamguv/geometry_cache.hpp"
+#include "spamguv/geometry/geometry_cache.hpp"
 #include "test_util.hpp"
 
 #include <cstring>

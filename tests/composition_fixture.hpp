@@ -1,8 +1,8 @@
 // A composition problem on a vesicle built in code, shared by the composition and dynamics tests.
 #pragma once
 
-#include "spamguv/composition.hpp"
-#include "spamguv/initial.hpp"
+#include "spamguv/physics/initial.hpp"
+#include "spamguv/timestepping/composition.hpp"
 #include "test_util.hpp"
 
 namespace spamguv::test {

@@ -2,9 +2,9 @@
 // membrane in its reference state, and measurements of oscillation periods.
 #pragma once
 
-#include "spamguv/geometry.hpp"
-#include "spamguv/membrane.hpp"
-#include "spamguv/probe.hpp"
+#include "spamguv/geometry/geometry.hpp"
+#include "spamguv/physics/membrane.hpp"
+#include "spamguv/physics/probe.hpp"
 #include "test_util.hpp"
 
 #include <memory>

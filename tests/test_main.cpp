@@ -1,5 +1,5 @@
 // GoogleTest entry point that initialises PETSc and SLEPc around the tests.
-#include "spamguv/common.hpp"
+#include "spamguv/core/common.hpp"
 
 #include <cstdlib>
 #include <gtest/gtest.h>

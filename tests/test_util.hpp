@@ -1,7 +1,7 @@
 // Helpers shared by the tests: build small vesicles in code, evaluate fields, read matrices.
 #pragma once
 
-#include "spamguv/operators.hpp"
+#include "spamguv/operators/operators.hpp"
 
 #include <functional>
 #include <gtest/gtest.h>

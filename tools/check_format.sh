@@ -13,6 +13,7 @@ if [ ${#bad[@]} -gt 0 ]; then
   echo "not clang-formatted (${#bad[@]} of ${#files[@]}): ${bad[*]}"
   exit 1
 fi
-long=$(wc -l src/*.cpp include/spamguv/*.hpp | awk '$2 != "total" && $1 > 700 {print $2 " (" $1 " lines)"}')
+long=$(find src include -name "*.cpp" -o -name "*.hpp" | xargs wc -l | awk '$2 != "total" && $1 > 700 {print $2 " (" $1 " lines)"}')
 if [ -n "$long" ]; then echo "files over 700 lines: $long"; exit 1; fi
 echo "PASS: ${#files[@]} files clang-formatted, none in src/ or include/ over 700 lines"
+/usr/bin/env python3 tools/check_layers.py

@@ -16,7 +16,7 @@ Usage:
       sum of the principal curvatures (-2/R on a sphere, more negative on a dent's rim, positive
       on its floor): /fields/H at T if the series has it, else /static/H of a static membrane;
       for a moving one (/fields/position) it is recomputed at T from the positions with the
-      run's quadric estimator (-curv_estimator quadric, src/curvature.cpp), since /static/H
+      run's quadric estimator (-curv_estimator quadric, src/operators/curvature.cpp), since /static/H
       holds the curvature at t = 0 only.
   tools/render.py RUN.csv [RUN.csv ...] [-o DIR] [--name NAME] [--ylim LO,HI]
       Free energy against time from monitor files (-mon_file), all curves on one plot
@@ -73,7 +73,7 @@ def option(run, name, default):
 
 
 def quadric_curvature(pos, radius):
-    """H_i of the program's quadric estimator (FitLocalSurfaces in src/curvature.cpp): a plane by the
+    """H_i of the program's quadric estimator (FitLocalSurfaces in src/operators/curvature.cpp): a plane by the
     Lucy-weighted covariance of the neighbours within radius, normal outwards from the centroid,
     then a weighted quadric z(x, y); H = (1 + fy^2) fxx - 2 fx fy fxy + (1 + fx^2) fyy over g^1.5,
     the sum of the principal curvatures, -2/R on a sphere."""

@@ -1,6 +1,6 @@
 // Accuracy of the corrected Laplacian against the exact spectrum -l(l+1)/R^2 of the sphere.
-#include "spamguv/spectrum.hpp"
-#include "spamguv/study.hpp"
+#include "spamguv/operators/spectrum.hpp"
+#include "spamguv/studies/study.hpp"
 #include "test_util.hpp"
 
 using namespace spamguv;

@@ -1,7 +1,7 @@
 // Observed temporal orders of fixed-step schemes and the spatial order of the corrected operator's
 // linearised CH mode rate, through the same runners as -study temporal and -study spatial.
-#include "spamguv/scheme.hpp"
-#include "spamguv/study.hpp"
+#include "spamguv/studies/scene_problem.hpp"
+#include "spamguv/studies/study.hpp"
 #include "test_util.hpp"
 
 using namespace spamguv;

@@ -1,7 +1,7 @@
 // Run under mpiexec -n 2: every result built on all ranks must equal the serial result built on
 // PETSC_COMM_SELF inside the same run (positions bitwise, matrices to 1e-12).
-#include "spamguv/checkpoint.hpp"
-#include "spamguv/operators.hpp"
+#include "spamguv/io/checkpoint.hpp"
+#include "spamguv/operators/operators.hpp"
 #include "test_util.hpp"
 
 using namespace spamguv;
@@ -229,8 +229,8 @@ TEST(Parallel, OperatorsAfterLargeMotionMatchSerial) {
   EXPECT_NEAR(rp.min_h, rs.min_h, 1e-12);
 }
 
-#include "spamguv/composition.hpp"
-#include "spamguv/initial.hpp"
+#include "spamguv/physics/initial.hpp"
+#include "spamguv/timestepping/composition.hpp"
 
 // CH and LG on two ranks against one: fixed steps, so both runs take the same steps; the states
 // agree to the linear solver's tolerance.

@@ -1,9 +1,9 @@
 // Composition dynamics against exact answers: conservation for every implicit and IMEX TS type,
 // free-energy decay, and linear growth rates against the CH and LG dispersion relations.
 #include "composition_fixture.hpp"
-#include "spamguv/monitor.hpp"
-#include "spamguv/spectrum.hpp"
-#include "spamguv/study.hpp"
+#include "spamguv/operators/spectrum.hpp"
+#include "spamguv/studies/study.hpp"
+#include "spamguv/timestepping/monitor.hpp"
 #include "test_util.hpp"
 
 using namespace spamguv;

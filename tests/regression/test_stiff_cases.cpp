@@ -1,9 +1,9 @@
 // Stiffness and extreme parameters: SLEPc spectra against the sphere's exact one, predicted
 // against observed explicit stability limits, and stiff or extreme runs that must stay bounded
 // and conservative, or stop with a reason.
-#include "spamguv/scheme.hpp"
-#include "spamguv/spectrum.hpp"
-#include "spamguv/study.hpp"
+#include "spamguv/operators/spectrum.hpp"
+#include "spamguv/studies/scene_problem.hpp"
+#include "spamguv/studies/study.hpp"
 #include "test_util.hpp"
 
 using namespace spamguv;

@@ -2,7 +2,7 @@
 // rtol 1e-2 needs at most the bound of the solver target (15 iterations) on the cotangent
 // Laplacian of a sphere with a relaxed-shape interface, from dt = 1e-3 to 1e5, and the total
 // composition goes through as J^-1 carries it.
-#include "spamguv/ch_schur_preconditioner.hpp"
+#include "spamguv/solvers/ch_schur_preconditioner.hpp"
 #include "test_util.hpp"
 
 #include <cmath>

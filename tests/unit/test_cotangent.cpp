@@ -1,8 +1,8 @@
 // The cotangent Laplacian: exact conservation, W-symmetry, negative semi-definiteness with only the
 // constants in the null space, and its spectrum against the sphere's -l(l+1)/R^2. Also the
 // triangles of the output series' picture (SurfaceTriangles).
-#include "spamguv/spectrum.hpp"
-#include "spamguv/triangulation.hpp"
+#include "spamguv/geometry/triangulation.hpp"
+#include "spamguv/operators/spectrum.hpp"
 #include "test_util.hpp"
 
 #include <set>

@@ -1,5 +1,5 @@
-#include "spamguv/curvature.hpp"
-#include "spamguv/operators.hpp"
+#include "spamguv/operators/curvature.hpp"
+#include "spamguv/operators/operators.hpp"
 #include "test_util.hpp"
 
 using namespace spamguv;

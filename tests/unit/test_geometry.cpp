@@ -1,6 +1,6 @@
-#include "spamguv/geometry.hpp"
-#include "spamguv/initial.hpp"
-#include "spamguv/neighbours.hpp"
+#include "spamguv/geometry/geometry.hpp"
+#include "spamguv/particles/neighbours.hpp"
+#include "spamguv/physics/initial.hpp"
 #include "test_util.hpp"
 
 #include <algorithm>

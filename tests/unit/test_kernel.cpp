@@ -1,4 +1,4 @@
-#include "spamguv/kernel.hpp"
+#include "spamguv/particles/kernel.hpp"
 
 #include <gtest/gtest.h>
 

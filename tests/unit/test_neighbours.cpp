@@ -1,5 +1,5 @@
-#include "spamguv/geometry.hpp"
-#include "spamguv/neighbours.hpp"
+#include "spamguv/geometry/geometry.hpp"
+#include "spamguv/particles/neighbours.hpp"
 #include "test_util.hpp"
 
 #include <set>

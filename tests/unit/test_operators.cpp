@@ -1,4 +1,4 @@
-#include "spamguv/operators.hpp"
+#include "spamguv/operators/operators.hpp"
 #include "test_util.hpp"
 
 using namespace spamguv;

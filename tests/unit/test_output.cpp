@@ -1,5 +1,5 @@
 #include "cache_fixture.hpp"
-#include "spamguv/checkpoint.hpp"
+#include "spamguv/io/checkpoint.hpp"
 #include "test_util.hpp"
 
 #include <cmath>

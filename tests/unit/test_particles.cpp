@@ -1,5 +1,5 @@
-#include "spamguv/common.hpp"
-#include "spamguv/particles.hpp"
+#include "spamguv/core/common.hpp"
+#include "spamguv/particles/particles.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "spamguv/scene.hpp"
+#include "spamguv/app/scene.hpp"
 #include "test_util.hpp"
 
 #include <cstdio>

@@ -1,0 +1,270 @@
+// Composition dynamics on PETSc TS: Cahn-Hilliard (Eqs 16-17, 42) and Landau-Ginzburg with a
+// composition-stat (Eqs 12-14, 41) on the assembled SPAM Laplacian L:
+//   CH: dphi/dt = M* L mu,          LG: dphi/dt = -Gamma* mu - alpha,
+//   mu = -kappa L phi + V*'(phi) + dC/dphi(H).
+// One problem object serves every -ts_type: implicit (IFunction + exact IJacobian), IMEX (the
+// stiff linear part implicit, the rest explicit) and explicit (RHSFunction).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "spamguv/operators/operators.hpp"
+#include "spamguv/physics/free_energy.hpp"
+#include "spamguv/physics/thermal_noise.hpp"
+#include "spamguv/solvers/ch_preconditioner.hpp"
+#include "spamguv/solvers/ch_schur_preconditioner.hpp"
+#include "spamguv/timestepping/ts_types.hpp"
+
+#include <petscts.h>
+
+namespace spamguv {
+
+enum class Dynamics { CahnHilliard, LandauGinzburg };
+enum class CompositionStat { Feedback, Projection, None };
+enum class Formulation { Auto, Implicit, Imex, Explicit };
+enum class ChPreconditioner { Mixed, Factored, Assembled, Hessian };
+/// The IMEX splitting's implicit part: the linearisation at the start of each step
+/// (linearised), or the linearisation with V*'' = S constant (stabilised)
+enum class ImexSplit { Linearised, Stabilised };
+/// The -comp_formulation value of f.
+const std::string &FormulationName(Formulation f);
+
+struct CompositionParams {
+  Dynamics dynamics = Dynamics::CahnHilliard;
+  double mobility = 20.0; ///< M* (Table 1) [um^4/us]
+  double gamma = 2.0;     ///< Gamma* (Table 1) [um^2/us]
+  CompositionStat stat = CompositionStat::Projection;
+  double stat_gain =
+      1.0; ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
+  /// CH linear solves: factored (P = shift (I - L S0)(I - S1 L), ILU per factor;
+  /// ch_preconditioner.hpp), mixed (exact, through the sparse (phi, mu) block system) or
+  /// assembled (-pc_type on the Jacobian)
+  ChPreconditioner ch_pc = ChPreconditioner::Factored;
+  /// A factor I - S L of that preconditioner gets one AMG V-cycle instead of ILU when
+  /// max s ||L||_inf is above this (its eigenvalues lie in [1, 1 + max s ||L||_inf]) [-]
+  double factor_amg_above = INFINITY;
+  /// format of the Laplacian's copy for the products of the residual and the matrix-free
+  /// Jacobian: false: L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
+  bool sell_products = true;
+  Formulation formulation = Formulation::Auto;
+  /// Newton stops once its last update is below this fraction of the TS error tolerance in the
+  /// TS's weighted RMS norm (0: only the -snes_* tolerances)
+  double newton_tol = 0.1;
+  /// Norm of that test: false: weighted RMS (the TS's -ts_adapt_wnormtype 2), true: the largest
+  /// weighted entry, so that no particle's phi is left unconverged
+  bool newton_max_norm = false;
+  /// Newton's initial guess (the TS's predictor, an extrapolation for BDF) is clipped to the
+  /// range [min phi, max phi] of the last accepted state
+  bool clip_guess = true;
+  /// Newton's iterates are clipped to the range of the last accepted state widened by this
+  /// fraction of its width (at least 1) on either side (negative: unbounded)
+  double newton_bound = 0.1;
+  /// A stage fails (SNES_DIVERGED_FUNCTION_DOMAIN, so the TS retries it with a smaller step) at
+  /// the Newton iteration whose iterate is the newton_bound_its-th one that newton_bound clipped
+  /// in the stage (0, the default: the stage fails only at -snes_max_it)
+  int newton_bound_its = 0;
+  double fault_nan_time =
+      INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
+  /// The run stops when a step (other than the last, which meets the end time) would be smaller
+  /// than this; negative: 1e-12 of -ts_max_time [us]
+  double dt_min = -1.0;
+  /// Stabilisation S of the IMEX splitting: the implicit part is the linear operator of the
+  /// potential V*'' = S (CH: -M* kappa L^2 + M* S L, LG: Gamma* (kappa L - S)), the explicit part
+  /// the rest. Negative: S = max(0, max_i V*''(phi_i)) of the initial state; 0: unstabilised [-]
+  double imex_stab = -1.0;
+  ImexSplit imex_split = ImexSplit::Linearised;
+  /// Physical range of phi: the interval outside which V*' + dC/dphi points back at every particle
+  /// (the wells of V* without a coupling), widened by this fraction of the wells' separation on
+  /// either side ([-1.5, 1.5] for the Landau potential without a coupling). A stage or step
+  /// outside it is rejected (retried with a smaller step); negative: only non-finite values are [-]
+  double range_margin = 0.25;
+  NoiseParams noise; ///< thermal noise (-comp_noise_kT; thermal_noise.hpp)
+
+  PetscErrorCode SetFromOptions(MPI_Comm comm);
+  PetscErrorCode Check(MPI_Comm comm) const;
+};
+
+/// Clips x to [lo, hi]. With keep_sum the clipped-off amount is added back to every entry as
+/// one constant, so that sum_i w_i x_i is unchanged (w: weights, nullptr for 1; the entries may
+/// then lie that constant outside the range). *count: entries clipped, summed over the ranks.
+PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count,
+                           Vec weights = nullptr);
+
+/// A scene's -ts_time_span (the times a run lands on exactly) sets the end time to its last entry;
+/// a -ts_max_time given on the command line wins and cuts the span, and a restarted run's span
+/// starts at its time. Call after TSSetFromOptions and after a restart has set the time.
+PetscErrorCode FitTimeSpan(TS ts);
+
+class CompositionProblem {
+public:
+  CompositionProblem() = default;
+  CompositionProblem(const CompositionProblem &) = delete;
+  CompositionProblem &operator=(const CompositionProblem &) = delete;
+  ~CompositionProblem();
+
+  /// lap: the run's Laplacian (referenced); h: curvature (nullptr when there is no coupling);
+  /// area: membrane area A [um^2], so that each particle weighs A/N in the energy, unless the
+  /// surface has lumped areas W (the cotangent Laplacian): then particle i weighs W_i in the
+  /// energy and in the conserved composition sum_i W_i phi_i.
+  PetscErrorCode Setup(const SpamSurface &surface, Mat lap, Vec h, const FreeEnergyParams &fe,
+                       const CompositionParams &cp, double area);
+  /// Creates the TS with defaults (BDF, adaptive), reads -ts_* options and attaches the functions
+  /// the chosen type needs. phi0 gives the layout and the initial mean for the composition-stat.
+  PetscErrorCode CreateTS(Vec phi0, TS *ts);
+  /// The particles moved: L (refilled in place, or a new matrix with a new pattern) and the
+  /// curvature field (refilled in place) changed. Remakes what depends on them and, for a new
+  /// pattern, gives ts the new Jacobian; the preconditioner is set up again at its next use.
+  PetscErrorCode OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi);
+  /// Particles whose value in Newton's initial guess was clipped (-comp_clip_guess), summed
+  /// over the solves, and likewise for the iterates (-comp_newton_bound)
+  PetscInt guess_clips() const { return clipped_; }
+  PetscInt iterate_clips() const { return iterate_clipped_; }
+  /// Stages failed by -comp_newton_bound_its
+  PetscInt bound_failures() const { return bound_failures_; }
+  /// Stages and steps rejected for leaving the physical range (-comp_range_margin)
+  PetscInt range_rejections() const { return range_rejections_; }
+  /// The physical range of phi (-comp_range_margin): the outer roots of V*'(phi) = -+max |dC/dphi|
+  /// (the wells of V* without a coupling), widened by range_margin of the wells' separation.
+  void PhysicalRange(double *lo, double *hi) const;
+  /// The smallest and largest phi of the accepted steps so far
+  double seen_min() const { return seen_lo_; }
+  double seen_max() const { return seen_hi_; }
+
+  PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
+  /// Full right-hand side R(phi) with the current alpha.
+  PetscErrorCode RightHandSide(Vec phi, Vec r) const;
+  /// dR/dphi assembled into j (created on first use, pattern reused afterwards).
+  PetscErrorCode Linearisation(Vec phi, Mat *j);
+  PetscErrorCode Energy(Vec phi, FreeEnergy *e) const;
+  /// The conserved total composition sum_i w_i phi_i, with w_i = W_i / mean W (1 for equal
+  /// weights); total_weight() = sum_i w_i (N for equal weights).
+  PetscErrorCode TotalComposition(Vec phi, double *total) const;
+  double total_weight() const { return total_weight_; }
+
+  Formulation formulation() const { return used_; }
+  double alpha() const { return alpha_; }
+  void set_alpha(double a) { alpha_ = a; }
+  /// Steps are shortened to land exactly on the time next(t) returns after t (the next output;
+  /// INFINITY: none). An adaptive run also halves the step before, so that no sliver is left.
+  void SetLandingTimes(std::function<double(double)> next) { landing_ = std::move(next); }
+  /// The composition-stat's reference mean <phi>_0 (from phi0 in CreateTS).
+  double stat_reference() const { return mean0_; }
+  /// Continues the composition-stat of a checkpointed run; call after CreateTS.
+  void RestoreStat(double alpha, double mean0) {
+    alpha_ = alpha;
+    mean0_ = mean0;
+  }
+  const CompositionParams &params() const { return cp_; }
+  const FreeEnergyParams &free_energy() const { return fe_; }
+  Mat laplacian() const { return lap_; }
+  PetscInt size() const { return n_; }
+  /// Why ts stopped, with a remedy: the step fell below -comp_dt_min, or the TS's own reason
+  /// (DivergenceAdvice; "" when it did not fail).
+  std::string StopReason(TS ts) const;
+
+  // TS callbacks
+  static PetscErrorCode IFunctionImplicit(TS, PetscReal, Vec, Vec, Vec, void *);
+  static PetscErrorCode IJacobianImplicit(TS, PetscReal, Vec, Vec, PetscReal, Mat, Mat, void *);
+  static PetscErrorCode IFunctionImex(TS, PetscReal, Vec, Vec, Vec, void *);
+  static PetscErrorCode IJacobianImex(TS, PetscReal, Vec, Vec, PetscReal, Mat, Mat, void *);
+  static PetscErrorCode RHSFunctionImex(TS, PetscReal, Vec, Vec, void *);
+  static PetscErrorCode RHSFunctionFull(TS, PetscReal, Vec, Vec, void *);
+  static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
+  static PetscErrorCode PreStep(TS);
+  PetscErrorCode LandOnTime(TS ts);
+  static PetscErrorCode PostStep(TS);
+  static PetscErrorCode FiniteStage(TS, PetscReal, Vec, PetscBool *);
+  static PetscErrorCode StepFloor(TS, PetscReal);
+  // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
+  PetscErrorCode SetPcOperators(); // L and the weights to the CH preconditioner in use
+  static PetscErrorCode ChPcSetUp(PC);
+  static PetscErrorCode ChPcApply(PC, Vec, Vec);
+  // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L
+  static PetscErrorCode ChJacobianMult(Mat, Vec, Vec);
+  static PetscErrorCode ClipGuess(SNES, Vec, void *);
+  static PetscErrorCode NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *,
+                                        void *);
+  /// [min phi, max phi] of the TS's last accepted state, widened by the largest noise increment of
+  /// the step when there is noise
+  PetscErrorCode StateRange(PetscReal *lo, PetscReal *hi) const;
+  static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal,
+                                        SNESConvergedReason *, void *);
+
+private:
+  PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
+  PetscErrorCode ExplicitPart(Vec phi, Vec r) const;              // R minus its stiff linear part
+  PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
+  PetscErrorCode ScaleStiff(); // stiff_ = its operator, from L (or L^2)
+  PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
+  PetscErrorCode AttachFunctions(TS ts, Vec phi); // Jacobian and functions for the formulation used
+  /// The formulation for the TS's type (ts_types.hpp), or a refusal naming -ts_type.
+  PetscErrorCode ChooseFormulation(MPI_Comm comm, TSType type, TsTypeTraits *traits);
+  /// Without -ts_dt, an explicit run starts at the stability limit of its linearisation at phi.
+  PetscErrorCode ExplicitDefaultStep(TS ts, Vec phi);
+  PetscErrorCode FillCoupling(); // dC/dphi(H) from the curvature field
+  PetscErrorCode CheckStepMoved(TS ts, Vec u, PetscReal t0, PetscReal t);
+
+  const SpamSurface *surface_ = nullptr;
+  FreeEnergyParams fe_;
+  CompositionParams cp_;
+  Mat lap_ = nullptr, b_ = nullptr, jr_ = nullptr, jac_ = nullptr, stiff_ = nullptr;
+  Mat lrc_ = nullptr, u_ = nullptr, v_ = nullptr; // rank-one correction of the projection
+  Mat lap_sell_ = nullptr; // -comp_lap_format sell: the copy of L for products
+  Mat Products() const { return lap_sell_ ? lap_sell_ : lap_; }
+  PetscErrorCode RefreshProducts();
+  Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr,
+      res2_ = nullptr;
+  double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
+  TS ts_ = nullptr;               // the TS of NewtonConverged and ClipGuess (not owned)
+  bool newton_clipped_ = false;   // NewtonPostCheck clipped Newton's last iterate
+  int clipped_its_ = 0;           // iterates of this Newton solve that NewtonPostCheck clipped
+  PetscInt bound_failures_ = 0;   // stages failed by -comp_newton_bound_its
+  PetscInt range_rejections_ = 0; // stages and steps outside -comp_range_margin
+  bool range_on_stages_ = true;   // the type passes states to FiniteStage (not rosw's increments)
+  mutable PetscInt function_calls_ = 0;             // calls of the TS functions (CheckStepMoved)
+  PetscInt step_calls_ = 0;                         // ... at the start of the step
+  PetscInt step_range_rejections_ = 0;              // range_rejections_ at the start of the step
+  PetscReal coupling_max_ = 0.0;                    // max_i |dC/dphi_i|
+  double seen_lo_ = INFINITY, seen_hi_ = -INFINITY; // phi range over the accepted steps
+  PetscInt clipped_ = 0,
+           iterate_clipped_ =
+               0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
+  Vec newton_prev_ = nullptr;
+  Vec step_prev_ =
+      nullptr; // the state before the last step: a step that leaves it unchanged is an error
+  std::function<double(double)> landing_; // SetLandingTimes
+  double unclipped_dt_ = 0.0;   // a fixed step shortened by PreStep to land on a time (0: none)
+  Vec imex_d_ = nullptr;        // the V*'' in the IMEX implicit part now (linearised split)
+  Mat imex_ld_ = nullptr;       // work: L diag(change of V*''), in K's pattern
+  Mat imex_lap_ = nullptr;      // L in K's pattern (linearised split)
+  bool imex_lap_fresh_ = false; // imex_lap_ holds L's current values
+  PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi
+  Mat shell_ = nullptr;     // matrix-free CH IJacobian (factored and mixed preconditioners)
+  Mat mixed_ = nullptr;     // mixed: [[shift I, -M* L], [-B, I]] interleaved
+  KSP mixed_ksp_ = nullptr; // its exact solve
+  ChFactorPreconditioner factored_;
+  ChSchurPreconditioner hessian_;
+  PetscErrorCode SetUpMixedSolver(PC pc);
+  PetscErrorCode InjectFault(PetscReal t, Vec r) const;
+  ThermalNoise noise_;
+  Vec noise_unit_ = nullptr;    // the step's noise increment for a unit step (nullptr: no noise)
+  PetscReal noise_reach_ = 0.0; // max_i |noise_unit_i| of the step
+  PetscErrorCode SetUpNoise();  // noise_ for the particles' current weights and Laplacian
+  PetscErrorCode CheckNoiseStepper(TS ts) const; // the TS can step the noise (fixed steps)
+  PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i
+  PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)
+  Vec rw_ = nullptr;          // relative weights w_i = W_i / mean W (nullptr: all 1)
+  double total_weight_ = 0.0; // sum_i w_i
+  Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
+  bool imex_b_ = false; // B = S - kappa L (IMEX implicit part) rather than the full linearisation
+  double stab_ = 0.0;   // the IMEX stabilisation S in use
+  PetscErrorCode AssembleMixed();
+  PetscInt n_ = 0;
+  double dt_floor_ = 0.0;  // -comp_dt_min in effect
+  std::string floor_note_; // set when StepFloor stopped the run
+  Formulation used_ = Formulation::Implicit;
+};
+
+} // namespace spamguv

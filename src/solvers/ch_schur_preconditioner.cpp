@@ -1,0 +1,159 @@
+#include "spamguv/solvers/ch_schur_preconditioner.hpp"
+
+#include "spamguv/core/common.hpp"
+#include "spamguv/solvers/ch_preconditioner.hpp"
+
+#include <cmath>
+#include <string>
+
+namespace spamguv {
+
+ChSchurPreconditioner::~ChSchurPreconditioner() {
+  for (int k = 0; k < 2; ++k) {
+    MatDestroy(&factor_[k]);
+    KSPDestroy(&ksp_[k]);
+  }
+  MatDestroy(&stiff_);
+  VecDestroy(&ones_);
+  VecDestroy(&t_);
+  VecDestroy(&z_);
+}
+
+PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
+  PetscFunctionBeginUser;
+  if (lap != lap_) { // a new pattern
+    for (int k = 0; k < 2; ++k)
+      PetscCall(MatDestroy(&factor_[k]));
+    PetscCall(MatDestroy(&stiff_));
+    if (!t_) {
+      PetscCall(MatCreateVecs(lap, &t_, &z_));
+      PetscCall(VecDuplicate(t_, &ones_));
+    }
+  }
+  lap_ = lap;
+  w_ = weights;
+  if (w_)
+    PetscCall(VecCopy(w_, ones_));
+  else
+    PetscCall(VecSet(ones_, 1.0));
+  PetscScalar s;
+  PetscCall(VecSum(ones_, &s));
+  total_weight_ = PetscRealPart(s);
+  if (!stiff_)
+    PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &stiff_));
+  else
+    PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(stiff_, -1.0));
+  if (w_) PetscCall(MatDiagonalScale(stiff_, w_, nullptr));
+  remake_ = true;
+  PetscFunctionReturn(0);
+}
+
+// Each factor's solver is a KSP of its own prefix, applied once by default (preonly): one
+// BoomerAMG V-cycle for the shifted Laplacian, whose condition grows as alpha falls (the
+// settings of the factored preconditioner's V-cycle), and ILU(2) (block Jacobi on more than one
+// rank) for the Hessian factor, indefinite inside the interfaces at long steps, where ILU(0)
+// doubled the GMRES count (docs/performance.md). Options of the two prefixes win.
+PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
+  PetscFunctionBeginUser;
+  if (!ksp_[k]) {
+    PC pc;
+    PetscMPIInt size;
+    PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)lap_), &size));
+    PetscCall(KSPCreate(PetscObjectComm((PetscObject)lap_), &ksp_[k]));
+    PetscCall(KSPSetOptionsPrefix(ksp_[k], prefix));
+    PetscCall(KSPSetType(ksp_[k], KSPPREONLY));
+    PetscCall(KSPGetPC(ksp_[k], &pc));
+    if (k == 0)
+      PetscCall(SetSurfaceMultigrid(pc, prefix));
+    else {
+      PetscCall(PCSetType(pc, size > 1 ? PCBJACOBI : PCILU));
+      PetscCall(SetOptionDefault(std::string("-") + prefix +
+                                     (size > 1 ? "sub_pc_factor_levels" : "pc_factor_levels"),
+                                 "2"));
+    }
+    PetscCall(KSPSetFromOptions(ksp_[k]));
+  }
+  PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
+  PetscCall(KSPSetUp(ksp_[k]));
+  ++made_[k];
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, double kappa, Vec d2v) {
+  PetscFunctionBeginUser;
+  PetscCheck(shift > 0 && mobility > 0 && kappa > 0, PetscObjectComm((PetscObject)lap_),
+             PETSC_ERR_ARG_OUTOFRANGE,
+             "The Hessian CH preconditioner needs shift, mobility and kappa > 0 (%g, %g, %g)",
+             shift, mobility, kappa);
+  PetscCall(PetscLogEventBegin(kEvents.ch_factor_make, 0, 0, 0, 0));
+  const double prod = shift / (mobility * kappa), alpha = std::sqrt(prod);
+  if (remake_ || !factor_[0] || alpha > kReuse * alpha_ || alpha * kReuse < alpha_) {
+    alpha_ = alpha;
+    if (!factor_[0])
+      PetscCall(MatDuplicate(stiff_, MAT_COPY_VALUES, &factor_[0]));
+    else
+      PetscCall(MatCopy(stiff_, factor_[0], SAME_NONZERO_PATTERN));
+    PetscCall(VecAXPBY(t_, alpha_, 0.0, ones_));
+    PetscCall(MatDiagonalSet(factor_[0], t_, ADD_VALUES));
+    PetscCall(MakeKsp(0, "ch_shifted_lap_"));
+  }
+  beta_ = prod / alpha_; // alpha beta = shift / (M kappa) exactly, whichever alpha is kept
+  mobility_ = mobility;
+  if (!factor_[1])
+    PetscCall(MatDuplicate(stiff_, MAT_COPY_VALUES, &factor_[1]));
+  else
+    PetscCall(MatCopy(stiff_, factor_[1], SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(factor_[1], kappa));
+  if (d2v)
+    PetscCall(VecCopy(d2v, t_));
+  else
+    PetscCall(VecSet(t_, 0.0));
+  PetscCall(VecShift(t_, kappa * beta_));
+  PetscCall(VecPointwiseMult(t_, t_, ones_)); // W (D + kappa beta)
+  PetscCall(MatDiagonalSet(factor_[1], t_, ADD_VALUES));
+  PetscCall(MakeKsp(1, "ch_hessian_"));
+  shift_ = shift;
+  remake_ = false;
+  PetscCall(PetscLogEventEnd(kEvents.ch_factor_make, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+// y = (H + kappa beta W)^-1 W (K + alpha W)^-1 W x0 / M on x0, the W-mean-free part of x; the
+// W-mean of x goes through as J^-1 does (1^T W J = shift 1^T W), since (K + alpha W)^-1 would
+// multiply it by 1 / alpha. The inner solves are not exact: one constant at the end restores
+// sum_i w_i y_i = sum_i w_i x_i / shift, so that GMRES never moves the total composition.
+PetscErrorCode ChSchurPreconditioner::Apply(Vec x, Vec y) {
+  PetscScalar sx, sy;
+  PetscFunctionBeginUser;
+  PetscCheck(shift_ > 0, PetscObjectComm((PetscObject)x), PETSC_ERR_ORDER,
+             "The CH preconditioner is applied before it was made");
+  PetscCall(PetscLogEventBegin(kEvents.ch_factor_apply, 0, 0, 0, 0));
+  PetscCall(VecDot(x, ones_, &sx));
+  PetscCall(VecPointwiseMult(t_, ones_, x));
+  PetscCall(VecAXPY(t_, -sx / total_weight_, ones_)); // W x0: sum zero
+  PetscCall(KSPSolve(ksp_[0], t_, z_));
+  PetscCall(VecPointwiseMult(t_, z_, ones_));
+  PetscCall(KSPSolve(ksp_[1], t_, y));
+  PetscCall(VecScale(y, 1.0 / mobility_));
+  PetscCall(VecDot(y, ones_, &sy));
+  PetscCall(VecShift(y, (sx / shift_ - sy) / total_weight_));
+  PetscCall(PetscLogEventEnd(kEvents.ch_factor_apply, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ChSchurPreconditioner::View(PetscViewer viewer) const {
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerASCIIPrintf(
+      viewer,
+      "Hessian CH preconditioner M (K + alpha W) W^-1 (H + kappa beta W): alpha %g, beta %g, "
+      "shifted Laplacian made %" PetscInt_FMT " times, Hessian factor %" PetscInt_FMT " times\n",
+      alpha_, beta_, made_[0], made_[1]));
+  PetscCall(PetscViewerASCIIPushTab(viewer));
+  for (int k = 0; k < 2; ++k)
+    if (ksp_[k]) PetscCall(KSPView(ksp_[k], viewer));
+  PetscCall(PetscViewerASCIIPopTab(viewer));
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv

@@ -1,0 +1,576 @@
+#include "spamguv/timestepping/composition.hpp"
+
+#include "spamguv/core/checks.hpp"
+#include "spamguv/timestepping/monitor.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+namespace spamguv {
+
+static const std::vector<std::string> kDynamicsNames = {"ch", "lg"};
+static const std::vector<std::string> kStatNames = {"feedback", "projection", "none"};
+static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "imex", "explicit"};
+static const std::vector<std::string> kImexSplitNames = {"linearised", "stabilised"};
+const std::string &FormulationName(Formulation f) {
+  return kFormulationNames[(int)f];
+}
+
+PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
+  int d = (int)dynamics, s = (int)stat, f = (int)formulation;
+  int pcv = (int)ch_pc, lf = sell_products ? 1 : 0;
+  PetscBool dt_min_set = PETSC_FALSE;
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics",
+                              "Dynamics: ch (Cahn-Hilliard, Eq 17) or lg (Landau-Ginzburg, Eq 14)",
+                              kDynamicsNames, &d, nullptr));
+  // each dynamics' own options are read only where they apply (all under -help)
+  const bool help = PetscOptionsObject->printhelp, ch = (Dynamics)d == Dynamics::CahnHilliard;
+  if (help || ch)
+    PetscCall(PetscOptionsReal("-comp_mobility", "CH mobility M* (Table 1) [um^4/us]", nullptr,
+                               mobility, &mobility, nullptr));
+  if (help || !ch) {
+    PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr,
+                               gamma, &gamma, nullptr));
+    PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_stat",
+                                "LG composition-stat: projection (exact, the default), feedback "
+                                "(the seed's integral feedback, Eq 41) or none",
+                                kStatNames, &s, nullptr));
+  }
+  if (help || (!ch && (CompositionStat)s == CompositionStat::Feedback))
+    PetscCall(PetscOptionsReal(
+        "-comp_stat_gain",
+        "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]",
+        nullptr, stat_gain, &stat_gain, nullptr));
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_formulation",
+                              "TS formulation: auto (from -ts_type), implicit, imex (stiff linear "
+                              "part implicit) or explicit",
+                              kFormulationNames, &f, nullptr));
+  if (help || ch) {
+    PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
+                                "CH linear solves: factored, hessian (-ch_shifted_lap_, "
+                                "-ch_hessian_ KSPs), mixed (exact) or assembled (-pc_type)",
+                                {"mixed", "factored", "assembled", "hessian"}, &pcv, nullptr));
+    PetscCall(
+        PetscOptionsReal("-ch_factor_amg_above",
+                         "A factor I - S L of the factored CH preconditioner gets one AMG V-cycle "
+                         "instead of ILU when "
+                         "max s ||L||_inf is above this (0: always AMG; default inf: never) [-]",
+                         nullptr, factor_amg_above, &factor_amg_above, nullptr));
+  }
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
+                              "Format of L in the products of the residual and the matrix-free CH "
+                              "Jacobian: aij (the assembled CSR matrix) or "
+                              "sell (a sliced-ELLPACK copy)",
+                              {"aij", "sell"}, &lf, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-comp_newton_tol",
+      "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
+      "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
+      nullptr, newton_tol, &newton_tol, nullptr));
+  {
+    PetscBool b = clip_guess ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool(
+        "-comp_clip_guess",
+        "Newton's initial guess (the TS's predictor) is clipped to [min phi, max phi] of the last "
+        "accepted state",
+        nullptr, b, &b, nullptr));
+    clip_guess = b;
+    b = newton_max_norm ? PETSC_TRUE : PETSC_FALSE;
+    PetscCall(PetscOptionsBool(
+        "-comp_newton_max_norm",
+        "-comp_newton_tol measures Newton's update by its largest weighted entry instead of the "
+        "weighted RMS norm",
+        nullptr, b, &b, nullptr));
+    newton_max_norm = b;
+    PetscCall(PetscOptionsReal(
+        "-comp_newton_bound",
+        "Newton's iterates stay within the range of the last accepted state widened by this "
+        "fraction "
+        "of its width (at least 1) on either side; a stage whose last iterate was clipped has not "
+        "converged (negative: unbounded) [1]",
+        nullptr, newton_bound, &newton_bound, nullptr));
+    PetscCall(PetscOptionsInt("-comp_newton_bound_its",
+                              "A stage fails (and is retried with a smaller step) once this many "
+                              "of its Newton iterates were "
+                              "clipped by -comp_newton_bound (0: only at -snes_max_it) [-]",
+                              nullptr, newton_bound_its, &newton_bound_its, nullptr));
+  }
+  PetscCall(PetscOptionsReal("-comp_dt_min",
+                             "The run stops with a reason when a step (other than the last) falls "
+                             "below this; default 1e-12 of -ts_max_time [us]",
+                             nullptr, dt_min, &dt_min, &dt_min_set));
+  PetscCall(PetscOptionsReal("-comp_range_margin",
+                             "A stage whose phi leaves the physical range (the wells of V*, pushed "
+                             "out by the coupling's reach) "
+                             "widened by this fraction of the wells' separation is rejected and "
+                             "retried with a smaller step "
+                             "(negative: no range check) [-]",
+                             nullptr, range_margin, &range_margin, nullptr));
+  {
+    int k = (int)imex_split;
+    PetscCall(OptionsEnumByName(
+        PetscOptionsObject, "-comp_imex_split",
+        "IMEX implicit part: linearised (the Jacobian at the start of each step) or stabilised "
+        "(V*'' = S constant, -comp_imex_stab)",
+        kImexSplitNames, &k, nullptr));
+    imex_split = (ImexSplit)k;
+  }
+  PetscCall(PetscOptionsReal("-comp_imex_stab",
+                             "IMEX splitting: the implicit part is the linearisation with V*'' = S "
+                             "(negative: S = max(0, max V*'') "
+                             "of the initial state; 0: unstabilised) [-]",
+                             nullptr, imex_stab, &imex_stab, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-comp_fault_nan_time",
+      "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
+      nullptr, fault_nan_time, &fault_nan_time, nullptr));
+  PetscOptionsEnd();
+  PetscCall(noise.SetFromOptions(comm));
+  if (dt_min_set)
+    PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
+  ch_pc = (ChPreconditioner)pcv;
+  sell_products = lf == 1;
+  dynamics = (Dynamics)d;
+  stat = (CompositionStat)s;
+  formulation = (Formulation)f;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
+  PetscFunctionBeginUser;
+  PetscCall(CheckRange(comm, "-comp_mobility", mobility, 0.0, INFINITY, false, false, "um^4/us"));
+  PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
+  PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
+  if (!(std::isinf(factor_amg_above) && factor_amg_above > 0)) // inf (the default): always ILU
+    PetscCall(CheckRange(comm, "-ch_factor_amg_above", factor_amg_above, 0.0, INFINITY, true, true,
+                         "(or inf: always ILU)"));
+  PetscCall(CheckRange(comm, "-comp_range_margin", range_margin, -INFINITY, INFINITY, false, false,
+                       "(negative: no range check)"));
+  PetscCall(CheckRange(comm, "-comp_imex_stab", imex_stab, -INFINITY, INFINITY, false, false,
+                       "(negative: automatic)"));
+  PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
+  PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false,
+                       "(negative: unbounded)"));
+  PetscCall(CheckIntRange(comm, "-comp_newton_bound_its", newton_bound_its, 0, 1000));
+  if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
+    PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false,
+                         "us (or inf: none)"));
+  PetscCall(noise.Check(comm));
+  PetscFunctionReturn(0);
+}
+
+CompositionProblem::~CompositionProblem() {
+  MatDestroy(&b_);
+  MatDestroy(&jr_);
+  MatDestroy(&jac_);
+  MatDestroy(&shell_);
+  VecDestroy(&newton_prev_);
+  VecDestroy(&step_prev_);
+  VecDestroy(&imex_d_);
+  MatDestroy(&imex_ld_);
+  MatDestroy(&imex_lap_);
+  MatDestroy(&stiff_);
+  MatDestroy(&lrc_);
+  MatDestroy(&u_);
+  MatDestroy(&v_);
+  VecDestroy(&coupling_);
+  VecDestroy(&work_);
+  VecDestroy(&rw_);
+  VecDestroy(&work2_);
+  VecDestroy(&res_);
+  VecDestroy(&res2_);
+  MatDestroy(&mixed_);
+  KSPDestroy(&mixed_ksp_);
+  VecDestroy(&mixed_x_);
+  VecDestroy(&d2v_);
+  MatDestroy(&lap_sell_);
+  VecDestroy(&mixed_b_);
+  VecDestroy(&noise_unit_);
+}
+
+PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h,
+                                         const FreeEnergyParams &fe, const CompositionParams &cp,
+                                         double area) {
+  PetscFunctionBeginUser;
+  PetscCall(fe.Check(surface.particles().comm()));
+  PetscCall(cp.Check(surface.particles().comm()));
+  PetscCheck(fe.coupling == Coupling::None || h, surface.particles().comm(),
+             PETSC_ERR_ARG_WRONGSTATE, "Curvature coupling needs the curvature field");
+  surface_ = &surface;
+  fe_ = fe;
+  cp_ = cp;
+  lap_ = lap;
+  h_ = h;
+  n_ = surface.particles().size();
+  weight_ = area / n_;
+  PetscCall(UseWeights(surface.lumped_areas()));
+  PetscCall(MatCreateVecs(lap, &work_, &work2_));
+  PetscCall(RefreshProducts());
+  PetscCall(SetPcOperators());
+  factored_.set_amg_above(cp_.factor_amg_above);
+  PetscCall(VecDuplicate(work_, &coupling_));
+  PetscCall(VecSet(coupling_, 0.0));
+  PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry
+  if (cp_.noise.on()) PetscCall(SetUpNoise());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::FillCoupling() {
+  const PetscScalar *hh;
+  PetscScalar *c;
+  PetscInt nl;
+  PetscFunctionBeginUser;
+  if (!h_) PetscFunctionReturn(0);
+  PetscCall(VecGetLocalSize(h_, &nl));
+  PetscCall(VecGetArrayRead(h_, &hh));
+  PetscCall(VecGetArray(coupling_, &c));
+  for (PetscInt i = 0; i < nl; ++i)
+    c[i] = fe_.dC(hh[i]);
+  PetscCall(VecRestoreArray(coupling_, &c));
+  PetscCall(VecRestoreArrayRead(h_, &hh));
+  PetscCall(VecNorm(coupling_, NORM_INFINITY, &coupling_max_));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::LocalTerms(Vec phi, Vec out, bool second) const {
+  const PetscScalar *p, *c;
+  PetscScalar *o;
+  PetscInt nl;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetLocalSize(phi, &nl));
+  PetscCall(VecGetArrayRead(phi, &p));
+  PetscCall(VecGetArrayRead(coupling_, &c));
+  PetscCall(VecGetArray(out, &o));
+  for (PetscInt i = 0; i < nl; ++i)
+    o[i] = second ? fe_.d2V(p[i]) : fe_.dV(p[i]) + c[i];
+  PetscCall(VecRestoreArray(out, &o));
+  PetscCall(VecRestoreArrayRead(coupling_, &c));
+  PetscCall(VecRestoreArrayRead(phi, &p));
+  PetscFunctionReturn(0);
+}
+
+// The SELL copy of L for products (sliced ELLPACK: rows in slices of 8, padded to the slice's
+// longest, so that the product vectorises over rows; measured 1.1-1.8x faster than CSR at
+// N = 1e6, docs/performance.md), made again whenever L changes.
+PetscErrorCode CompositionProblem::RefreshProducts() {
+  PetscFunctionBeginUser;
+  PetscCall(MatDestroy(&lap_sell_));
+  if (cp_.sell_products) PetscCall(MatConvert(lap_, MATSELL, MAT_INITIAL_MATRIX, &lap_sell_));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::ChemicalPotential(Vec phi, Vec mu) const {
+  PetscFunctionBeginUser;
+  PetscCall(LocalTerms(phi, work2_, false));
+  PetscCall(MatMult(Products(), phi, mu));
+  PetscCall(VecAYPX(mu, -fe_.kappa, work2_)); // mu = -kappa L phi + V*' + dC
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::RightHandSide(Vec phi, Vec r) const {
+  PetscFunctionBeginUser;
+  PetscCall(ChemicalPotential(phi, work_));
+  if (cp_.dynamics == Dynamics::CahnHilliard) {
+    PetscCall(MatMult(Products(), work_, r));
+    PetscCall(VecScale(r, cp_.mobility));
+  } else {
+    PetscCall(VecCopy(work_, r));
+    PetscCall(VecScale(r, -cp_.gamma));
+    if (cp_.stat == CompositionStat::Feedback) PetscCall(VecShift(r, -alpha_));
+    if (cp_.stat == CompositionStat::Projection) {
+      PetscScalar s;
+      PetscCall(WeightedSum(r, &s));
+      PetscCall(VecShift(r, -s / total_weight_));
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+// dR/dphi: CH M* L B, LG -Gamma* B, with B = diag(V*'') - kappa L (the projection's rank-one part
+// is added by the callers).
+PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
+  PetscFunctionBeginUser;
+  if (!b_)
+    PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &b_));
+  else
+    PetscCall(MatCopy(lap_, b_, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(b_, -fe_.kappa));
+  if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
+  PetscCall(LocalTerms(phi, d2v_, true));
+  PetscCall(MatDiagonalSet(b_, d2v_, ADD_VALUES));
+  if (cp_.dynamics == Dynamics::CahnHilliard) {
+    PetscCall(
+        MatMatMult(lap_, b_, jr_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT, &jr_));
+    PetscCall(MatScale(jr_, cp_.mobility));
+  } else {
+    if (!jr_)
+      PetscCall(MatDuplicate(b_, MAT_COPY_VALUES, &jr_));
+    else
+      PetscCall(MatCopy(b_, jr_, SAME_NONZERO_PATTERN));
+    PetscCall(MatScale(jr_, -cp_.gamma));
+  }
+  *j = jr_;
+  PetscFunctionReturn(0);
+}
+
+// The exact projection makes dR/dphi = -Gamma* (B - 1 (1^T B) / N): a sparse part (pmat) plus a
+// rank-one term, applied matrix-free through MATLRC; the preconditioner sees the sparse part.
+PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, Mat *amat) {
+  PetscFunctionBeginUser;
+  if (!lrc_) {
+    PetscInt nl;
+    PetscCall(MatGetLocalSize(pmat, &nl, nullptr));
+    PetscCall(
+        MatCreateDense(PetscObjectComm((PetscObject)pmat), nl, PETSC_DECIDE, n_, 1, nullptr, &u_));
+    PetscCall(MatDuplicate(u_, MAT_DO_NOT_COPY_VALUES, &v_));
+    PetscCall(MatCreateLRC(pmat, u_, nullptr, v_, &lrc_));
+  }
+  Vec ucol, vcol;
+  PetscCall(MatDenseGetColumnVecWrite(u_, 0, &ucol));
+  PetscCall(VecSet(ucol, -cp_.gamma /
+                             total_weight_)); // the Jacobian's term -(Gamma*/sum W) 1 (B^T W 1)^T
+  PetscCall(MatDenseRestoreColumnVecWrite(u_, 0, &ucol));
+  PetscCall(MatDenseGetColumnVecWrite(v_, 0, &vcol));
+  if (rw_)
+    PetscCall(VecCopy(rw_, work_));
+  else
+    PetscCall(VecSet(work_, 1.0));
+  PetscCall(MatMultTranspose(b_, work_, vcol));
+  PetscCall(MatDenseRestoreColumnVecWrite(v_, 0, &vcol));
+  PetscCall(MatAssemblyBegin(lrc_, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(lrc_, MAT_FINAL_ASSEMBLY));
+  *amat = lrc_;
+  PetscFunctionReturn(0);
+}
+
+// out = shift I - x, on x's nonzero pattern (the IJacobian of F = udot - x u)
+static PetscErrorCode ShiftMinus(Mat x, PetscReal shift, Mat out) {
+  PetscFunctionBeginUser;
+  PetscCall(MatCopy(x, out, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(out, -1.0));
+  PetscCall(MatShift(out, shift));
+  PetscFunctionReturn(0);
+}
+
+std::string CompositionProblem::StopReason(TS ts) const {
+  if (!floor_note_.empty()) return floor_note_;
+  std::string s;
+  if (range_rejections_ > 0) {
+    double lo, hi;
+    PhysicalRange(&lo, &hi);
+    char buf[256];
+    std::snprintf(
+        buf, sizeof(buf),
+        "phi left the physical range [%.4g, %.4g] (-comp_range_margin) in %d stage(s) or step(s). ",
+        lo, hi, (int)range_rejections_);
+    s = buf;
+  }
+  return s + DivergenceAdvice(ts);
+}
+
+// Before every stage, retries included: a step below -comp_dt_min (unless it is the last one,
+// which meets the end time) stops the run with the reason, instead of crawling on ever smaller
+// steps towards a time the solver cannot pass.
+PetscErrorCode CompositionProblem::StepFloor(TS ts, PetscReal) {
+  CompositionProblem *p;
+  PetscReal t, dt, tmax;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &p));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetMaxTime(ts, &tmax));
+  if (dt < p->dt_floor_ && t + dt < tmax - p->dt_floor_ && p->floor_note_.empty()) {
+    char note[512];
+    std::snprintf(
+        note, sizeof(note),
+        "TS stopped: the step fell to %.3g us at t = %.10g us, below -comp_dt_min = %.3g us, so "
+        "the "
+        "solver cannot pass this time (every larger step was rejected: a non-finite or singular "
+        "state?). Remedy: check the "
+        "last outputs and the monitor file; a smaller -comp_dt_min only allows smaller steps",
+        (double)dt, (double)t, p->dt_floor_);
+    p->floor_note_ = note;
+    PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+  }
+  PetscFunctionReturn(0);
+}
+
+// -comp_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
+// injected to test how a run detects and stops on non-finite values)
+PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
+  PetscFunctionBeginUser;
+  if (t >= cp_.fault_nan_time) {
+    PetscInt lo;
+    PetscCall(VecGetOwnershipRange(r, &lo, nullptr));
+    if (lo == 0) PetscCall(VecSetValue(r, 0, NAN, INSERT_VALUES));
+    PetscCall(VecAssemblyBegin(r));
+    PetscCall(VecAssemblyEnd(r));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IFunctionImplicit(TS ts, PetscReal t, Vec u, Vec udot, Vec f,
+                                                     void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  ++p->function_calls_;
+  PetscCall(p->RightHandSide(u, f));
+  PetscCall(p->InjectFault(t, f));
+  if (p->noise_unit_) { // R + eta / dt, eta = sqrt(dt) (the step's unit increment)
+    PetscReal dt;
+    PetscCall(TSGetTimeStep(ts, &dt)); // a retried step is shorter: its increment too
+    PetscCall(VecAXPY(f, 1.0 / std::sqrt(dt), p->noise_unit_));
+  }
+  PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - R(u)
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
+  CompositionProblem *p;
+  PetscFunctionBeginUser;
+  PetscCall(MatShellGetContext(a, &p));
+  PetscCall(MatMult(p->Products(), x, p->work_));
+  PetscCall(VecScale(p->work_, -p->fe_.kappa));
+  PetscCall(VecPointwiseMult(p->work2_, p->d2v_, x));
+  PetscCall(VecAXPY(p->work_, 1.0, p->work2_)); // B x
+  PetscCall(MatMult(p->Products(), p->work_, y));
+  PetscCall(VecAXPBY(y, p->shift_, -p->cp_.mobility, x));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, PetscReal shift,
+                                                     Mat a, Mat pmat, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Mat jr;
+  PetscFunctionBeginUser;
+  p->shift_ = shift;
+  if (p->shell_) { // only V*'' at u is needed; the assembly marks the operator as changed
+    PetscCall(p->LocalTerms(u, p->d2v_, true));
+    PetscCall(MatAssemblyBegin(pmat, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(pmat, MAT_FINAL_ASSEMBLY));
+    PetscFunctionReturn(0);
+  }
+  PetscCall(p->Linearisation(u, &jr));
+  PetscCall(ShiftMinus(jr, shift, pmat));
+  if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Projection) {
+    Mat lrc;
+    PetscCall(p->ProjectionCorrection(pmat, &lrc));
+  } else if (a != pmat) {
+    PetscCall(MatAssemblyBegin(a, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(a, MAT_FINAL_ASSEMBLY));
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IFunctionImex(TS, PetscReal, Vec u, Vec udot, Vec f, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  ++p->function_calls_;
+  PetscCall(MatMult(p->stiff_, u, f));
+  PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - K u
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscReal shift, Mat,
+                                                 Mat pmat, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  p->shift_ = shift;
+  PetscCall(ShiftMinus(p->stiff_, shift, pmat));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal t, Vec u, Vec g, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  ++p->function_calls_;
+  PetscCall(p->ExplicitPart(u, g));
+  PetscCall(p->InjectFault(t, g));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::RHSFunctionFull(TS, PetscReal t, Vec u, Vec g, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  ++p->function_calls_;
+  PetscCall(p->RightHandSide(u, g));
+  PetscCall(p->InjectFault(t, g));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::RHSJacobianFull(TS, PetscReal, Vec u, Mat, Mat pmat, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Mat jr;
+  PetscFunctionBeginUser;
+  PetscCall(p->Linearisation(u, &jr));
+  PetscCall(MatCopy(jr, pmat, SAME_NONZERO_PATTERN));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::TotalComposition(Vec phi, double *total) const {
+  PetscScalar s;
+  PetscFunctionBeginUser;
+  PetscCall(WeightedSum(phi, &s));
+  *total = PetscRealPart(s);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::WeightedSum(Vec x, PetscScalar *s) const {
+  PetscFunctionBeginUser;
+  PetscCall(spamguv::WeightedSum(x, rw_, s));
+  PetscFunctionReturn(0);
+}
+
+// Particle weights W_i = weight_ rw_i with rw_ of mean 1 (nullptr: uniform, rw_i = 1), so that the
+// sums of the uniform case stay as they were.
+PetscErrorCode CompositionProblem::UseWeights(Vec areas) {
+  PetscFunctionBeginUser;
+  PetscCall(VecDestroy(&rw_));
+  total_weight_ = (double)n_;
+  if (!areas) PetscFunctionReturn(0);
+  PetscScalar sum;
+  PetscCall(VecDuplicate(areas, &rw_));
+  PetscCall(VecCopy(areas, rw_));
+  PetscCall(VecSum(rw_, &sum));
+  weight_ = PetscRealPart(sum) / n_;
+  PetscCall(VecScale(rw_, 1.0 / weight_));
+  PetscCall(VecSum(rw_, &sum));
+  total_weight_ = PetscRealPart(sum);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::Energy(Vec phi, FreeEnergy *e) const {
+  const PetscScalar *p, *lp, *hh = nullptr;
+  PetscInt nl;
+  double loc[4] = {0, 0, 0, 0}, glob[4];
+  PetscFunctionBeginUser;
+  PetscCall(MatMult(lap_, phi, work_));
+  PetscCall(VecGetLocalSize(phi, &nl));
+  PetscCall(VecGetArrayRead(phi, &p));
+  PetscCall(VecGetArrayRead(work_, &lp));
+  if (h_) PetscCall(VecGetArrayRead(h_, &hh));
+  const PetscScalar *rw = nullptr;
+  if (rw_) PetscCall(VecGetArrayRead(rw_, &rw));
+  for (PetscInt i = 0; i < nl; ++i) {
+    const double r = rw ? PetscRealPart(rw[i]) : 1.0;
+    loc[0] += -0.5 * fe_.kappa * r * p[i] * lp[i];
+    loc[1] += r * fe_.V(p[i]);
+    loc[2] += hh ? r * fe_.C(p[i], hh[i]) : 0.0;
+  }
+  if (rw_) PetscCall(VecRestoreArrayRead(rw_, &rw));
+  if (h_) PetscCall(VecRestoreArrayRead(h_, &hh));
+  PetscCall(VecRestoreArrayRead(work_, &lp));
+  PetscCall(VecRestoreArrayRead(phi, &p));
+  PetscCallMPI(
+      MPIU_Allreduce(loc, glob, 3, MPI_DOUBLE, MPI_SUM, PetscObjectComm((PetscObject)phi)));
+  e->mixing = weight_ * glob[0];
+  e->demixing = weight_ * glob[1];
+  e->coupling = weight_ * glob[2];
+  e->seed_eq46 =
+      (2.0 * glob[0] / fe_.kappa + glob[1] + glob[2]); // sum_j (|grad phi_j|^2 + V*_j + C_j)
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv

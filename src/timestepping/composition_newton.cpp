@@ -1,0 +1,158 @@
+// Newton's guards and convergence test for the stage equations of a composition problem.
+#include "spamguv/timestepping/composition.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace spamguv {
+
+PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count,
+                           Vec weights) {
+  PetscScalar *a;
+  const PetscScalar *w = nullptr;
+  PetscInt nl, local = 0, n;
+  double removed[2] = {0.0, 0.0}, total[2];
+  PetscFunctionBeginUser;
+  PetscCall(VecGetLocalSize(x, &nl));
+  PetscCall(VecGetSize(x, &n));
+  PetscCall(VecGetArray(x, &a));
+  if (weights) PetscCall(VecGetArrayRead(weights, &w));
+  for (PetscInt i = 0; i < nl; ++i) {
+    const PetscReal v = PetscRealPart(a[i]), wi = w ? PetscRealPart(w[i]) : 1.0;
+    removed[1] += wi;
+    if (v < lo || v > hi) {
+      a[i] = std::min(std::max(v, lo), hi);
+      removed[0] += wi * (v - PetscRealPart(a[i]));
+      ++local;
+    }
+  }
+  if (weights) PetscCall(VecRestoreArrayRead(weights, &w));
+  PetscCall(VecRestoreArray(x, &a));
+  const MPI_Comm comm = PetscObjectComm((PetscObject)x);
+  PetscCallMPI(MPIU_Allreduce(&local, count, 1, MPIU_INT, MPI_SUM, comm));
+  PetscCallMPI(MPIU_Allreduce(removed, total, 2, MPI_DOUBLE, MPI_SUM, comm));
+  if (*count && keep_sum) PetscCall(VecShift(x, weights ? total[0] / total[1] : total[0] / n));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) const {
+  Vec u;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetSolution(ts_, &u));
+  PetscCall(VecRange(u, lo, hi));
+  if (noise_unit_) { // the step's increment moves particles beyond that range by up to its size
+    PetscReal dt;
+    PetscCall(TSGetTimeStep(ts_, &dt));
+    *lo -= noise_reach_ * std::sqrt(dt);
+    *hi += noise_reach_ * std::sqrt(dt);
+  }
+  PetscFunctionReturn(0);
+}
+
+// The BDF predictor extrapolates each particle's phi through the last order + 1 states. Where an
+// interface crossed a particle in those steps, the extrapolated value lies far outside the wells
+// (up to 3 |phi| for BDF2 at equal steps), and through the cubic V*' the first residual is then
+// 1e4-1e9 times that of the previous state's guess: at N = 1e6 Newton then diverged from it at
+// dt ~ 2-8 us. Values inside the range of the last accepted state are kept.
+PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Vec u;
+  PetscReal lo, hi;
+  PetscInt count;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetSolution(p->ts_, &u));
+  if (u == x) PetscFunctionReturn(0);
+  PetscCall(p->StateRange(&lo, &hi));
+  PetscCall(ClipToRange(x, lo, hi, p->cp_.dynamics == Dynamics::CahnHilliard, &count, p->rw_));
+  p->clipped_ += count;
+  if (count)
+    PetscCall(PetscInfo(
+        p->ts_, "Newton's initial guess clipped to [%g, %g] at %" PetscInt_FMT " particles\n",
+        (double)lo, (double)hi, count));
+  PetscFunctionReturn(0);
+}
+
+// After each Newton update: for CH the iterate's sum is set to that of the last accepted state,
+// which every stage must keep. GMRES keeps the mean of its right-hand side only as well as its
+// residual polynomial treats the mean mode, and a sum error of round-off size can then grow from
+// one Newton iteration to the next: on the shortened last step of smooth-static-ch it grew
+// twelvefold per iteration, to 5.7e-8 (2.9e-11 of sum |phi0|).
+// With newton_bound >= 0 the iterate is also kept within the range of the last accepted state
+// widened by newton_bound of its width (at least 1) on either side. Far outside the wells the
+// cubic V*' makes Newton crawl back by 2/3 per iteration; at N = 1e6 single particles were left
+// at phi = -4 when the RMS test stopped. A stage whose last iterate was clipped has not converged.
+PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec w, PetscBool *,
+                                                   PetscBool *changed_w, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  PetscFunctionBeginUser;
+  p->newton_clipped_ = false;
+  const bool ch = p->cp_.dynamics == Dynamics::CahnHilliard;
+  if (p->cp_.newton_bound >= 0) {
+    PetscReal lo, hi;
+    PetscInt count;
+    PetscCall(p->StateRange(&lo, &hi));
+    // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
+    // counts as 1, so that phi can leave it as fast as the dynamics need
+    const PetscReal m = p->cp_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
+    PetscCall(ClipToRange(w, lo - m, hi + m, false, &count)); // for CH the sum is set below
+    p->newton_clipped_ = count > 0;
+    p->iterate_clipped_ += count;
+    if (count) {
+      *changed_w = PETSC_TRUE;
+      PetscCall(PetscInfo(p->ts_,
+                          "Newton iterate clipped to [%g, %g] at %" PetscInt_FMT " particles\n",
+                          (double)(lo - m), (double)(hi + m), count));
+    }
+  }
+  if (ch) {
+    Vec u;
+    PetscScalar su, sw;
+    PetscCall(TSGetSolution(p->ts_, &u));
+    PetscCall(p->WeightedSum(u, &su));
+    PetscCall(p->WeightedSum(w, &sw));
+    PetscCall(VecShift(w, (su - sw) / p->total_weight_));
+    *changed_w = PETSC_TRUE;
+  }
+  PetscFunctionReturn(0);
+}
+
+// The update x_k - x_{k-1} of Newton's last iteration, in the TS's weighted RMS norm (or its
+// largest weighted entry, -comp_newton_max_norm), is an estimate of the error left in the stage:
+// below newton_tol of the error tolerance it cannot spoil the step's error estimate (the
+// criterion of the BDF codes of Hindmarsh and Brown). After an iterate was clipped
+// (NewtonPostCheck) the stage has not converged, however small the update.
+PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, PetscReal xnorm,
+                                                   PetscReal snorm, PetscReal fnorm,
+                                                   SNESConvergedReason *reason, void *ctx) {
+  auto *p = static_cast<CompositionProblem *>(ctx);
+  Vec x;
+  PetscFunctionBeginUser;
+  PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, nullptr));
+  PetscCall(SNESGetSolution(snes, &x));
+  if (!p->newton_prev_) PetscCall(VecDuplicate(x, &p->newton_prev_));
+  if (it == 0)
+    p->clipped_its_ = 0;
+  else if (p->newton_clipped_)
+    ++p->clipped_its_;
+  if (it > 0 && *reason == SNES_CONVERGED_ITERATING) {
+    PetscReal wrms, wa, wr;
+    PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_,
+                                  p->cp_.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms, &wa,
+                                  &wr));
+    if (wrms < p->cp_.newton_tol && !p->newton_clipped_)
+      *reason = SNES_CONVERGED_SNORM_RELATIVE;
+    else if (p->cp_.newton_bound_its > 0 && p->clipped_its_ >= p->cp_.newton_bound_its) {
+      // Newton came back to the bound: at N = 1e6 such stages cycled, the same few particles
+      // clipped every sixth iteration, ||F|| jumping 600-fold each time, until -snes_max_it
+      *reason = SNES_DIVERGED_FUNCTION_DOMAIN;
+      ++p->bound_failures_;
+      PetscCall(PetscInfo(snes,
+                          "%d Newton iterates clipped by -comp_newton_bound: the stage fails\n",
+                          p->clipped_its_));
+    }
+  }
+  PetscCall(VecCopy(x, p->newton_prev_));
+  PetscFunctionReturn(0);
+}
+
+} // namespace spamguv

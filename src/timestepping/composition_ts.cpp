@@ -1,0 +1,558 @@
+// The TS of a composition problem: its type, formulation and callbacks (composition.hpp).
+#include "spamguv/timestepping/composition.hpp"
+
+#include "spamguv/core/checks.hpp"
+#include "spamguv/operators/spectrum.hpp"
+#include "spamguv/timestepping/monitor.hpp"
+#include "spamguv/timestepping/ts_types.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace spamguv {
+
+PetscErrorCode CompositionProblem::PreStep(TS ts) {
+  CompositionProblem *p;
+  Vec u;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &p));
+  PetscCall(TSGetSolution(ts, &u));
+  if (!p->step_prev_) PetscCall(VecDuplicate(u, &p->step_prev_));
+  PetscCall(VecCopy(u, p->step_prev_));
+  p->step_calls_ = p->function_calls_;
+  p->step_range_rejections_ = p->range_rejections_;
+  if (p->landing_) PetscCall(p->LandOnTime(ts));
+  if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised)
+    PetscCall(p->RelineariseImex(u));
+  if (p->noise_unit_) { // this step's deviates; the IFunction scales them to the step's length
+    PetscInt step;
+    PetscCall(TSGetStepNumber(ts, &step));
+    PetscCall(p->noise_.Increment(step, 1.0, p->noise_unit_));
+    PetscCall(VecNorm(p->noise_unit_, NORM_INFINITY, &p->noise_reach_));
+  }
+  PetscFunctionReturn(0);
+}
+
+// Outputs fall on their times exactly, not on the first step after them. A fixed step is shortened
+// once and restored in PostStep; an adaptive one is split evenly over the last two steps, so that
+// the adaptor never sees a sliver (and BDF no extreme step ratio).
+PetscErrorCode CompositionProblem::LandOnTime(TS ts) {
+  PetscReal t, dt;
+  TSAdapt adapt;
+  PetscBool fixed;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetAdapt(ts, &adapt));
+  PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &fixed));
+  const double target = landing_(t), left = target - t;
+  if (!std::isfinite(target) || left <= 1e-12 * std::max(1.0, std::abs((double)t)))
+    PetscFunctionReturn(0);
+  if (t + dt >= target) {
+    if (fixed) unclipped_dt_ = dt;
+    PetscCall(TSSetTimeStep(ts, left));
+  } else if (!fixed && t + 2 * dt > target) {
+    PetscCall(TSSetTimeStep(ts, 0.5 * left));
+  }
+  PetscFunctionReturn(0);
+}
+
+// A step that leaves phi bitwise unchanged without one call of the formulation's function: the
+// type stepped a function this formulation does not set (glee on an IFunction reports success so).
+PetscErrorCode CompositionProblem::CheckStepMoved(TS ts, Vec u, PetscReal t0, PetscReal t) {
+  PetscBool same;
+  TSConvergedReason reason;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetConvergedReason(ts, &reason));
+  if (!step_prev_ || reason < 0)
+    PetscFunctionReturn(0); // a failed step (StepFloor) ends the run unchanged
+  PetscCall(VecEqual(u, step_prev_, &same));
+  if (!same || function_calls_ > step_calls_) PetscFunctionReturn(0);
+  TSType type;
+  PetscCall(TSGetType(ts, &type));
+  SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
+          "-ts_type %s: the step from t = %g to %g us left phi unchanged without calling the "
+          "function of "
+          "-comp_formulation %s",
+          type, (double)t0, (double)t, FormulationName(used_).c_str());
+}
+
+PetscErrorCode CompositionProblem::PostStep(TS ts) {
+  CompositionProblem *p;
+  PetscReal t, t0;
+  Vec u;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &p));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSGetPrevTime(ts, &t0));
+  PetscCall(TSGetSolution(ts, &u));
+  PetscCall(p->CheckStepMoved(ts, u, t0, t));
+  if (p->unclipped_dt_ > 0) { // a fixed step went on after landing on an output time
+    PetscCall(TSSetTimeStep(ts, p->unclipped_dt_));
+    p->unclipped_dt_ = 0.0;
+  }
+  { // fixed steps: a stage rejected for its range was retried at a quarter of dt; stop instead
+    TSAdapt adapt;
+    PetscBool none;
+    PetscCall(TSGetAdapt(ts, &adapt));
+    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
+    if (none && p->range_rejections_ > p->step_range_rejections_)
+      PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
+  }
+  {
+    PetscReal lo, hi;
+    PetscCall(VecRange(u, &lo, &hi));
+    p->seen_lo_ = std::min(p->seen_lo_, (double)lo);
+    p->seen_hi_ = std::max(p->seen_hi_, (double)hi);
+  }
+  if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Feedback) {
+    double total = 0.0;
+    PetscCall(p->TotalComposition(u, &total));
+    p->alpha_ += p->cp_.stat_gain * (t - t0) *
+                 (total / p->total_weight_ - p->mean0_); // integral feedback (Eq 41)
+  }
+  PetscFunctionReturn(0);
+}
+
+// Beyond the outer roots of V*'(phi) = +-max_i |dC/dphi_i| the local force V*' + dC/dphi points
+// back towards the wells at every particle: no state of the free energy lies further out. The
+// range is that interval widened by range_margin of the wells' separation (V*' grows monotonically
+// outside the wells of both potentials, so bisection finds the roots).
+void CompositionProblem::PhysicalRange(double *lo, double *hi) const {
+  double w0, w1;
+  fe_.Wells(&w0, &w1);
+  const double width = w1 - w0, c = coupling_max_;
+  auto outer = [&](double from, double dir) {
+    double a = from, b = from + dir * width;
+    for (int k = 0; dir * fe_.dV(b) < c; ++k) { // dV grows outward, unless V* is flat (a* = 0)
+      if (k == 60) return dir * INFINITY;
+      a = b;
+      b = from + (b - from) * 2;
+    }
+    for (int k = 0; k < 100; ++k) {
+      const double mid = 0.5 * (a + b);
+      (dir * fe_.dV(mid) < c ? a : b) = mid;
+    }
+    return b;
+  };
+  *lo = outer(w0, -1.0) - cp_.range_margin * width;
+  *hi = outer(w1, 1.0) + cp_.range_margin * width;
+}
+
+// A stage with Inf or NaN (a failed linear solve, an explicit scheme past its limit), or outside
+// the physical range (-comp_range_margin), is outside the domain: TSAdapt rejects the step and
+// retries with a smaller one instead of propagating it (an explicit scheme past its limit grows
+// by orders of magnitude per stage, until its error norm overflows).
+PetscErrorCode CompositionProblem::FiniteStage(TS ts, PetscReal, Vec y, PetscBool *accept) {
+  CompositionProblem *p;
+  PetscReal norm;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &p));
+  PetscCall(VecNorm(y, NORM_INFINITY, &norm)); // VecRange skips NaN
+  *accept = PetscIsInfOrNanReal(norm) ? PETSC_FALSE : PETSC_TRUE;
+  // rosw and irk pass stage increments or stacked stages here, not states
+  if (*accept && p->cp_.range_margin >= 0 && p->range_on_stages_) {
+    PetscReal lo, hi;
+    double r0, r1;
+    PetscCall(VecRange(y, &lo, &hi));
+    p->PhysicalRange(&r0, &r1);
+    if (lo < r0 || hi > r1) {
+      *accept = PETSC_FALSE;
+      ++p->range_rejections_;
+    }
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
+  TSType type;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetType(ts, &type));
+  Mat jr;
+  MPI_Comm comm = PetscObjectComm((PetscObject)ts);
+  KSP ksp;
+  {
+    SNES snes;
+    PetscCall(TSGetSNES(ts, &snes));
+    PetscCall(SNESGetKSP(snes, &ksp));
+  }
+  if (!res_) PetscCall(VecDuplicate(phi, &res_));
+  if (!res2_) PetscCall(VecDuplicate(phi, &res2_));
+  if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
+  switch (used_) {
+  case Formulation::Implicit: {
+    if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
+      // the shell preconditioners never look at the assembled Jacobian (with L B's wider stencil)
+      PetscInt nl;
+      PetscCall(VecGetLocalSize(phi, &nl));
+      if (!shell_) {
+        PetscCall(MatCreateShell(comm, nl, nl, n_, n_, this, &shell_));
+        PetscCall(MatShellSetOperation(shell_, MATOP_MULT, (void (*)(void))ChJacobianMult));
+      }
+      PetscCall(LocalTerms(phi, d2v_, true));
+      PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
+      PetscCall(TSSetIJacobian(ts, shell_, shell_, IJacobianImplicit, this));
+      if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
+      break;
+    }
+    PetscCall(Linearisation(phi, &jr));
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    Mat amat = jac_;
+    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
+      PetscCall(ProjectionCorrection(jac_, &amat));
+    PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
+    PetscCall(TSSetIJacobian(ts, amat, jac_, IJacobianImplicit, this));
+    if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
+    break;
+  }
+  case Formulation::Imex: {
+    imex_b_ = true;
+    { // the stage equation is linear: one linear solve (ksponly), to newton_tol of the TS
+      // tolerance (1e-10 with fixed steps) unless -ksp_rtol is given
+      const char *prefix;
+      PetscBool set;
+      SNES snes;
+      PetscReal atol, rtol;
+      PetscCall(TSGetSNES(ts, &snes));
+      PetscCall(SNESSetType(snes, SNESKSPONLY));
+      PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
+      PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
+      PetscCall(TSGetTolerances(ts, &atol, nullptr, &rtol, nullptr));
+      const double tol = cp_.newton_tol > 0 ? cp_.newton_tol * std::min(atol, rtol) : 1e-10;
+      if (!set)
+        PetscCall(KSPSetTolerances(ksp, std::max(tol, 1e-12), PETSC_DEFAULT, PETSC_DEFAULT,
+                                   PETSC_DEFAULT));
+    }
+    stab_ = cp_.imex_split == ImexSplit::Linearised ? 0.0 : cp_.imex_stab;
+    if (stab_ < 0) { // the largest V*'' of the state, at least 0
+      PetscReal dmax;
+      PetscCall(LocalTerms(phi, d2v_, true));
+      PetscCall(VecMax(d2v_, nullptr, &dmax));
+      stab_ = std::max((double)dmax, 0.0);
+    }
+    PetscCall(VecSet(d2v_, stab_)); // the preconditioners' V*'' of the implicit part
+    Mat k;
+    PetscCall(StiffMatrix(&k));
+    if (cp_.imex_split == ImexSplit::Linearised) PetscCall(RelineariseImex(phi));
+    if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
+    PetscCall(TSSetIJacobian(ts, jac_, jac_, IJacobianImex, this));
+    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionImex, this));
+    break;
+  }
+  case Formulation::Explicit:
+    PetscCall(Linearisation(phi, &jr));
+    if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
+    PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionFull, this));
+    PetscCall(TSSetRHSJacobian(ts, jac_, jac_, RHSJacobianFull, this));
+    break;
+  default:
+    SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP, "Unknown formulation");
+  }
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi) {
+  PetscFunctionBeginUser;
+  PetscCheck(h == h_, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE,
+             "The curvature field is refilled in place");
+  PetscCall(FillCoupling()); // dC/dphi follows the new curvature
+  PetscCall(UseWeights(surface_->lumped_areas()));
+  if (lap != lap_) { // a new pattern: every matrix made from L is made again
+    for (Mat *m : {&b_, &jr_, &stiff_, &mixed_, &jac_, &lrc_, &imex_ld_, &imex_lap_})
+      PetscCall(MatDestroy(m));
+    PetscCall(VecDestroy(&mixed_x_));
+    PetscCall(VecDestroy(&mixed_b_));
+    lap_ = lap;
+    PetscCall(AttachFunctions(ts, phi));
+  } else if (stiff_) { // same pattern, new values
+    if (cp_.dynamics == Dynamics::CahnHilliard)
+      PetscCall(MatMatMult(lap_, lap_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &stiff_));
+    else
+      PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
+    PetscCall(ScaleStiff());
+  }
+  PetscCall(RefreshProducts());
+  PetscCall(SetPcOperators()); // made again at its next set-up
+  if (cp_.noise.on()) PetscCall(SetUpNoise());
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode FitTimeSpan(TS ts) {
+  PetscInt n;
+  const PetscReal *times;
+  PetscReal t0, tmax;
+  PetscBool set;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTimeSpan(ts, &n, &times));
+  if (n == 0) PetscFunctionReturn(0);
+  PetscCall(TSGetTime(ts, &t0));
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &tmax, &set));
+  if (!set || tmax > times[n - 1]) tmax = times[n - 1];
+  std::vector<PetscReal> kept(1, t0);
+  for (PetscInt k = 0; k < n; ++k)
+    if (times[k] > t0 && times[k] < tmax) kept.push_back(times[k]);
+  if (tmax > t0) kept.push_back(tmax);
+  if (kept.size() >= 2) PetscCall(TSSetTimeSpan(ts, (PetscInt)kept.size(), kept.data()));
+  PetscCall(TSSetMaxTime(ts, tmax));
+  PetscFunctionReturn(0);
+}
+
+// glle chooses its steps with an adaptor of its own (TSGLLEAdapt), and TSSetFromOptions reads
+// -ts_adapt_type for both adaptors, where only none is a type of each: a -ts_adapt_type (a
+// scene's basic) is set aside while a glle TS reads its options.
+static PetscErrorCode SetFromOptionsGlle(TS ts, const char type[]) {
+  char adapt[64];
+  PetscBool set = PETSC_FALSE;
+  PetscFunctionBeginUser;
+  if (!std::strcmp(type, TSGLLE))
+    PetscCall(
+        PetscOptionsGetString(nullptr, nullptr, "-ts_adapt_type", adapt, sizeof(adapt), &set));
+  if (set) {
+    PetscCall(PetscPrintf(PetscObjectComm((PetscObject)ts),
+                          "Note: -ts_type glle chooses its steps with its own adaptor "
+                          "(TSGLLEAdapt): -ts_adapt_type %s is not used\n",
+                          adapt));
+    PetscCall(PetscOptionsClearValue(nullptr, "-ts_adapt_type"));
+  }
+  const PetscErrorCode ierr = TSSetFromOptions(ts);
+  if (set) PetscCall(PetscOptionsSetValue(nullptr, "-ts_adapt_type", adapt));
+  PetscCall(ierr);
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type, TsTypeTraits *tr) {
+  PetscFunctionBeginUser;
+  PetscCall(ProbeTsType(type, tr));
+  PetscCheck(tr->refusal.empty(), comm, PETSC_ERR_USER_INPUT, "-ts_type %s is refused: %s", type,
+             tr->refusal.c_str());
+  used_ = cp_.formulation;
+  if (used_ == Formulation::Auto)
+    used_ = !std::strcmp(type, TSARKIMEX) && tr->imex ? Formulation::Imex
+            : tr->implicit                            ? Formulation::Implicit
+                                                      : Formulation::Explicit;
+  const char *form = FormulationName(used_).c_str();
+  switch (used_) {
+  case Formulation::Implicit:
+    PetscCheck(tr->implicit, comm, PETSC_ERR_USER_INPUT,
+               "-ts_type %s cannot step -comp_formulation implicit (an IFunction): %s; use "
+               "-comp_formulation explicit or auto",
+               type, tr->implicit_failure.c_str());
+    break;
+  case Formulation::Imex:
+    PetscCheck(tr->imex, comm, PETSC_ERR_USER_INPUT,
+               "-ts_type %s cannot step -comp_formulation imex (an IFunction plus an RHSFunction): "
+               "use -comp_formulation auto",
+               type);
+    break;
+  case Formulation::Explicit:
+    PetscCheck(tr->rhs, comm, PETSC_ERR_USER_INPUT,
+               "-ts_type %s cannot step -comp_formulation explicit (an RHSFunction): %s; use "
+               "-comp_formulation auto",
+               type, tr->rhs_failure.c_str());
+    break;
+  default:
+    break;
+  }
+  // the CH shell Jacobian (factored and mixed preconditioners) is matrix-free
+  const bool shell = used_ == Formulation::Implicit && cp_.dynamics == Dynamics::CahnHilliard &&
+                     cp_.ch_pc != ChPreconditioner::Assembled;
+  PetscCheck(!shell || tr->shell, comm, PETSC_ERR_USER_INPUT,
+             "-ts_type %s needs an assembled Jacobian (%s): use -comp_ch_pc assembled with "
+             "-comp_formulation %s",
+             type, tr->shell_failure.c_str(), form);
+  PetscBool pc_set;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_set));
+  PetscCheck(used_ == Formulation::Explicit || shell || tr->lu || pc_set, comm,
+             PETSC_ERR_USER_INPUT,
+             "-ts_type %s cannot factor its Jacobian by LU (%s): give a -ksp_type and -pc_type, "
+             "e.g. -ksp_type gmres -pc_type pbjacobi",
+             type, tr->lu_failure.c_str());
+  PetscFunctionReturn(0);
+}
+
+// The step of -study stiffness: the limit c / |lambda_max| of the Jacobian at a uniform state in
+// each well of V* (where V*'' and so |lambda_max| are largest over the states a run passes through;
+// the spinodal initial state has a smaller one), one tenth inside it since |lambda_max| is a
+// Krylov estimate.
+static constexpr double kExplicitSafety = 0.9;
+
+PetscErrorCode CompositionProblem::ExplicitDefaultStep(TS ts, Vec phi) {
+  PetscBool set;
+  MPI_Comm comm = PetscObjectComm((PetscObject)ts);
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-ts_dt", &set));
+  if (set) PetscFunctionReturn(0);
+  double c, wells[2], lam = 0.0;
+  PetscCall(ExplicitStabilityBoundary(ts, &c));
+  if (c <= 0) { // no bounded real stability interval below 100 (an implicit type on the RHS)
+    PetscCall(PetscPrintf(
+        comm,
+        "Note: no explicit stability limit found for this type: the first step is the default\n"));
+    PetscFunctionReturn(0);
+  }
+  fe_.Wells(&wells[0], &wells[1]);
+  Vec u;
+  PetscCall(VecDuplicate(phi, &u));
+  for (double w : wells) {
+    Mat j;
+    double re, im;
+    PetscCall(VecSet(u, w));
+    PetscCall(Linearisation(u, &j));
+    PetscCall(LargestMagnitudeEigenvalue(j, false, &re, &im));
+    lam = std::max(lam, std::hypot(re, im));
+  }
+  PetscCall(VecDestroy(&u));
+  const double dt = kExplicitSafety * c / lam;
+  PetscReal tmax, t;
+  PetscCall(TSGetMaxTime(ts, &tmax));
+  PetscCall(TSGetTime(ts, &t));
+  PetscCall(TSSetTimeStep(ts, std::min((PetscReal)dt, tmax - t)));
+  PetscCall(PetscPrintf(
+      comm,
+      "Explicit step without -ts_dt: %.4g us = %.2g x the stability limit c / |lambda_max| = %.4g "
+      "/ %.4g 1/us (c: the "
+      "scheme's real-axis bound; lambda_max: the Jacobian's at the wells phi = %g, %g)\n",
+      dt, kExplicitSafety, c, lam, wells[0], wells[1]));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
+  MPI_Comm comm = PetscObjectComm((PetscObject)phi0);
+  SNES snes;
+  KSP ksp;
+  PC pc;
+  PetscMPIInt size;
+  TSType type;
+  TsTypeTraits traits;
+  double total = 0.0;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscCall(TotalComposition(phi0, &total));
+  mean0_ = total / total_weight_;
+  if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Feedback) {
+    PetscCall(ChemicalPotential(phi0, work_)); // start with d<phi>/dt = 0
+    PetscScalar s;
+    PetscCall(WeightedSum(work_, &s));
+    alpha_ = -cp_.gamma * s / total_weight_;
+  }
+  PetscCall(TSCreate(comm, ts));
+  PetscCall(TSSetApplicationContext(*ts, this));
+  PetscCall(TSSetProblemType(*ts, TS_NONLINEAR));
+  PetscCall(TSSetType(*ts, TSBDF));
+  PetscCall(TSSetMaxTime(*ts, 700.0));
+  PetscCall(TSSetTimeStep(*ts, 1e-3));
+  PetscCall(TSSetExactFinalTime(*ts, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSSetMaxSNESFailures(*ts, -1));
+  PetscCall(TSGetSNES(*ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPGetPC(ksp, &pc));
+  if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
+    PetscCall(KSPSetType(ksp, KSPGMRES));
+    PetscCall(KSPSetTolerances(ksp, 1e-2, 1e-50, PETSC_DEFAULT, 500)); // inexact Newton
+    // full Newton steps: GMRES (left-preconditioned, rtol 1e-2) need not give a descent direction
+    // for ||F||, and the backtracking line search then fails the stage. At N = 1e6 from t = 6 to
+    // 8 us that cost 29 steps (12 rejected, 10 of them by the line search) and 226 s, against 5
+    // steps and 62 s with full steps; right preconditioning also avoids the failures but needs
+    // 2.6x the GMRES iterations there. The TS error control rejects a step Newton got wrong.
+    {
+      SNESLineSearch ls;
+      PetscCall(SNESGetLineSearch(snes, &ls));
+      PetscCall(SNESLineSearchSetType(ls, SNESLINESEARCHBASIC));
+    }
+    PetscCall(KSPGMRESSetRestart(ksp, 100));
+    PetscCall(PCSetType(pc, PCSHELL));
+    PetscCall(PCShellSetContext(pc, this));
+    PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
+    PetscCall(PCShellSetApply(pc, ChPcApply));
+    PetscCall(PCShellSetName(
+        pc, cp_.ch_pc == ChPreconditioner::Mixed     ? "exact (phi, mu) block solve"
+            : cp_.ch_pc == ChPreconditioner::Hessian ? "M (K + alpha W) W^-1 (H + kappa beta W)"
+                                                     : "shift (I - L S0)(I - S1 L)"));
+  } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
+    PetscCall(KSPSetType(ksp, KSPPREONLY));
+    PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it
+    if (size > 1) PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  }
+  {
+    char name[64] = "bdf";
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", name, sizeof(name), nullptr));
+    PetscCall(ChooseFormulation(comm, name, &traits));
+    PetscCall(SetFromOptionsGlle(*ts, name));
+    // The IMEX split's default tableau is ARK2c, not PETSc's ARK3: two implicit stages instead of
+    // three, 13 rejected steps instead of 17 on smooth-static-ch at 1e-3 and a smaller error
+    // (docs/studies.md, work-precision); -ts_arkimex_type picks another
+    PetscBool subtype = PETSC_FALSE;
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, "-ts_arkimex_type", &subtype));
+    if (used_ == Formulation::Imex && !std::strcmp(name, TSARKIMEX) && !subtype)
+      PetscCall(TSARKIMEXSetType(*ts, TSARKIMEX2C));
+  }
+  PetscCall(FitTimeSpan(*ts));
+  {
+    PetscReal tmax, dt, atol, rtol;
+    PetscCall(TSGetMaxTime(*ts, &tmax));
+    PetscCall(TSGetTimeStep(*ts, &dt));
+    PetscCall(TSGetTolerances(*ts, &atol, nullptr, &rtol, nullptr));
+    PetscCall(CheckRange(comm, "-ts_max_time", tmax, 0.0, INFINITY, false, false, "us"));
+    PetscCall(CheckRange(comm, "-ts_dt", dt, 0.0, tmax, false, true, "us (up to -ts_max_time)"));
+    PetscCall(CheckRange(comm, "-ts_atol", atol, 0.0, INFINITY, false, false, ""));
+    PetscCall(CheckRange(comm, "-ts_rtol", rtol, 0.0, INFINITY, true, false, ""));
+  }
+  PetscCall(TSGetType(*ts, &type));
+  {
+    TSAdapt adapt;
+    TSAdaptType atype;
+    std::string failure;
+    PetscCall(TSGetAdapt(*ts, &adapt));
+    PetscCall(TSAdaptGetType(adapt, &atype));
+    if (std::strcmp(atype, TSADAPTNONE) && std::strcmp(type, TSGLLE))
+      PetscCall(ProbeAdaptivity(*ts, used_ == Formulation::Explicit, &failure));
+    PetscCheck(
+        failure.empty(), comm, PETSC_ERR_USER_INPUT,
+        "-ts_type %s gives -ts_adapt_type %s no error estimate (%s): use -ts_adapt_type none "
+        "(fixed steps of -ts_dt; without it an explicit type steps at its stability limit)",
+        type, atype, failure.c_str());
+  }
+  {
+    PetscReal tmax;
+    PetscCall(TSGetMaxTime(*ts, &tmax));
+    dt_floor_ = cp_.dt_min >= 0 ? cp_.dt_min : 1e-12 * tmax;
+    floor_note_.clear();
+    if (dt_floor_ > 0) PetscCall(TSSetPreStage(*ts, StepFloor));
+  }
+  range_on_stages_ = used_ == Formulation::Explicit || traits.solves_states;
+  range_rejections_ = 0;
+  seen_lo_ = INFINITY;
+  seen_hi_ = -INFINITY;
+  if (cp_.range_margin >= 0) {
+    double r0, r1;
+    PetscReal lo, hi;
+    PhysicalRange(&r0, &r1);
+    PetscCall(VecRange(phi0, &lo, &hi));
+    PetscCheck(lo >= r0 && hi <= r1, comm, PETSC_ERR_USER_INPUT,
+               "The initial phi, in [%g, %g], leaves the physical range [%g, %g] of "
+               "-comp_range_margin %g: "
+               "give a larger margin, or -comp_range_margin -1 for no range check",
+               (double)lo, (double)hi, r0, r1, cp_.range_margin);
+  }
+  PetscCall(AttachFunctions(*ts, phi0));
+  if (cp_.noise.on()) PetscCall(CheckNoiseStepper(*ts));
+  if (used_ == Formulation::Explicit) PetscCall(ExplicitDefaultStep(*ts, phi0));
+  ts_ = *ts;
+  newton_clipped_ = false;
+  const bool states = used_ != Formulation::Explicit && traits.solves_states;
+  if (states && cp_.clip_guess) PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
+  if (states && (cp_.newton_bound >= 0 || cp_.dynamics == Dynamics::CahnHilliard)) {
+    SNESLineSearch ls;
+    PetscCall(SNESGetLineSearch(snes, &ls));
+    PetscCall(SNESLineSearchSetPostCheck(ls, NewtonPostCheck, this));
+  }
+  if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
+    PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));
+  }
+  PetscCall(TSSetPreStep(*ts, PreStep));
+  PetscCall(TSSetPostStep(*ts, PostStep));
+  PetscCall(TSSetFunctionDomainError(*ts, FiniteStage));
+  PetscFunctionReturn(0);
+}
+} // namespace spamguv
