@@ -268,7 +268,7 @@ spamguv_bad_input(noise_needs_symmetric_laplacian "-comp_noise_kT with Cahn-Hill
 spamguv_bad_input(correlation_length_negative "Option -init_correlation_length = -1 is out of range: allowed \\[0, inf\\) um" -scene smooth-static-ch -init_correlation_length -1)
 spamguv_bad_input(monitor_every_zero "Option -mon_every = 0 is out of range: allowed \\[1, 2147483647\\]" -scene smooth-static-ch -mon_every 0)
 spamguv_bad_input(dt_min_negative "Option -comp_dt_min = -1 is out of range: allowed \\[0, inf\\) us" -scene smooth-static-ch -comp_dt_min -1)
-spamguv_bad_input(fault_time_negative "Option -comp_fault_nan_time = -1 is out of range: allowed \\[0, inf\\) us \\(or inf: none\\)" -scene smooth-static-ch -comp_fault_nan_time -1)
+spamguv_bad_input(fault_time_negative "Option -test_fault_nan_time = -1 is out of range: allowed \\[0, inf\\) us \\(or inf: none\\)" -scene smooth-static-ch -test_fault_nan_time -1)
 spamguv_bad_input(amg_above_negative "Option -ch_factor_amg_above = -1 is out of range: allowed \\[0, inf\\]" -scene smooth-static-ch -ch_factor_amg_above -1)
 spamguv_bad_input(imex_stab_nan "Option -comp_imex_stab = nan is out of range" -scene smooth-static-ch -comp_imex_stab nan)
 spamguv_bad_input(unknown_ch_pc "Unknown value 'jacobi' for option -comp_ch_pc; known values: mixed, factored, assembled" -scene smooth-static-ch -comp_ch_pc jacobi)

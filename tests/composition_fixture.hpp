@@ -10,7 +10,7 @@ namespace spamguv::test {
 struct CompositionRun {
   GeometryParams g;
   SpamParams sp;
-  CurvatureParams cp;
+  CurvatureParams curv;
   FreeEnergyParams fe;
   CompositionParams comp;
   ParticleSet ps;
@@ -26,7 +26,7 @@ struct CompositionRun {
   PetscErrorCode Build(MPI_Comm comm = PETSC_COMM_SELF) {
     PetscFunctionBeginUser;
     PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
-    PetscCall(s.Setup(ps, sp, g, fe.coupling != Coupling::None ? &cp : nullptr));
+    PetscCall(s.Setup(ps, sp, g, fe.coupling != Coupling::None ? &curv : nullptr));
     PetscCall(s.AssembleLaplacian(sp.laplacian, &lap));
     PetscCall(problem.Setup(s, lap, s.curvature(), fe, comp, g.Area()));
     PetscCall(ps.CreateField("phi", &phi));

@@ -125,7 +125,7 @@ static PetscErrorCode PolarComposition(const ParticleSet &ps, Vec phi, double ra
 PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   GeometryParams g;
   SpamParams sp;
-  CurvatureParams cp;
+  CurvatureParams curv;
   FreeEnergyParams fe;
   CompositionParams comp;
   InitialParams ip;
@@ -140,7 +140,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   TS ts;
   PetscMPIInt size;
   PetscFunctionBeginUser;
-  PetscCall(ReadProblemOptions(comm, g, sp, cp, fe, comp, ip));
+  PetscCall(ReadProblemOptions(comm, g, sp, curv, fe, comp, ip));
   PetscCall(mp.SetFromOptions(comm));
   PetscCall(op.SetFromOptions(comm));
   PetscCall(ckp.SetFromOptions(comm));
@@ -166,7 +166,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   const double t0 = MPI_Wtime();
   PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
   if (scene.membrane) surf.EnableRefill();
-  PetscCall(surf.Setup(ps, sp, g, curved ? &cp : nullptr));
+  PetscCall(surf.Setup(ps, sp, g, curved ? &curv : nullptr));
   Probe probe;
   Membrane mem;
   double r0 = 0.0;
@@ -253,7 +253,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
                           LaplacianNames()[(int)sp.laplacian].c_str()));
   PetscCall(
       TSSetErrorIfStepFails(ts, PETSC_FALSE)); // a failed run is reported below, with a remedy
-  CoupledStepper stepper(ps, surf, mem, problem, g, sp, curved ? &cp : nullptr, cpl);
+  CoupledStepper stepper(ps, surf, mem, problem, g, sp, curved ? &curv : nullptr, cpl);
   if (scene.membrane) {
     PetscReal tmax;
     PetscCall(TSGetMaxTime(ts, &tmax));

@@ -8,7 +8,7 @@ namespace spamguv {
 PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
   GeometryParams g;
   SpamParams sp;
-  CurvatureParams cp;
+  CurvatureParams curv;
   ParticleSet ps;
   SpamSurface surf;
   AnnealReport ar;
@@ -17,12 +17,12 @@ PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
   if (scene.composition) PetscFunctionReturn(RunComposition(comm, scene));
   PetscCall(g.SetFromOptions(comm));
   PetscCall(sp.SetFromOptions(comm));
-  if (scene.curvature) PetscCall(cp.SetFromOptions(comm));
+  if (scene.curvature) PetscCall(curv.SetFromOptions(comm));
   PetscCallMPI(MPI_Comm_size(comm, &size));
   const double t0 = MPI_Wtime();
   PetscCall(BuildVesicle(comm, g, sp.sigma, ps, &ar));
   const double t1 = MPI_Wtime();
-  PetscCall(surf.Setup(ps, sp, g, scene.curvature ? &cp : nullptr));
+  PetscCall(surf.Setup(ps, sp, g, scene.curvature ? &curv : nullptr));
   Mat lap;
   PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
   const double t2 = MPI_Wtime();
@@ -54,9 +54,9 @@ PetscErrorCode RunScene(MPI_Comm comm, const SceneSpec &scene) {
     PetscCall(PetscPrintf(comm,
                           "  curvature (%s estimator): <lap rho> = %.5g m_u/um^4, apparent radius "
                           "(Omega = 1) %.4g um",
-                          cp.estimator == CurvatureEstimator::Density ? "density" : "quadric",
+                          curv.estimator == CurvatureEstimator::Density ? "density" : "quadric",
                           c.mean_lap_rho, c.apparent_radius));
-    if (cp.estimator == CurvatureEstimator::Density)
+    if (curv.estimator == CurvatureEstimator::Density)
       PetscCall(PetscPrintf(comm, ", Omega %.5g um^4/m_u", c.omega));
     PetscCall(PetscPrintf(comm, "\n"));
     PetscCall(PetscPrintf(comm,

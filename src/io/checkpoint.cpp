@@ -192,11 +192,12 @@ PetscErrorCode ApplyRunState(const RunState &state, TS ts, CompositionProblem &p
 PetscErrorCode Checkpointer::Attach(TS ts, double t0) {
   PetscFunctionBeginUser;
   if (!enabled()) PetscFunctionReturn(0);
-  schedule_.interval = cp_.interval;
+  schedule_.interval = params_.interval;
   schedule_.Advance(t0);
   PetscCall(schedule_.EndFrom(ts));
   last_ = t0;
-  PetscCall(CheckWritable(PetscObjectComm((PetscObject)ts), cp_.file + ".tmp", "-checkpoint_file"));
+  PetscCall(
+      CheckWritable(PetscObjectComm((PetscObject)ts), params_.file + ".tmp", "-checkpoint_file"));
   PetscCall(TSMonitorSet(ts, Callback, this, nullptr));
   PetscFunctionReturn(0);
 }
@@ -212,10 +213,10 @@ PetscErrorCode Checkpointer::Callback(TS ts, PetscInt, PetscReal t, Vec u, void 
   if (!due) PetscFunctionReturn(0);
   PetscCall(PetscLogEventBegin(kEvents.checkpoint, 0, 0, 0, 0));
   c->schedule_.Advance(t);
-  const std::string tmp = c->cp_.file + ".tmp";
+  const std::string tmp = c->params_.file + ".tmp";
   PetscCall(CheckWritable(PetscObjectComm((PetscObject)ts), tmp, "-checkpoint_file"));
-  const std::string kept = access(c->cp_.file.c_str(), F_OK) == 0
-                               ? "the previous checkpoint " + c->cp_.file + " is as it was"
+  const std::string kept = access(c->params_.file.c_str(), F_OK) == 0
+                               ? "the previous checkpoint " + c->params_.file + " is as it was"
                                : "there was no earlier checkpoint";
   PetscCall(GuardedWrite(PetscObjectComm((PetscObject)ts), "-checkpoint_file", tmp, kept,
                          [&]() { return c->Write(ts, u); }));
@@ -226,7 +227,7 @@ PetscErrorCode Checkpointer::Callback(TS ts, PetscInt, PetscReal t, Vec u, void 
 
 PetscErrorCode Checkpointer::Write(TS ts, Vec u) {
   MPI_Comm comm = PetscObjectComm((PetscObject)ts);
-  const std::string tmp = cp_.file + ".tmp";
+  const std::string tmp = params_.file + ".tmp";
   PetscViewer v;
   PetscFunctionBeginUser;
   PetscCall(TSGetTime(ts, &state_.time));
@@ -251,8 +252,8 @@ PetscErrorCode Checkpointer::Write(TS ts, Vec u) {
   PetscCall(prov_.Write(v));
   PetscCall(PetscViewerDestroy(&v));
   PetscCall(CheckOnRoot(comm, PETSC_ERR_FILE_WRITE, [&]() -> std::string {
-    if (std::rename(tmp.c_str(), cp_.file.c_str()) == 0) return "";
-    return "Option -checkpoint_file: cannot rename " + tmp + " to " + cp_.file + ": " +
+    if (std::rename(tmp.c_str(), params_.file.c_str()) == 0) return "";
+    return "Option -checkpoint_file: cannot rename " + tmp + " to " + params_.file + ": " +
            std::strerror(errno) + "; the previous checkpoint is as it was";
   }));
   PetscFunctionReturn(0);

@@ -8,7 +8,7 @@ SceneProblem::~SceneProblem() {
 }
 
 PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp,
-                                  CurvatureParams &cp, FreeEnergyParams &fe,
+                                  CurvatureParams &curv, FreeEnergyParams &fe,
                                   CompositionParams &comp, InitialParams &ip) {
   PetscFunctionBeginUser;
   PetscCall(g.SetFromOptions(comm));
@@ -19,12 +19,12 @@ PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &
   PetscCall(fe.Check(comm));
   PetscCall(comp.Check(comm));
   PetscCall(ip.Check(comm));
-  if (fe.coupling != Coupling::None) PetscCall(cp.SetFromOptions(comm));
+  if (fe.coupling != Coupling::None) PetscCall(curv.SetFromOptions(comm));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode SceneProblem::Read(MPI_Comm comm) {
-  return ReadProblemOptions(comm, g, sp, cp, fe, comp, ip);
+  return ReadProblemOptions(comm, g, sp, curv, fe, comp, ip);
 }
 
 PetscErrorCode SceneProblem::Build(MPI_Comm comm) {
@@ -32,7 +32,7 @@ PetscErrorCode SceneProblem::Build(MPI_Comm comm) {
   PetscCall(MatDestroy(&lap));
   PetscCall(VecDestroy(&phi0));
   PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
-  PetscCall(surf.Setup(ps, sp, g, fe.coupling != Coupling::None ? &cp : nullptr));
+  PetscCall(surf.Setup(ps, sp, g, fe.coupling != Coupling::None ? &curv : nullptr));
   PetscCall(surf.AssembleLaplacian(sp.laplacian, &lap));
   PetscCall(ps.CreateField("phi", &phi0));
   PetscCall(SetInitialComposition(ps, ip, phi0));

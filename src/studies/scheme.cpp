@@ -212,19 +212,20 @@ static PetscErrorCode StartupMonitor(TS ts, PetscInt step, PetscReal t, Vec, voi
 PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec phi0, Vec phi,
                          SchemeResult *r) {
   std::vector<SavedOption> saved;
-  CompositionParams cp = ctx.comp;
+  CompositionParams comp = ctx.comp;
   TS ts = nullptr;
   PetscFunctionBeginUser;
   *r = SchemeResult();
-  if (spec.formulation != Formulation::Auto) cp.formulation = spec.formulation;
+  if (spec.formulation != Formulation::Auto) comp.stepper.formulation = spec.formulation;
   if (spec.fixed)
-    cp.newton_tol = 0.0; // fixed steps: Newton to the -snes_* tolerances, not to a TS tolerance
+    comp.solver.newton_tol =
+        0.0; // fixed steps: Newton to the -snes_* tolerances, not to a TS tolerance
   PetscCall(ClearRunOption("-ts_time_span", &saved));
   PetscCall(ClearRunOption("-ts_bdf_order", &saved)); // a scheme names its own order (bdf is BDF2)
   PetscCall(SetRunOptions(spec.options, &saved));
   PetscCall(VecCopy(phi0, phi));
   CompositionProblem problem;
-  PetscCall(problem.Setup(*ctx.surface, ctx.lap, ctx.h, ctx.fe, cp, ctx.area));
+  PetscCall(problem.Setup(*ctx.surface, ctx.lap, ctx.h, ctx.fe, comp, ctx.area));
   BlowUpState blow;
   blow.bound = ctx.blowup;
   PetscPushErrorHandler(PetscReturnErrorHandler, nullptr);

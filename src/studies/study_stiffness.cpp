@@ -15,31 +15,31 @@ namespace spamguv {
 /// Stability boundaries of explicit schemes on the negative real axis, |lambda dt| < c.
 static const double kEulerBoundary = 2.0, kRk4Boundary = 2.785293563405282;
 
-double UniformStateRate(const FreeEnergyParams &fe, const CompositionParams &cp, double phi_u,
+double UniformStateRate(const FreeEnergyParams &fe, const CompositionParams &comp, double phi_u,
                         double lambda) {
   const double b = fe.d2V(phi_u) - fe.kappa * lambda; // B = V*'' - kappa L on the mode
-  return cp.dynamics == Dynamics::CahnHilliard ? cp.mobility * lambda * b : -cp.gamma * b;
+  return comp.dynamics == Dynamics::CahnHilliard ? comp.mobility * lambda * b : -comp.gamma * b;
 }
 
-double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &cp, double r,
+double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &comp, double r,
                        double phi_u) {
   double best = -INFINITY;
-  for (int l = cp.dynamics == Dynamics::CahnHilliard ? 1 : 0; l <= 2000; ++l)
-    best = std::max(best, UniformStateRate(fe, cp, phi_u, -l * (l + 1.0) / (r * r)));
+  for (int l = comp.dynamics == Dynamics::CahnHilliard ? 1 : 0; l <= 2000; ++l)
+    best = std::max(best, UniformStateRate(fe, comp, phi_u, -l * (l + 1.0) / (r * r)));
   return best;
 }
 
-PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const CompositionParams &cp,
-                                 double phi_u, Mat j, Vec ones, double *right, double *right_i,
-                                 double *sphere) {
+PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe,
+                                 const CompositionParams &comp, double phi_u, Mat j, Vec ones,
+                                 double *right, double *right_i, double *sphere) {
   const double v2 = fe.d2V(phi_u), q1 = 2.0 / (r * r);
-  const bool ch = cp.dynamics == Dynamics::CahnHilliard;
+  const bool ch = comp.dynamics == Dynamics::CahnHilliard;
   // a bound of the continuum spectrum (exact for a negative semidefinite L) plus a small margin of
   // the slowest mode's size
-  const double growth =
-      ch ? (v2 < 0 ? cp.mobility * v2 * v2 / (4 * fe.kappa) : 0.0) : std::max(0.0, -cp.gamma * v2);
-  const double margin = ch ? cp.mobility * q1 * (std::abs(v2) + fe.kappa * q1)
-                           : cp.gamma * (std::abs(v2) + fe.kappa * q1);
+  const double growth = ch ? (v2 < 0 ? comp.mobility * v2 * v2 / (4 * fe.kappa) : 0.0)
+                           : std::max(0.0, -comp.gamma * v2);
+  const double margin = ch ? comp.mobility * q1 * (std::abs(v2) + fe.kappa * q1)
+                           : comp.gamma * (std::abs(v2) + fe.kappa * q1);
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
   // close to the bound: the spinodal's fastest modes are clustered, and shift-and-invert separates
@@ -52,7 +52,7 @@ PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const Com
   if (found && far > target) target = far + 0.05 * std::max(margin, std::abs(far));
   PetscCall(RightmostEigenvalue(j, target, ch ? ones : nullptr, right, right_i));
   PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));
-  *sphere = SphereRightmost(fe, cp, r, phi_u);
+  *sphere = SphereRightmost(fe, comp, r, phi_u);
   PetscFunctionReturn(0);
 }
 

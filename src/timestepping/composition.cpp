@@ -10,16 +10,9 @@ namespace spamguv {
 
 static const std::vector<std::string> kDynamicsNames = {"ch", "lg"};
 static const std::vector<std::string> kStatNames = {"feedback", "projection", "none"};
-static const std::vector<std::string> kFormulationNames = {"auto", "implicit", "imex", "explicit"};
-static const std::vector<std::string> kImexSplitNames = {"linearised", "stabilised"};
-const std::string &FormulationName(Formulation f) {
-  return kFormulationNames[(int)f];
-}
 
 PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
-  int d = (int)dynamics, s = (int)stat, f = (int)formulation;
-  int pcv = (int)ch_pc, lf = sell_products ? 1 : 0;
-  PetscBool dt_min_set = PETSC_FALSE;
+  int d = (int)dynamics, s = (int)stat;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition dynamics", "spamguv");
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_dynamics",
@@ -43,98 +36,13 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
         "-comp_stat_gain",
         "Integral gain K of the composition-stat, dalpha/dt = K (<phi> - <phi>_0) [1/us^2]",
         nullptr, stat_gain, &stat_gain, nullptr));
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_formulation",
-                              "TS formulation: auto (from -ts_type), implicit, imex (stiff linear "
-                              "part implicit) or explicit",
-                              kFormulationNames, &f, nullptr));
-  if (help || ch) {
-    PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_ch_pc",
-                                "CH linear solves: factored, hessian (-ch_shifted_lap_, "
-                                "-ch_hessian_ KSPs), mixed (exact) or assembled (-pc_type)",
-                                {"mixed", "factored", "assembled", "hessian"}, &pcv, nullptr));
-    PetscCall(
-        PetscOptionsReal("-ch_factor_amg_above",
-                         "A factor I - S L of the factored CH preconditioner gets one AMG V-cycle "
-                         "instead of ILU when "
-                         "max s ||L||_inf is above this (0: always AMG; default inf: never) [-]",
-                         nullptr, factor_amg_above, &factor_amg_above, nullptr));
-  }
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
-                              "Format of L in the products of the residual and the matrix-free CH "
-                              "Jacobian: aij (the assembled CSR matrix) or "
-                              "sell (a sliced-ELLPACK copy)",
-                              {"aij", "sell"}, &lf, nullptr));
-  PetscCall(PetscOptionsReal(
-      "-comp_newton_tol",
-      "Newton stops when its update is below this fraction of the TS error tolerance (weighted RMS "
-      "norm of -ts_rtol, -ts_atol); 0: -snes_* tolerances only [1]",
-      nullptr, newton_tol, &newton_tol, nullptr));
-  {
-    PetscBool b = clip_guess ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool(
-        "-comp_clip_guess",
-        "Newton's initial guess (the TS's predictor) is clipped to [min phi, max phi] of the last "
-        "accepted state",
-        nullptr, b, &b, nullptr));
-    clip_guess = b;
-    b = newton_max_norm ? PETSC_TRUE : PETSC_FALSE;
-    PetscCall(PetscOptionsBool(
-        "-comp_newton_max_norm",
-        "-comp_newton_tol measures Newton's update by its largest weighted entry instead of the "
-        "weighted RMS norm",
-        nullptr, b, &b, nullptr));
-    newton_max_norm = b;
-    PetscCall(PetscOptionsReal(
-        "-comp_newton_bound",
-        "Newton's iterates stay within the range of the last accepted state widened by this "
-        "fraction "
-        "of its width (at least 1) on either side; a stage whose last iterate was clipped has not "
-        "converged (negative: unbounded) [1]",
-        nullptr, newton_bound, &newton_bound, nullptr));
-    PetscCall(PetscOptionsInt("-comp_newton_bound_its",
-                              "A stage fails (and is retried with a smaller step) once this many "
-                              "of its Newton iterates were "
-                              "clipped by -comp_newton_bound (0: only at -snes_max_it) [-]",
-                              nullptr, newton_bound_its, &newton_bound_its, nullptr));
-  }
-  PetscCall(PetscOptionsReal("-comp_dt_min",
-                             "The run stops with a reason when a step (other than the last) falls "
-                             "below this; default 1e-12 of -ts_max_time [us]",
-                             nullptr, dt_min, &dt_min, &dt_min_set));
-  PetscCall(PetscOptionsReal("-comp_range_margin",
-                             "A stage whose phi leaves the physical range (the wells of V*, pushed "
-                             "out by the coupling's reach) "
-                             "widened by this fraction of the wells' separation is rejected and "
-                             "retried with a smaller step "
-                             "(negative: no range check) [-]",
-                             nullptr, range_margin, &range_margin, nullptr));
-  {
-    int k = (int)imex_split;
-    PetscCall(OptionsEnumByName(
-        PetscOptionsObject, "-comp_imex_split",
-        "IMEX implicit part: linearised (the Jacobian at the start of each step) or stabilised "
-        "(V*'' = S constant, -comp_imex_stab)",
-        kImexSplitNames, &k, nullptr));
-    imex_split = (ImexSplit)k;
-  }
-  PetscCall(PetscOptionsReal("-comp_imex_stab",
-                             "IMEX splitting: the implicit part is the linearisation with V*'' = S "
-                             "(negative: S = max(0, max V*'') "
-                             "of the initial state; 0: unstabilised) [-]",
-                             nullptr, imex_stab, &imex_stab, nullptr));
-  PetscCall(PetscOptionsReal(
-      "-comp_fault_nan_time",
-      "Fault injection for tests: the right-hand side of particle 0 is NaN from this time on [us]",
-      nullptr, fault_nan_time, &fault_nan_time, nullptr));
   PetscOptionsEnd();
-  PetscCall(noise.SetFromOptions(comm));
-  if (dt_min_set)
-    PetscCall(CheckRange(comm, "-comp_dt_min", dt_min, 0.0, INFINITY, true, false, "us"));
-  ch_pc = (ChPreconditioner)pcv;
-  sell_products = lf == 1;
   dynamics = (Dynamics)d;
   stat = (CompositionStat)s;
-  formulation = (Formulation)f;
+  PetscCall(noise.SetFromOptions(comm));
+  PetscCall(solver.SetFromOptions(comm, dynamics == Dynamics::CahnHilliard));
+  PetscCall(stepper.SetFromOptions(comm));
+  PetscCall(fault.SetFromOptions(comm));
   PetscFunctionReturn(0);
 }
 
@@ -143,27 +51,16 @@ PetscErrorCode CompositionParams::Check(MPI_Comm comm) const {
   PetscCall(CheckRange(comm, "-comp_mobility", mobility, 0.0, INFINITY, false, false, "um^4/us"));
   PetscCall(CheckRange(comm, "-comp_gamma", gamma, 0.0, INFINITY, false, false, "um^2/us"));
   PetscCall(CheckRange(comm, "-comp_stat_gain", stat_gain, 0.0, INFINITY, true, false, "1/us^2"));
-  if (!(std::isinf(factor_amg_above) && factor_amg_above > 0)) // inf (the default): always ILU
-    PetscCall(CheckRange(comm, "-ch_factor_amg_above", factor_amg_above, 0.0, INFINITY, true, true,
-                         "(or inf: always ILU)"));
-  PetscCall(CheckRange(comm, "-comp_range_margin", range_margin, -INFINITY, INFINITY, false, false,
-                       "(negative: no range check)"));
-  PetscCall(CheckRange(comm, "-comp_imex_stab", imex_stab, -INFINITY, INFINITY, false, false,
-                       "(negative: automatic)"));
-  PetscCall(CheckRange(comm, "-comp_newton_tol", newton_tol, 0.0, 1.0, true, true, ""));
-  PetscCall(CheckRange(comm, "-comp_newton_bound", newton_bound, -INFINITY, INFINITY, false, false,
-                       "(negative: unbounded)"));
-  PetscCall(CheckIntRange(comm, "-comp_newton_bound_its", newton_bound_its, 0, 1000));
-  if (!(std::isinf(fault_nan_time) && fault_nan_time > 0)) // inf (the default): no fault
-    PetscCall(CheckRange(comm, "-comp_fault_nan_time", fault_nan_time, 0.0, INFINITY, true, false,
-                         "us (or inf: none)"));
   PetscCall(noise.Check(comm));
+  PetscCall(solver.Check(comm));
+  PetscCall(stepper.Check(comm));
+  PetscCall(fault.Check(comm));
   PetscFunctionReturn(0);
 }
 
 CompositionProblem::~CompositionProblem() {
-  MatDestroy(&b_);
-  MatDestroy(&jr_);
+  MatDestroy(&dmu_);
+  MatDestroy(&drhs_);
   MatDestroy(&jac_);
   MatDestroy(&shell_);
   VecDestroy(&newton_prev_);
@@ -173,8 +70,8 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&imex_lap_);
   MatDestroy(&stiff_);
   MatDestroy(&lrc_);
-  MatDestroy(&u_);
-  MatDestroy(&v_);
+  MatDestroy(&lrc_u_);
+  MatDestroy(&lrc_v_);
   VecDestroy(&coupling_);
   VecDestroy(&work_);
   VecDestroy(&rw_);
@@ -191,16 +88,16 @@ CompositionProblem::~CompositionProblem() {
 }
 
 PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Vec h,
-                                         const FreeEnergyParams &fe, const CompositionParams &cp,
-                                         double area) {
+                                         const FreeEnergyParams &fe,
+                                         const CompositionParams &params, double area) {
   PetscFunctionBeginUser;
   PetscCall(fe.Check(surface.particles().comm()));
-  PetscCall(cp.Check(surface.particles().comm()));
+  PetscCall(params.Check(surface.particles().comm()));
   PetscCheck(fe.coupling == Coupling::None || h, surface.particles().comm(),
              PETSC_ERR_ARG_WRONGSTATE, "Curvature coupling needs the curvature field");
   surface_ = &surface;
   fe_ = fe;
-  cp_ = cp;
+  params_ = params;
   lap_ = lap;
   h_ = h;
   n_ = surface.particles().size();
@@ -209,11 +106,11 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
   PetscCall(RefreshProducts());
   PetscCall(SetPcOperators());
-  factored_.set_amg_above(cp_.factor_amg_above);
+  factored_.set_amg_above(params_.solver.factor_amg_above);
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));
   PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry
-  if (cp_.noise.on()) PetscCall(SetUpNoise());
+  if (params_.noise.on()) PetscCall(SetUpNoise());
   PetscFunctionReturn(0);
 }
 
@@ -257,7 +154,8 @@ PetscErrorCode CompositionProblem::LocalTerms(Vec phi, Vec out, bool second) con
 PetscErrorCode CompositionProblem::RefreshProducts() {
   PetscFunctionBeginUser;
   PetscCall(MatDestroy(&lap_sell_));
-  if (cp_.sell_products) PetscCall(MatConvert(lap_, MATSELL, MAT_INITIAL_MATRIX, &lap_sell_));
+  if (params_.solver.sell_products)
+    PetscCall(MatConvert(lap_, MATSELL, MAT_INITIAL_MATRIX, &lap_sell_));
   PetscFunctionReturn(0);
 }
 
@@ -272,14 +170,14 @@ PetscErrorCode CompositionProblem::ChemicalPotential(Vec phi, Vec mu) const {
 PetscErrorCode CompositionProblem::RightHandSide(Vec phi, Vec r) const {
   PetscFunctionBeginUser;
   PetscCall(ChemicalPotential(phi, work_));
-  if (cp_.dynamics == Dynamics::CahnHilliard) {
+  if (params_.dynamics == Dynamics::CahnHilliard) {
     PetscCall(MatMult(Products(), work_, r));
-    PetscCall(VecScale(r, cp_.mobility));
+    PetscCall(VecScale(r, params_.mobility));
   } else {
     PetscCall(VecCopy(work_, r));
-    PetscCall(VecScale(r, -cp_.gamma));
-    if (cp_.stat == CompositionStat::Feedback) PetscCall(VecShift(r, -alpha_));
-    if (cp_.stat == CompositionStat::Projection) {
+    PetscCall(VecScale(r, -params_.gamma));
+    if (params_.stat == CompositionStat::Feedback) PetscCall(VecShift(r, -alpha_));
+    if (params_.stat == CompositionStat::Projection) {
       PetscScalar s;
       PetscCall(WeightedSum(r, &s));
       PetscCall(VecShift(r, -s / total_weight_));
@@ -292,26 +190,26 @@ PetscErrorCode CompositionProblem::RightHandSide(Vec phi, Vec r) const {
 // is added by the callers).
 PetscErrorCode CompositionProblem::Linearisation(Vec phi, Mat *j) {
   PetscFunctionBeginUser;
-  if (!b_)
-    PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &b_));
+  if (!dmu_)
+    PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &dmu_));
   else
-    PetscCall(MatCopy(lap_, b_, SAME_NONZERO_PATTERN));
-  PetscCall(MatScale(b_, -fe_.kappa));
+    PetscCall(MatCopy(lap_, dmu_, SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(dmu_, -fe_.kappa));
   if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
   PetscCall(LocalTerms(phi, d2v_, true));
-  PetscCall(MatDiagonalSet(b_, d2v_, ADD_VALUES));
-  if (cp_.dynamics == Dynamics::CahnHilliard) {
-    PetscCall(
-        MatMatMult(lap_, b_, jr_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT, &jr_));
-    PetscCall(MatScale(jr_, cp_.mobility));
+  PetscCall(MatDiagonalSet(dmu_, d2v_, ADD_VALUES));
+  if (params_.dynamics == Dynamics::CahnHilliard) {
+    PetscCall(MatMatMult(lap_, dmu_, drhs_ ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, PETSC_DEFAULT,
+                         &drhs_));
+    PetscCall(MatScale(drhs_, params_.mobility));
   } else {
-    if (!jr_)
-      PetscCall(MatDuplicate(b_, MAT_COPY_VALUES, &jr_));
+    if (!drhs_)
+      PetscCall(MatDuplicate(dmu_, MAT_COPY_VALUES, &drhs_));
     else
-      PetscCall(MatCopy(b_, jr_, SAME_NONZERO_PATTERN));
-    PetscCall(MatScale(jr_, -cp_.gamma));
+      PetscCall(MatCopy(dmu_, drhs_, SAME_NONZERO_PATTERN));
+    PetscCall(MatScale(drhs_, -params_.gamma));
   }
-  *j = jr_;
+  *j = drhs_;
   PetscFunctionReturn(0);
 }
 
@@ -322,23 +220,23 @@ PetscErrorCode CompositionProblem::ProjectionCorrection(Mat pmat, Mat *amat) {
   if (!lrc_) {
     PetscInt nl;
     PetscCall(MatGetLocalSize(pmat, &nl, nullptr));
-    PetscCall(
-        MatCreateDense(PetscObjectComm((PetscObject)pmat), nl, PETSC_DECIDE, n_, 1, nullptr, &u_));
-    PetscCall(MatDuplicate(u_, MAT_DO_NOT_COPY_VALUES, &v_));
-    PetscCall(MatCreateLRC(pmat, u_, nullptr, v_, &lrc_));
+    PetscCall(MatCreateDense(PetscObjectComm((PetscObject)pmat), nl, PETSC_DECIDE, n_, 1, nullptr,
+                             &lrc_u_));
+    PetscCall(MatDuplicate(lrc_u_, MAT_DO_NOT_COPY_VALUES, &lrc_v_));
+    PetscCall(MatCreateLRC(pmat, lrc_u_, nullptr, lrc_v_, &lrc_));
   }
   Vec ucol, vcol;
-  PetscCall(MatDenseGetColumnVecWrite(u_, 0, &ucol));
-  PetscCall(VecSet(ucol, -cp_.gamma /
+  PetscCall(MatDenseGetColumnVecWrite(lrc_u_, 0, &ucol));
+  PetscCall(VecSet(ucol, -params_.gamma /
                              total_weight_)); // the Jacobian's term -(Gamma*/sum W) 1 (B^T W 1)^T
-  PetscCall(MatDenseRestoreColumnVecWrite(u_, 0, &ucol));
-  PetscCall(MatDenseGetColumnVecWrite(v_, 0, &vcol));
+  PetscCall(MatDenseRestoreColumnVecWrite(lrc_u_, 0, &ucol));
+  PetscCall(MatDenseGetColumnVecWrite(lrc_v_, 0, &vcol));
   if (rw_)
     PetscCall(VecCopy(rw_, work_));
   else
     PetscCall(VecSet(work_, 1.0));
-  PetscCall(MatMultTranspose(b_, work_, vcol));
-  PetscCall(MatDenseRestoreColumnVecWrite(v_, 0, &vcol));
+  PetscCall(MatMultTranspose(dmu_, work_, vcol));
+  PetscCall(MatDenseRestoreColumnVecWrite(lrc_v_, 0, &vcol));
   PetscCall(MatAssemblyBegin(lrc_, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(lrc_, MAT_FINAL_ASSEMBLY));
   *amat = lrc_;
@@ -397,11 +295,11 @@ PetscErrorCode CompositionProblem::StepFloor(TS ts, PetscReal) {
   PetscFunctionReturn(0);
 }
 
-// -comp_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
+// -test_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
 // injected to test how a run detects and stops on non-finite values)
 PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
   PetscFunctionBeginUser;
-  if (t >= cp_.fault_nan_time) {
+  if (t >= params_.fault.nan_time) {
     PetscInt lo;
     PetscCall(VecGetOwnershipRange(r, &lo, nullptr));
     if (lo == 0) PetscCall(VecSetValue(r, 0, NAN, INSERT_VALUES));
@@ -436,7 +334,7 @@ PetscErrorCode CompositionProblem::ChJacobianMult(Mat a, Vec x, Vec y) {
   PetscCall(VecPointwiseMult(p->work2_, p->d2v_, x));
   PetscCall(VecAXPY(p->work_, 1.0, p->work2_)); // B x
   PetscCall(MatMult(p->Products(), p->work_, y));
-  PetscCall(VecAXPBY(y, p->shift_, -p->cp_.mobility, x));
+  PetscCall(VecAXPBY(y, p->shift_, -p->params_.mobility, x));
   PetscFunctionReturn(0);
 }
 
@@ -454,7 +352,8 @@ PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, 
   }
   PetscCall(p->Linearisation(u, &jr));
   PetscCall(ShiftMinus(jr, shift, pmat));
-  if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Projection) {
+  if (p->params_.dynamics == Dynamics::LandauGinzburg &&
+      p->params_.stat == CompositionStat::Projection) {
     Mat lrc;
     PetscCall(p->ProjectionCorrection(pmat, &lrc));
   } else if (a != pmat) {

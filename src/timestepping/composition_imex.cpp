@@ -13,13 +13,13 @@ PetscErrorCode CompositionProblem::ScaleStiff() {
   PetscFunctionBeginUser;
   if (imex_d_) PetscCall(VecSet(imex_d_, 0.0)); // the linearised split's V*'' is added again
   imex_lap_fresh_ = false;                      // and L's values copied again
-  if (cp_.dynamics == Dynamics::CahnHilliard) {
-    PetscCall(MatScale(stiff_, -cp_.mobility * fe_.kappa)); // -M* kappa L^2
+  if (params_.dynamics == Dynamics::CahnHilliard) {
+    PetscCall(MatScale(stiff_, -params_.mobility * fe_.kappa)); // -M* kappa L^2
     if (stab_ != 0.0)
-      PetscCall(MatAXPY(stiff_, cp_.mobility * stab_, lap_, SUBSET_NONZERO_PATTERN));
+      PetscCall(MatAXPY(stiff_, params_.mobility * stab_, lap_, SUBSET_NONZERO_PATTERN));
   } else {
-    PetscCall(MatScale(stiff_, cp_.gamma * fe_.kappa)); // Gamma* kappa L
-    if (stab_ != 0.0) PetscCall(MatShift(stiff_, -cp_.gamma * stab_));
+    PetscCall(MatScale(stiff_, params_.gamma * fe_.kappa)); // Gamma* kappa L
+    if (stab_ != 0.0) PetscCall(MatShift(stiff_, -params_.gamma * stab_));
   }
   PetscFunctionReturn(0);
 }
@@ -37,7 +37,7 @@ PetscErrorCode CompositionProblem::RelineariseImex(Vec phi) {
   PetscCall(LocalTerms(phi, d2v_, true)); // also the preconditioners' V*''
   PetscCall(VecWAXPY(work2_, -1.0, imex_d_, d2v_));
   PetscCall(VecCopy(d2v_, imex_d_));
-  if (cp_.dynamics == Dynamics::CahnHilliard) {
+  if (params_.dynamics == Dynamics::CahnHilliard) {
     // L is kept in the pattern of K (L^2's), so that the update is a same-pattern AXPY: a
     // subset-pattern one inserts entry by entry and cost 12% of an IMEX run
     if (!imex_lap_) {
@@ -52,9 +52,9 @@ PetscErrorCode CompositionProblem::RelineariseImex(Vec phi) {
     }
     PetscCall(MatCopy(imex_lap_, imex_ld_, SAME_NONZERO_PATTERN));
     PetscCall(MatDiagonalScale(imex_ld_, nullptr, work2_));
-    PetscCall(MatAXPY(stiff_, cp_.mobility, imex_ld_, SAME_NONZERO_PATTERN));
+    PetscCall(MatAXPY(stiff_, params_.mobility, imex_ld_, SAME_NONZERO_PATTERN));
   } else {
-    PetscCall(VecScale(work2_, -cp_.gamma));
+    PetscCall(VecScale(work2_, -params_.gamma));
     PetscCall(MatDiagonalSet(stiff_, work2_, ADD_VALUES));
   }
   PetscFunctionReturn(0);
@@ -63,7 +63,7 @@ PetscErrorCode CompositionProblem::RelineariseImex(Vec phi) {
 PetscErrorCode CompositionProblem::StiffMatrix(Mat *k) {
   PetscFunctionBeginUser;
   if (!stiff_) {
-    if (cp_.dynamics == Dynamics::CahnHilliard)
+    if (params_.dynamics == Dynamics::CahnHilliard)
       PetscCall(MatMatMult(lap_, lap_, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &stiff_));
     else
       PetscCall(MatDuplicate(lap_, MAT_COPY_VALUES, &stiff_));

@@ -63,7 +63,7 @@ PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
   PetscCall(TSGetSolution(p->ts_, &u));
   if (u == x) PetscFunctionReturn(0);
   PetscCall(p->StateRange(&lo, &hi));
-  PetscCall(ClipToRange(x, lo, hi, p->cp_.dynamics == Dynamics::CahnHilliard, &count, p->rw_));
+  PetscCall(ClipToRange(x, lo, hi, p->params_.dynamics == Dynamics::CahnHilliard, &count, p->rw_));
   p->clipped_ += count;
   if (count)
     PetscCall(PetscInfo(
@@ -86,14 +86,14 @@ PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   p->newton_clipped_ = false;
-  const bool ch = p->cp_.dynamics == Dynamics::CahnHilliard;
-  if (p->cp_.newton_bound >= 0) {
+  const bool ch = p->params_.dynamics == Dynamics::CahnHilliard;
+  if (p->params_.solver.newton_bound >= 0) {
     PetscReal lo, hi;
     PetscInt count;
     PetscCall(p->StateRange(&lo, &hi));
     // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
     // counts as 1, so that phi can leave it as fast as the dynamics need
-    const PetscReal m = p->cp_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
+    const PetscReal m = p->params_.solver.newton_bound * std::max(hi - lo, (PetscReal)1.0);
     PetscCall(ClipToRange(w, lo - m, hi + m, false, &count)); // for CH the sum is set below
     p->newton_clipped_ = count > 0;
     p->iterate_clipped_ += count;
@@ -137,11 +137,12 @@ PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, Petsc
   if (it > 0 && *reason == SNES_CONVERGED_ITERATING) {
     PetscReal wrms, wa, wr;
     PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_,
-                                  p->cp_.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms, &wa,
-                                  &wr));
-    if (wrms < p->cp_.newton_tol && !p->newton_clipped_)
+                                  p->params_.solver.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms,
+                                  &wa, &wr));
+    if (wrms < p->params_.solver.newton_tol && !p->newton_clipped_)
       *reason = SNES_CONVERGED_SNORM_RELATIVE;
-    else if (p->cp_.newton_bound_its > 0 && p->clipped_its_ >= p->cp_.newton_bound_its) {
+    else if (p->params_.solver.newton_bound_its > 0 &&
+             p->clipped_its_ >= p->params_.solver.newton_bound_its) {
       // Newton came back to the bound: at N = 1e6 such stages cycled, the same few particles
       // clipped every sixth iteration, ||F|| jumping 600-fold each time, until -snes_max_it
       *reason = SNES_DIVERGED_FUNCTION_DOMAIN;

@@ -20,12 +20,13 @@ PetscErrorCode CompositionProblem::SetUpNoise() {
   } else {
     PetscCall(VecSet(areas, weight_));
   }
-  const auto seed = (std::uint64_t)cp_.noise.seed;
-  if (cp_.dynamics == Dynamics::CahnHilliard)
-    PetscCall(noise_.SetupConserved(lap_, rw_ ? areas : nullptr, cp_.noise.kT, cp_.mobility, seed));
+  const auto seed = (std::uint64_t)params_.noise.seed;
+  if (params_.dynamics == Dynamics::CahnHilliard)
+    PetscCall(noise_.SetupConserved(lap_, rw_ ? areas : nullptr, params_.noise.kT, params_.mobility,
+                                    seed));
   else
-    PetscCall(noise_.SetupLocal(areas, cp_.noise.kT, cp_.gamma,
-                                cp_.stat == CompositionStat::Projection, seed));
+    PetscCall(noise_.SetupLocal(areas, params_.noise.kT, params_.gamma,
+                                params_.stat == CompositionStat::Projection, seed));
   PetscCall(VecDestroy(&areas));
   if (!noise_unit_) PetscCall(VecDuplicate(work_, &noise_unit_));
   PetscCall(VecSet(noise_unit_, 0.0));
@@ -44,7 +45,7 @@ PetscErrorCode CompositionProblem::CheckNoiseStepper(TS ts) const {
   PetscCall(TSGetType(ts, &type));
   const bool one_stage =
       !std::strcmp(type, TSTHETA) || !std::strcmp(type, TSBEULER) || !std::strcmp(type, TSCN);
-  PetscCheck(one_stage && used_ == Formulation::Implicit, comm, PETSC_ERR_USER_INPUT,
+  PetscCheck(one_stage && formulation_ == Formulation::Implicit, comm, PETSC_ERR_USER_INPUT,
              "-comp_noise_kT > 0 needs -ts_type cn (the trapezoidal rule), theta or beuler "
              "with -comp_formulation implicit or auto (given -ts_type %s)",
              type);

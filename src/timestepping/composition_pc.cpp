@@ -46,7 +46,7 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
     const PetscInt rphi = 2 * i, rmu = 2 * i + 1;
     for (PetscInt k = 0; k < nc; ++k) {
       c2[k] = 2 * cols[k] + 1;
-      v2[k] = -cp_.mobility * vals[k];
+      v2[k] = -params_.mobility * vals[k];
     }
     c2[nc] = rphi;
     v2[nc] = shift_;
@@ -72,7 +72,7 @@ PetscErrorCode CompositionProblem::AssembleMixed() {
 // The CH preconditioner in use gets L and the weights (both classes make their factors anew)
 PetscErrorCode CompositionProblem::SetPcOperators() {
   PetscFunctionBeginUser;
-  if (cp_.ch_pc == ChPreconditioner::Hessian)
+  if (params_.solver.ch_pc == ChPreconditioner::Hessian)
     PetscCall(hessian_.SetOperators(lap_, rw_));
   else
     PetscCall(factored_.SetOperators(lap_, rw_));
@@ -83,15 +83,16 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   CompositionProblem *p;
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &p));
-  if (p->cp_.ch_pc == ChPreconditioner::Mixed) {
+  if (p->params_.solver.ch_pc == ChPreconditioner::Mixed) {
     PetscCall(p->AssembleMixed());
     PetscCall(p->SetUpMixedSolver(pc));
     PetscFunctionReturn(0);
   }
-  if (p->cp_.ch_pc == ChPreconditioner::Hessian)
-    PetscCall(p->hessian_.Update(p->shift_, p->cp_.mobility, p->fe_.kappa, p->d2v_));
+  if (p->params_.solver.ch_pc == ChPreconditioner::Hessian)
+    PetscCall(p->hessian_.Update(p->shift_, p->params_.mobility, p->fe_.kappa, p->d2v_));
   else
-    PetscCall(p->factored_.Update(p->shift_, p->cp_.mobility, p->fe_.kappa, p->d2v_)); // IMEX: S
+    PetscCall(
+        p->factored_.Update(p->shift_, p->params_.mobility, p->fe_.kappa, p->d2v_)); // IMEX: S
   PetscFunctionReturn(0);
 }
 
@@ -119,8 +120,8 @@ PetscErrorCode CompositionProblem::ChPcApply(PC pc, Vec x, Vec y) {
   CompositionProblem *p;
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &p));
-  if (p->cp_.ch_pc != ChPreconditioner::Mixed) {
-    if (p->cp_.ch_pc == ChPreconditioner::Hessian)
+  if (p->params_.solver.ch_pc != ChPreconditioner::Mixed) {
+    if (p->params_.solver.ch_pc == ChPreconditioner::Hessian)
       PetscCall(p->hessian_.Apply(x, y));
     else
       PetscCall(p->factored_.Apply(x, y));

@@ -22,7 +22,8 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   p->step_calls_ = p->function_calls_;
   p->step_range_rejections_ = p->range_rejections_;
   if (p->landing_) PetscCall(p->LandOnTime(ts));
-  if (p->used_ == Formulation::Imex && p->cp_.imex_split == ImexSplit::Linearised)
+  if (p->formulation_ == Formulation::Imex &&
+      p->params_.stepper.imex_split == ImexSplit::Linearised)
     PetscCall(p->RelineariseImex(u));
   if (p->noise_unit_) { // this step's deviates; the IFunction scales them to the step's length
     PetscInt step;
@@ -74,7 +75,7 @@ PetscErrorCode CompositionProblem::CheckStepMoved(TS ts, Vec u, PetscReal t0, Pe
           "-ts_type %s: the step from t = %g to %g us left phi unchanged without calling the "
           "function of "
           "-comp_formulation %s",
-          type, (double)t0, (double)t, FormulationName(used_).c_str());
+          type, (double)t0, (double)t, FormulationName(formulation_).c_str());
 }
 
 PetscErrorCode CompositionProblem::PostStep(TS ts) {
@@ -105,10 +106,11 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
     p->seen_lo_ = std::min(p->seen_lo_, (double)lo);
     p->seen_hi_ = std::max(p->seen_hi_, (double)hi);
   }
-  if (p->cp_.dynamics == Dynamics::LandauGinzburg && p->cp_.stat == CompositionStat::Feedback) {
+  if (p->params_.dynamics == Dynamics::LandauGinzburg &&
+      p->params_.stat == CompositionStat::Feedback) {
     double total = 0.0;
     PetscCall(p->TotalComposition(u, &total));
-    p->alpha_ += p->cp_.stat_gain * (t - t0) *
+    p->alpha_ += p->params_.stat_gain * (t - t0) *
                  (total / p->total_weight_ - p->mean0_); // integral feedback (Eq 41)
   }
   PetscFunctionReturn(0);
@@ -135,8 +137,8 @@ void CompositionProblem::PhysicalRange(double *lo, double *hi) const {
     }
     return b;
   };
-  *lo = outer(w0, -1.0) - cp_.range_margin * width;
-  *hi = outer(w1, 1.0) + cp_.range_margin * width;
+  *lo = outer(w0, -1.0) - params_.stepper.range_margin * width;
+  *hi = outer(w1, 1.0) + params_.stepper.range_margin * width;
 }
 
 // A stage with Inf or NaN (a failed linear solve, an explicit scheme past its limit), or outside
@@ -151,7 +153,7 @@ PetscErrorCode CompositionProblem::FiniteStage(TS ts, PetscReal, Vec y, PetscBoo
   PetscCall(VecNorm(y, NORM_INFINITY, &norm)); // VecRange skips NaN
   *accept = PetscIsInfOrNanReal(norm) ? PETSC_FALSE : PETSC_TRUE;
   // rosw and irk pass stage increments or stacked stages here, not states
-  if (*accept && p->cp_.range_margin >= 0 && p->range_on_stages_) {
+  if (*accept && p->params_.stepper.range_margin >= 0 && p->range_on_stages_) {
     PetscReal lo, hi;
     double r0, r1;
     PetscCall(VecRange(y, &lo, &hi));
@@ -179,9 +181,10 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
   if (!res_) PetscCall(VecDuplicate(phi, &res_));
   if (!res2_) PetscCall(VecDuplicate(phi, &res2_));
   if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
-  switch (used_) {
+  switch (formulation_) {
   case Formulation::Implicit: {
-    if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
+    if (params_.dynamics == Dynamics::CahnHilliard &&
+        params_.solver.ch_pc != ChPreconditioner::Assembled) {
       // the shell preconditioners never look at the assembled Jacobian (with L B's wider stencil)
       PetscInt nl;
       PetscCall(VecGetLocalSize(phi, &nl));
@@ -198,7 +201,7 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
     PetscCall(Linearisation(phi, &jr));
     if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
     Mat amat = jac_;
-    if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Projection)
+    if (params_.dynamics == Dynamics::LandauGinzburg && params_.stat == CompositionStat::Projection)
       PetscCall(ProjectionCorrection(jac_, &amat));
     PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
     PetscCall(TSSetIJacobian(ts, amat, jac_, IJacobianImplicit, this));
@@ -218,12 +221,13 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
       PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
       PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
       PetscCall(TSGetTolerances(ts, &atol, nullptr, &rtol, nullptr));
-      const double tol = cp_.newton_tol > 0 ? cp_.newton_tol * std::min(atol, rtol) : 1e-10;
+      const double tol =
+          params_.solver.newton_tol > 0 ? params_.solver.newton_tol * std::min(atol, rtol) : 1e-10;
       if (!set)
         PetscCall(KSPSetTolerances(ksp, std::max(tol, 1e-12), PETSC_DEFAULT, PETSC_DEFAULT,
                                    PETSC_DEFAULT));
     }
-    stab_ = cp_.imex_split == ImexSplit::Linearised ? 0.0 : cp_.imex_stab;
+    stab_ = params_.stepper.imex_split == ImexSplit::Linearised ? 0.0 : params_.stepper.imex_stab;
     if (stab_ < 0) { // the largest V*'' of the state, at least 0
       PetscReal dmax;
       PetscCall(LocalTerms(phi, d2v_, true));
@@ -233,7 +237,7 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
     PetscCall(VecSet(d2v_, stab_)); // the preconditioners' V*'' of the implicit part
     Mat k;
     PetscCall(StiffMatrix(&k));
-    if (cp_.imex_split == ImexSplit::Linearised) PetscCall(RelineariseImex(phi));
+    if (params_.stepper.imex_split == ImexSplit::Linearised) PetscCall(RelineariseImex(phi));
     if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
     PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
     PetscCall(TSSetIJacobian(ts, jac_, jac_, IJacobianImex, this));
@@ -259,14 +263,14 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscCall(FillCoupling()); // dC/dphi follows the new curvature
   PetscCall(UseWeights(surface_->lumped_areas()));
   if (lap != lap_) { // a new pattern: every matrix made from L is made again
-    for (Mat *m : {&b_, &jr_, &stiff_, &mixed_, &jac_, &lrc_, &imex_ld_, &imex_lap_})
+    for (Mat *m : {&dmu_, &drhs_, &stiff_, &mixed_, &jac_, &lrc_, &imex_ld_, &imex_lap_})
       PetscCall(MatDestroy(m));
     PetscCall(VecDestroy(&mixed_x_));
     PetscCall(VecDestroy(&mixed_b_));
     lap_ = lap;
     PetscCall(AttachFunctions(ts, phi));
   } else if (stiff_) { // same pattern, new values
-    if (cp_.dynamics == Dynamics::CahnHilliard)
+    if (params_.dynamics == Dynamics::CahnHilliard)
       PetscCall(MatMatMult(lap_, lap_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &stiff_));
     else
       PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
@@ -274,7 +278,7 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   }
   PetscCall(RefreshProducts());
   PetscCall(SetPcOperators()); // made again at its next set-up
-  if (cp_.noise.on()) PetscCall(SetUpNoise());
+  if (params_.noise.on()) PetscCall(SetUpNoise());
   PetscFunctionReturn(0);
 }
 
@@ -326,13 +330,13 @@ PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type,
   PetscCall(ProbeTsType(type, tr));
   PetscCheck(tr->refusal.empty(), comm, PETSC_ERR_USER_INPUT, "-ts_type %s is refused: %s", type,
              tr->refusal.c_str());
-  used_ = cp_.formulation;
-  if (used_ == Formulation::Auto)
-    used_ = !std::strcmp(type, TSARKIMEX) && tr->imex ? Formulation::Imex
-            : tr->implicit                            ? Formulation::Implicit
-                                                      : Formulation::Explicit;
-  const char *form = FormulationName(used_).c_str();
-  switch (used_) {
+  formulation_ = params_.stepper.formulation;
+  if (formulation_ == Formulation::Auto)
+    formulation_ = !std::strcmp(type, TSARKIMEX) && tr->imex ? Formulation::Imex
+                   : tr->implicit                            ? Formulation::Implicit
+                                                             : Formulation::Explicit;
+  const char *form = FormulationName(formulation_).c_str();
+  switch (formulation_) {
   case Formulation::Implicit:
     PetscCheck(tr->implicit, comm, PETSC_ERR_USER_INPUT,
                "-ts_type %s cannot step -comp_formulation implicit (an IFunction): %s; use "
@@ -355,15 +359,16 @@ PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type,
     break;
   }
   // the CH shell Jacobian (factored and mixed preconditioners) is matrix-free
-  const bool shell = used_ == Formulation::Implicit && cp_.dynamics == Dynamics::CahnHilliard &&
-                     cp_.ch_pc != ChPreconditioner::Assembled;
+  const bool shell = formulation_ == Formulation::Implicit &&
+                     params_.dynamics == Dynamics::CahnHilliard &&
+                     params_.solver.ch_pc != ChPreconditioner::Assembled;
   PetscCheck(!shell || tr->shell, comm, PETSC_ERR_USER_INPUT,
              "-ts_type %s needs an assembled Jacobian (%s): use -comp_ch_pc assembled with "
              "-comp_formulation %s",
              type, tr->shell_failure.c_str(), form);
   PetscBool pc_set;
   PetscCall(PetscOptionsHasName(nullptr, nullptr, "-pc_type", &pc_set));
-  PetscCheck(used_ == Formulation::Explicit || shell || tr->lu || pc_set, comm,
+  PetscCheck(formulation_ == Formulation::Explicit || shell || tr->lu || pc_set, comm,
              PETSC_ERR_USER_INPUT,
              "-ts_type %s cannot factor its Jacobian by LU (%s): give a -ksp_type and -pc_type, "
              "e.g. -ksp_type gmres -pc_type pbjacobi",
@@ -430,11 +435,11 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCallMPI(MPI_Comm_size(comm, &size));
   PetscCall(TotalComposition(phi0, &total));
   mean0_ = total / total_weight_;
-  if (cp_.dynamics == Dynamics::LandauGinzburg && cp_.stat == CompositionStat::Feedback) {
+  if (params_.dynamics == Dynamics::LandauGinzburg && params_.stat == CompositionStat::Feedback) {
     PetscCall(ChemicalPotential(phi0, work_)); // start with d<phi>/dt = 0
     PetscScalar s;
     PetscCall(WeightedSum(work_, &s));
-    alpha_ = -cp_.gamma * s / total_weight_;
+    alpha_ = -params_.gamma * s / total_weight_;
   }
   PetscCall(TSCreate(comm, ts));
   PetscCall(TSSetApplicationContext(*ts, this));
@@ -447,7 +452,8 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCall(TSGetSNES(*ts, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
-  if (cp_.dynamics == Dynamics::CahnHilliard && cp_.ch_pc != ChPreconditioner::Assembled) {
+  if (params_.dynamics == Dynamics::CahnHilliard &&
+      params_.solver.ch_pc != ChPreconditioner::Assembled) {
     PetscCall(KSPSetType(ksp, KSPGMRES));
     PetscCall(KSPSetTolerances(ksp, 1e-2, 1e-50, PETSC_DEFAULT, 500)); // inexact Newton
     // full Newton steps: GMRES (left-preconditioned, rtol 1e-2) need not give a descent direction
@@ -465,10 +471,11 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PCShellSetContext(pc, this));
     PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
     PetscCall(PCShellSetApply(pc, ChPcApply));
-    PetscCall(PCShellSetName(
-        pc, cp_.ch_pc == ChPreconditioner::Mixed     ? "exact (phi, mu) block solve"
-            : cp_.ch_pc == ChPreconditioner::Hessian ? "M (K + alpha W) W^-1 (H + kappa beta W)"
-                                                     : "shift (I - L S0)(I - S1 L)"));
+    PetscCall(PCShellSetName(pc, params_.solver.ch_pc == ChPreconditioner::Mixed
+                                     ? "exact (phi, mu) block solve"
+                                 : params_.solver.ch_pc == ChPreconditioner::Hessian
+                                     ? "M (K + alpha W) W^-1 (H + kappa beta W)"
+                                     : "shift (I - L S0)(I - S1 L)"));
   } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
     PetscCall(KSPSetType(ksp, KSPPREONLY));
     PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it
@@ -484,7 +491,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     // (docs/studies.md, work-precision); -ts_arkimex_type picks another
     PetscBool subtype = PETSC_FALSE;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, "-ts_arkimex_type", &subtype));
-    if (used_ == Formulation::Imex && !std::strcmp(name, TSARKIMEX) && !subtype)
+    if (formulation_ == Formulation::Imex && !std::strcmp(name, TSARKIMEX) && !subtype)
       PetscCall(TSARKIMEXSetType(*ts, TSARKIMEX2C));
   }
   PetscCall(FitTimeSpan(*ts));
@@ -506,7 +513,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(TSGetAdapt(*ts, &adapt));
     PetscCall(TSAdaptGetType(adapt, &atype));
     if (std::strcmp(atype, TSADAPTNONE) && std::strcmp(type, TSGLLE))
-      PetscCall(ProbeAdaptivity(*ts, used_ == Formulation::Explicit, &failure));
+      PetscCall(ProbeAdaptivity(*ts, formulation_ == Formulation::Explicit, &failure));
     PetscCheck(
         failure.empty(), comm, PETSC_ERR_USER_INPUT,
         "-ts_type %s gives -ts_adapt_type %s no error estimate (%s): use -ts_adapt_type none "
@@ -516,15 +523,15 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   {
     PetscReal tmax;
     PetscCall(TSGetMaxTime(*ts, &tmax));
-    dt_floor_ = cp_.dt_min >= 0 ? cp_.dt_min : 1e-12 * tmax;
+    dt_floor_ = params_.stepper.dt_min >= 0 ? params_.stepper.dt_min : 1e-12 * tmax;
     floor_note_.clear();
     if (dt_floor_ > 0) PetscCall(TSSetPreStage(*ts, StepFloor));
   }
-  range_on_stages_ = used_ == Formulation::Explicit || traits.solves_states;
+  range_on_stages_ = formulation_ == Formulation::Explicit || traits.solves_states;
   range_rejections_ = 0;
   seen_lo_ = INFINITY;
   seen_hi_ = -INFINITY;
-  if (cp_.range_margin >= 0) {
+  if (params_.stepper.range_margin >= 0) {
     double r0, r1;
     PetscReal lo, hi;
     PhysicalRange(&r0, &r1);
@@ -533,21 +540,22 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
                "The initial phi, in [%g, %g], leaves the physical range [%g, %g] of "
                "-comp_range_margin %g: "
                "give a larger margin, or -comp_range_margin -1 for no range check",
-               (double)lo, (double)hi, r0, r1, cp_.range_margin);
+               (double)lo, (double)hi, r0, r1, params_.stepper.range_margin);
   }
   PetscCall(AttachFunctions(*ts, phi0));
-  if (cp_.noise.on()) PetscCall(CheckNoiseStepper(*ts));
-  if (used_ == Formulation::Explicit) PetscCall(ExplicitDefaultStep(*ts, phi0));
+  if (params_.noise.on()) PetscCall(CheckNoiseStepper(*ts));
+  if (formulation_ == Formulation::Explicit) PetscCall(ExplicitDefaultStep(*ts, phi0));
   ts_ = *ts;
   newton_clipped_ = false;
-  const bool states = used_ != Formulation::Explicit && traits.solves_states;
-  if (states && cp_.clip_guess) PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
-  if (states && (cp_.newton_bound >= 0 || cp_.dynamics == Dynamics::CahnHilliard)) {
+  const bool states = formulation_ != Formulation::Explicit && traits.solves_states;
+  if (states && params_.solver.clip_guess)
+    PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
+  if (states && (params_.solver.newton_bound >= 0 || params_.dynamics == Dynamics::CahnHilliard)) {
     SNESLineSearch ls;
     PetscCall(SNESGetLineSearch(snes, &ls));
     PetscCall(SNESLineSearchSetPostCheck(ls, NewtonPostCheck, this));
   }
-  if (used_ != Formulation::Explicit && cp_.newton_tol > 0) {
+  if (formulation_ != Formulation::Explicit && params_.solver.newton_tol > 0) {
     PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));
   }
   PetscCall(TSSetPreStep(*ts, PreStep));

@@ -46,15 +46,15 @@ static PetscErrorCode RelativeDifference(Mat par, Mat ser, double *diff) {
 struct Pair {
   GeometryParams g;
   SpamParams sp;
-  CurvatureParams cp;
+  CurvatureParams curv;
   ParticleSet par, ser;
   SpamSurface spar, sser;
   PetscErrorCode Build() {
     PetscFunctionBeginUser;
     PetscCall(BuildVesicle(PETSC_COMM_WORLD, g, sp.sigma, par, nullptr));
     PetscCall(BuildVesicle(PETSC_COMM_SELF, g, sp.sigma, ser, nullptr));
-    PetscCall(spar.Setup(par, sp, g, &cp));
-    PetscCall(sser.Setup(ser, sp, g, &cp));
+    PetscCall(spar.Setup(par, sp, g, &curv));
+    PetscCall(sser.Setup(ser, sp, g, &curv));
     PetscFunctionReturn(0);
   }
 };
@@ -215,8 +215,8 @@ TEST(Parallel, OperatorsAfterLargeMotionMatchSerial) {
       x = Vec3(x[0], c * x[1] - sn * x[2], sn * x[1] + c * x[2]);
     }
   bool changed_par = false, changed_ser = false;
-  ASSERT_EQ(p.spar.Refresh(p.g, &p.cp, &changed_par), 0);
-  ASSERT_EQ(p.sser.Refresh(p.g, &p.cp, &changed_ser), 0);
+  ASSERT_EQ(p.spar.Refresh(p.g, &p.curv, &changed_par), 0);
+  ASSERT_EQ(p.sser.Refresh(p.g, &p.curv, &changed_ser), 0);
   std::printf("  ghosts on this rank: %d before the twist, %d after\n", (int)ghosts_before,
               (int)p.par.ghosts());
   EXPECT_NE(ghosts_before, p.par.ghosts()) << "the twist should change the ghost layer";
@@ -239,12 +239,13 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   g.bumps = 20;
   SpamParams sp;
   sp.sigma = test::SigmaFor(g);
-  CurvatureParams cp;
+  CurvatureParams curv;
   FreeEnergyParams fe;
   CompositionParams comp;
   comp.dynamics = dyn;
-  comp.newton_tol = 0.0; // solves converged far below the comparison, so that the preconditioner,
-                         // whose AMG smoother differs with the rank count, does not show
+  comp.solver.newton_tol =
+      0.0; // solves converged far below the comparison, so that the preconditioner,
+           // whose AMG smoother differs with the rank count, does not show
   ParticleSet ps;
   SpamSurface s;
   CompositionProblem problem;
@@ -253,7 +254,7 @@ static PetscErrorCode EvolveOn(MPI_Comm comm, Dynamics dyn, Vec *out_x0) {
   TS ts;
   PetscFunctionBeginUser;
   PetscCall(BuildVesicle(comm, g, sp.sigma, ps, nullptr));
-  PetscCall(s.Setup(ps, sp, g, &cp));
+  PetscCall(s.Setup(ps, sp, g, &curv));
   PetscCall(s.AssembleLaplacian(sp.laplacian, &lap));
   PetscCall(problem.Setup(s, lap, s.curvature(), fe, comp, g.Area()));
   PetscCall(ps.CreateField("phi", &phi));

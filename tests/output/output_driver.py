@@ -374,7 +374,7 @@ def case_nan(exe, wd, mpiexec):
     ck = os.path.join(wd, "nan.h5")
     if os.path.exists(ck):
         os.remove(ck)
-    cmd = [exe] + SMALL + ["-ts_max_time", "3", "-checkpoint_file", ck, "-checkpoint_interval", "0.5", "-comp_fault_nan_time", "1"]
+    cmd = [exe] + SMALL + ["-ts_max_time", "3", "-checkpoint_file", ck, "-checkpoint_interval", "0.5", "-test_fault_nan_time", "1"]
     p = run(cmd, expect_ok=False)
     if p.returncode == 0:
         fail("the run went on past non-finite values")

@@ -73,7 +73,7 @@ TEST(CahnHilliard, ConservesCompositionForEveryImplicitType) {
   for (const auto &t : types) {
     DynRun r;
     test::SmallRoughVesicle(r);
-    if (std::string(t[0].second) == "arkimex") r.comp.formulation = Formulation::Implicit;
+    if (std::string(t[0].second) == "arkimex") r.comp.stepper.formulation = Formulation::Implicit;
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
@@ -134,8 +134,8 @@ TEST(CahnHilliard, ImexConservesAtFixedSteps) {
                                                                  {ImexSplit::Linearised, "3"}};
   for (const auto &[split, scheme] : cases) {
     DynRun r;
-    r.comp.formulation = Formulation::Imex;
-    r.comp.imex_split = split;
+    r.comp.stepper.formulation = Formulation::Imex;
+    r.comp.stepper.imex_split = split;
     test::SmallRoughVesicle(r);
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
@@ -347,8 +347,8 @@ TEST(CahnHilliard, ClippedNewtonSolvesTheSameSteps) {
     DynRun r;
     r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
     r.sp.sigma = test::SigmaFor(r.g);
-    r.comp.clip_guess = clip;
-    r.comp.newton_bound = clip ? 0.1 : -1.0;
+    r.comp.solver.clip_guess = clip;
+    r.comp.solver.newton_bound = clip ? 0.1 : -1.0;
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);
@@ -393,8 +393,8 @@ TEST(CahnHilliard, ClippedIteratesFailTheStage) {
     DynRun r;
     r.g = test::Sphere(1200, 2.0, Surface::Smooth, 50);
     r.sp.sigma = test::SigmaFor(r.g);
-    r.comp.newton_bound = 0.0;
-    r.comp.newton_bound_its = k;
+    r.comp.solver.newton_bound = 0.0;
+    r.comp.solver.newton_bound_its = k;
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);

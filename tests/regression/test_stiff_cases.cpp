@@ -95,14 +95,14 @@ TEST(Stiffness, RightmostEigenvalueIsTheSphereLinearRate) {
   for (double phi_u : {0.0, 1.0}) {
     VecSet(u, phi_u);
     for (Dynamics dyn : {Dynamics::CahnHilliard, Dynamics::LandauGinzburg}) {
-      CompositionParams cp = sc.comp;
-      cp.dynamics = dyn;
+      CompositionParams comp = sc.comp;
+      comp.dynamics = dyn;
       CompositionProblem problem;
-      ASSERT_EQ(problem.Setup(sc.surf, sc.lap, nullptr, sc.fe, cp, 4 * M_PI * 12.6 * 12.6), 0);
+      ASSERT_EQ(problem.Setup(sc.surf, sc.lap, nullptr, sc.fe, comp, 4 * M_PI * 12.6 * 12.6), 0);
       Mat j;
       double right = 0, imag = 1, sphere = 0;
       ASSERT_EQ(problem.Linearisation(u, &j), 0);
-      ASSERT_EQ(JacobianRightmost(sc.g.radius, sc.fe, cp, phi_u, j, ones, &right, &imag, &sphere),
+      ASSERT_EQ(JacobianRightmost(sc.g.radius, sc.fe, comp, phi_u, j, ones, &right, &imag, &sphere),
                 0);
       std::printf("  %s phi = %g: rightmost %.8g, sphere %.8g, relative error %.2e\n",
                   dyn == Dynamics::CahnHilliard ? "CH" : "LG", phi_u, right, sphere,

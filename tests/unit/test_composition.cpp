@@ -105,8 +105,8 @@ TEST(Composition, JacobiansAreExact) {
     f.fe.coupling = c.cpl;
     f.comp.dynamics = c.dyn;
     f.comp.stat = c.stat;
-    f.comp.formulation = c.form;
-    f.comp.ch_pc = c.pc;
+    f.comp.stepper.formulation = c.form;
+    f.comp.solver.ch_pc = c.pc;
     ASSERT_EQ(f.Build(), 0);
     // the implicit part of the IMEX split is linear: its residual is exact to round-off
     if (c.form == Formulation::Imex) PetscOptionsSetValue(nullptr, "-ts_type", "arkimex");
@@ -179,12 +179,12 @@ TEST(Composition, BadInput) {
   fe.c_alpha = 1;
   fe.c_beta = -1;
   EXPECT_NE(test::Quietly([&] { return fe.Check(PETSC_COMM_SELF); }), 0);
-  CompositionParams cp;
-  cp.mobility = -1;
-  EXPECT_NE(test::Quietly([&] { return cp.Check(PETSC_COMM_SELF); }), 0);
-  cp = CompositionParams{};
-  cp.gamma = 0;
-  EXPECT_NE(test::Quietly([&] { return cp.Check(PETSC_COMM_SELF); }), 0);
+  CompositionParams comp;
+  comp.mobility = -1;
+  EXPECT_NE(test::Quietly([&] { return comp.Check(PETSC_COMM_SELF); }), 0);
+  comp = CompositionParams{};
+  comp.gamma = 0;
+  EXPECT_NE(test::Quietly([&] { return comp.Check(PETSC_COMM_SELF); }), 0);
 }
 
 // ClipToRange against a worked example: [-3, 0, 0.5, 2] clipped to [-1, 1] is [-1, 0, 0.5, 1];

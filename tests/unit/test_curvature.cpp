@@ -7,13 +7,13 @@ using namespace spamguv;
 struct CurvFixture {
   GeometryParams g;
   SpamParams sp;
-  CurvatureParams cp;
+  CurvatureParams curv;
   ParticleSet ps;
   SpamSurface s;
   PetscErrorCode Build() {
     PetscFunctionBeginUser;
     PetscCall(BuildVesicle(PETSC_COMM_SELF, g, sp.sigma, ps, nullptr));
-    PetscCall(s.Setup(ps, sp, g, &cp));
+    PetscCall(s.Setup(ps, sp, g, &curv));
     PetscFunctionReturn(0);
   }
 };
@@ -29,7 +29,7 @@ static double EllipsoidCurvature(const Vec3 &ax, const Vec3 &x) {
 TEST(Curvature, QuadricFitOnTheSphere) {
   CurvFixture f;
   f.g = test::Sphere(0, 2.0, Surface::Smooth, 1000);
-  f.cp.estimator = CurvatureEstimator::Quadric;
+  f.curv.estimator = CurvatureEstimator::Quadric;
   ASSERT_EQ(f.Build(), 0);
   const PetscScalar *h, *n;
   VecGetArrayRead(f.s.curvature(), &h);
@@ -54,8 +54,8 @@ static PetscErrorCode EllipsoidError(double width, double *rms) {
   f.g.axes = Vec3(12.6, 10.0, 8.0);
   f.g.rho_star = 8.0;
   f.g.anneal_steps = 200;
-  f.cp.estimator = CurvatureEstimator::Quadric;
-  f.cp.width = width;
+  f.curv.estimator = CurvatureEstimator::Quadric;
+  f.curv.width = width;
   PetscFunctionBeginUser;
   PetscCall(f.Build());
   const PetscScalar *h;
@@ -97,10 +97,10 @@ TEST(Curvature, DensityLaplacianOnTheSphere) {
 }
 
 TEST(Curvature, BadInput) {
-  CurvatureParams cp;
-  cp.width = 0.5;
-  EXPECT_NE(test::Quietly([&] { return cp.Check(PETSC_COMM_SELF); }), 0);
-  cp.width = 3;
-  cp.omega = -1;
-  EXPECT_NE(test::Quietly([&] { return cp.Check(PETSC_COMM_SELF); }), 0);
+  CurvatureParams curv;
+  curv.width = 0.5;
+  EXPECT_NE(test::Quietly([&] { return curv.Check(PETSC_COMM_SELF); }), 0);
+  curv.width = 3;
+  curv.omega = -1;
+  EXPECT_NE(test::Quietly([&] { return curv.Check(PETSC_COMM_SELF); }), 0);
 }

@@ -212,16 +212,16 @@ static PetscErrorCode RefillAgainstFresh(LaplacianType type, double amp, bool *c
   f.g = test::Sphere(1500, 2.0, Surface::Smooth, 200);
   f.sp.sigma = test::SigmaFor(f.g); // rho* = 2: no particle without neighbours
   f.sp.laplacian = type;
-  CurvatureParams cp;
+  CurvatureParams curv;
   Mat lap, fresh;
   PetscFunctionBeginUser;
   f.s.EnableRefill();
   PetscCall(BuildVesicle(PETSC_COMM_SELF, f.g, f.sp.sigma, f.ps, nullptr));
-  PetscCall(f.s.Setup(f.ps, f.sp, f.g, &cp));
+  PetscCall(f.s.Setup(f.ps, f.sp, f.g, &curv));
   PetscCall(f.s.AssembleLaplacian(type, &lap));
   for (PetscInt i = 0; i < f.ps.owned(); ++i)
     f.ps.pos()[i] *= 1.0 + amp * std::sin(0.7 * f.ps.pos()[i].z());
-  PetscCall(f.s.Refresh(f.g, &cp, changed));
+  PetscCall(f.s.Refresh(f.g, &curv, changed));
   *diff = -1;
   if (!*changed) {
     double ref;

@@ -47,12 +47,12 @@ class Checkpointer {
 public:
   /// identity: the fields of RunState that do not change during the run (N, checksum, seeds,
   /// TS type, output file).
-  Checkpointer(const CheckpointParams &cp, const Provenance &prov,
+  Checkpointer(const CheckpointParams &params, const Provenance &prov,
                const CompositionProblem &problem, const CompositionMonitor &monitor,
                const OutputSeries &output, const RunState &identity)
-      : cp_(cp), prov_(prov), problem_(problem), monitor_(monitor), output_(output),
+      : params_(params), prov_(prov), problem_(problem), monitor_(monitor), output_(output),
         state_(identity) {}
-  bool enabled() const { return !cp_.file.empty(); }
+  bool enabled() const { return !params_.file.empty(); }
   /// Attaches the TS monitor (after the output's, so a checkpoint records the output just made).
   /// The first checkpoint is at the first multiple of the interval after t0 [us].
   PetscErrorCode Attach(TS ts, double t0);
@@ -61,7 +61,7 @@ public:
 private:
   PetscErrorCode Write(TS ts, Vec u);
 
-  CheckpointParams cp_;
+  CheckpointParams params_;
   const Provenance &prov_;
   const CompositionProblem &problem_;
   const CompositionMonitor &monitor_;

@@ -10,7 +10,7 @@ namespace spamguv {
 /// -init_*, and -curv_* when there is a coupling), so that bad input fails before anything is
 /// built.
 PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &sp,
-                                  CurvatureParams &cp, FreeEnergyParams &fe,
+                                  CurvatureParams &curv, FreeEnergyParams &fe,
                                   CompositionParams &comp, InitialParams &ip);
 
 /// A composition problem built from the scene's options (-geom_*, -spam_*, -fe_*, -comp_*,
@@ -18,7 +18,7 @@ PetscErrorCode ReadProblemOptions(MPI_Comm comm, GeometryParams &g, SpamParams &
 struct SceneProblem {
   GeometryParams g;
   SpamParams sp;
-  CurvatureParams cp;
+  CurvatureParams curv;
   FreeEnergyParams fe;
   CompositionParams comp;
   InitialParams ip;

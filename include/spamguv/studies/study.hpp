@@ -57,19 +57,19 @@ PetscErrorCode RunTemporalStudy(MPI_Comm comm);
 PetscErrorCode RunStiffnessStudy(MPI_Comm comm);
 /// Linear rate of a Laplacian eigenmode (eigenvalue lambda <= 0) about the uniform phi_u, without
 /// a composition-stat: CH M* lambda (V*'' - kappa lambda), LG -Gamma* (V*'' - kappa lambda) [1/us].
-double UniformStateRate(const FreeEnergyParams &fe, const CompositionParams &cp, double phi_u,
+double UniformStateRate(const FreeEnergyParams &fe, const CompositionParams &comp, double phi_u,
                         double lambda);
 /// Rightmost eigenvalue of the continuum linearisation on a sphere of radius r at the uniform state
 /// phi_u (eigenvalues q_l = l(l+1)/r^2 of -lap): CH max over l >= 1 of -M q (V'' + kappa q) (l = 0
 /// is the conserved mean), LG without a composition-stat max over l >= 0 of -Gamma (V'' + kappa q).
-double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &cp, double r,
+double SphereRightmost(const FreeEnergyParams &fe, const CompositionParams &comp, double r,
                        double phi_u);
-/// Rightmost eigenvalue of the Jacobian j of dynamics cp at the uniform phi_u on a vesicle of
+/// Rightmost eigenvalue of the Jacobian j of dynamics comp at the uniform phi_u on a vesicle of
 /// radius r, by shift-and-invert from a bound of the spectrum; for CH the constant null vector ones
 /// is deflated. sphere gets SphereRightmost.
-PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe, const CompositionParams &cp,
-                                 double phi_u, Mat j, Vec ones, double *right, double *right_i,
-                                 double *sphere);
+PetscErrorCode JacobianRightmost(double r, const FreeEnergyParams &fe,
+                                 const CompositionParams &comp, double phi_u, Mat j, Vec ones,
+                                 double *right, double *right_i, double *sphere);
 /// -study tstypes: every type in TSList on the scene's problem against a tight BDF reference;
 /// fails unless each ends in the right answer or a refusal.
 PetscErrorCode RunTsTypesStudy(MPI_Comm comm);

@@ -15,6 +15,7 @@
 #include "spamguv/physics/thermal_noise.hpp"
 #include "spamguv/solvers/ch_preconditioner.hpp"
 #include "spamguv/solvers/ch_schur_preconditioner.hpp"
+#include "spamguv/timestepping/solver_params.hpp"
 #include "spamguv/timestepping/ts_types.hpp"
 
 #include <petscts.h>
@@ -23,13 +24,6 @@ namespace spamguv {
 
 enum class Dynamics { CahnHilliard, LandauGinzburg };
 enum class CompositionStat { Feedback, Projection, None };
-enum class Formulation { Auto, Implicit, Imex, Explicit };
-enum class ChPreconditioner { Mixed, Factored, Assembled, Hessian };
-/// The IMEX splitting's implicit part: the linearisation at the start of each step
-/// (linearised), or the linearisation with V*'' = S constant (stabilised)
-enum class ImexSplit { Linearised, Stabilised };
-/// The -comp_formulation value of f.
-const std::string &FormulationName(Formulation f);
 
 struct CompositionParams {
   Dynamics dynamics = Dynamics::CahnHilliard;
@@ -38,49 +32,10 @@ struct CompositionParams {
   CompositionStat stat = CompositionStat::Projection;
   double stat_gain =
       1.0; ///< integral gain of the composition-stat: dalpha/dt = K (<phi> - <phi>_0) [1/us^2]
-  /// CH linear solves: factored (P = shift (I - L S0)(I - S1 L), ILU per factor;
-  /// ch_preconditioner.hpp), mixed (exact, through the sparse (phi, mu) block system) or
-  /// assembled (-pc_type on the Jacobian)
-  ChPreconditioner ch_pc = ChPreconditioner::Factored;
-  /// A factor I - S L of that preconditioner gets one AMG V-cycle instead of ILU when
-  /// max s ||L||_inf is above this (its eigenvalues lie in [1, 1 + max s ||L||_inf]) [-]
-  double factor_amg_above = INFINITY;
-  /// format of the Laplacian's copy for the products of the residual and the matrix-free
-  /// Jacobian: false: L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
-  bool sell_products = true;
-  Formulation formulation = Formulation::Auto;
-  /// Newton stops once its last update is below this fraction of the TS error tolerance in the
-  /// TS's weighted RMS norm (0: only the -snes_* tolerances)
-  double newton_tol = 0.1;
-  /// Norm of that test: false: weighted RMS (the TS's -ts_adapt_wnormtype 2), true: the largest
-  /// weighted entry, so that no particle's phi is left unconverged
-  bool newton_max_norm = false;
-  /// Newton's initial guess (the TS's predictor, an extrapolation for BDF) is clipped to the
-  /// range [min phi, max phi] of the last accepted state
-  bool clip_guess = true;
-  /// Newton's iterates are clipped to the range of the last accepted state widened by this
-  /// fraction of its width (at least 1) on either side (negative: unbounded)
-  double newton_bound = 0.1;
-  /// A stage fails (SNES_DIVERGED_FUNCTION_DOMAIN, so the TS retries it with a smaller step) at
-  /// the Newton iteration whose iterate is the newton_bound_its-th one that newton_bound clipped
-  /// in the stage (0, the default: the stage fails only at -snes_max_it)
-  int newton_bound_its = 0;
-  double fault_nan_time =
-      INFINITY; ///< fault injection for tests: R of particle 0 is NaN from this time on [us]
-  /// The run stops when a step (other than the last, which meets the end time) would be smaller
-  /// than this; negative: 1e-12 of -ts_max_time [us]
-  double dt_min = -1.0;
-  /// Stabilisation S of the IMEX splitting: the implicit part is the linear operator of the
-  /// potential V*'' = S (CH: -M* kappa L^2 + M* S L, LG: Gamma* (kappa L - S)), the explicit part
-  /// the rest. Negative: S = max(0, max_i V*''(phi_i)) of the initial state; 0: unstabilised [-]
-  double imex_stab = -1.0;
-  ImexSplit imex_split = ImexSplit::Linearised;
-  /// Physical range of phi: the interval outside which V*' + dC/dphi points back at every particle
-  /// (the wells of V* without a coupling), widened by this fraction of the wells' separation on
-  /// either side ([-1.5, 1.5] for the Landau potential without a coupling). A stage or step
-  /// outside it is rejected (retried with a smaller step); negative: only non-finite values are [-]
-  double range_margin = 0.25;
-  NoiseParams noise; ///< thermal noise (-comp_noise_kT; thermal_noise.hpp)
+  NoiseParams noise;     ///< thermal noise (-comp_noise_kT; thermal_noise.hpp)
+  ChSolverParams solver; ///< how the CH stages are solved (solver_params.hpp)
+  StepperParams stepper; ///< the TS formulation and its step guards (solver_params.hpp)
+  FaultInjection fault;  ///< the robustness tests' injected fault (solver_params.hpp)
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
@@ -109,7 +64,7 @@ public:
   /// surface has lumped areas W (the cotangent Laplacian): then particle i weighs W_i in the
   /// energy and in the conserved composition sum_i W_i phi_i.
   PetscErrorCode Setup(const SpamSurface &surface, Mat lap, Vec h, const FreeEnergyParams &fe,
-                       const CompositionParams &cp, double area);
+                       const CompositionParams &params, double area);
   /// Creates the TS with defaults (BDF, adaptive), reads -ts_* options and attaches the functions
   /// the chosen type needs. phi0 gives the layout and the initial mean for the composition-stat.
   PetscErrorCode CreateTS(Vec phi0, TS *ts);
@@ -143,7 +98,7 @@ public:
   PetscErrorCode TotalComposition(Vec phi, double *total) const;
   double total_weight() const { return total_weight_; }
 
-  Formulation formulation() const { return used_; }
+  Formulation formulation() const { return formulation_; }
   double alpha() const { return alpha_; }
   void set_alpha(double a) { alpha_ = a; }
   /// Steps are shortened to land exactly on the time next(t) returns after t (the next output;
@@ -156,7 +111,7 @@ public:
     alpha_ = alpha;
     mean0_ = mean0;
   }
-  const CompositionParams &params() const { return cp_; }
+  const CompositionParams &params() const { return params_; }
   const FreeEnergyParams &free_energy() const { return fe_; }
   Mat laplacian() const { return lap_; }
   PetscInt size() const { return n_; }
@@ -208,9 +163,12 @@ private:
 
   const SpamSurface *surface_ = nullptr;
   FreeEnergyParams fe_;
-  CompositionParams cp_;
-  Mat lap_ = nullptr, b_ = nullptr, jr_ = nullptr, jac_ = nullptr, stiff_ = nullptr;
-  Mat lrc_ = nullptr, u_ = nullptr, v_ = nullptr; // rank-one correction of the projection
+  CompositionParams params_;
+  Mat lap_ = nullptr;  // L (referenced)
+  Mat dmu_ = nullptr;  // dmu/dphi = diag(V*'') - kappa L
+  Mat drhs_ = nullptr; // the right-hand side's Jacobian: M* L dmu/dphi (CH), -Gamma* dmu/dphi (LG)
+  Mat jac_ = nullptr, stiff_ = nullptr;
+  Mat lrc_ = nullptr, lrc_u_ = nullptr, lrc_v_ = nullptr; // rank-one correction of the projection
   Mat lap_sell_ = nullptr; // -comp_lap_format sell: the copy of L for products
   Mat Products() const { return lap_sell_ ? lap_sell_ : lap_; }
   PetscErrorCode RefreshProducts();
@@ -262,9 +220,9 @@ private:
   double stab_ = 0.0;   // the IMEX stabilisation S in use
   PetscErrorCode AssembleMixed();
   PetscInt n_ = 0;
-  double dt_floor_ = 0.0;  // -comp_dt_min in effect
-  std::string floor_note_; // set when StepFloor stopped the run
-  Formulation used_ = Formulation::Implicit;
+  double dt_floor_ = 0.0;                           // -comp_dt_min in effect
+  std::string floor_note_;                          // set when StepFloor stopped the run
+  Formulation formulation_ = Formulation::Implicit; // the formulation in use (from -ts_type)
 };
 
 } // namespace spamguv

@@ -36,9 +36,9 @@ struct CoupledCounters {
 class CoupledStepper {
 public:
   CoupledStepper(ParticleSet &ps, SpamSurface &surf, Membrane &mem, CompositionProblem &problem,
-                 const GeometryParams &g, const SpamParams &sp, const CurvatureParams *cp,
+                 const GeometryParams &g, const SpamParams &sp, const CurvatureParams *curv,
                  const CouplingParams &cpl)
-      : ps_(ps), surf_(surf), mem_(mem), problem_(problem), g_(g), sp_(sp), cp_(cp), cpl_(cpl) {}
+      : ps_(ps), surf_(surf), mem_(mem), problem_(problem), g_(g), sp_(sp), cp_(curv), cpl_(cpl) {}
   ~CoupledStepper();
   /// Advances membrane and composition from the TS time to tend. lap is the run's Laplacian (it
   /// may be replaced by a new matrix; the caller destroys the final one). Collective.
