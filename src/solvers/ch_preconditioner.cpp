@@ -136,6 +136,7 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
   PetscCall(KSPSetUp(ksp_[k]));
+  ++made_[k];
   PetscFunctionReturn(0);
 }
 
@@ -228,6 +229,20 @@ PetscErrorCode ChFactorPreconditioner::Apply(Vec x, Vec y) {
   PetscCall(WeightedSum(y, w_, &sy));
   PetscCall(VecShift(y, (sx / shift_ - sy) / total_weight_));
   PetscCall(PetscLogEventEnd(kEvents.ch_factor_apply, 0, 0, 0, 0));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ChFactorPreconditioner::View(PetscViewer viewer) const {
+  PetscFunctionBeginUser;
+  PetscCall(PetscViewerASCIIPrintf(viewer,
+                                   "factored CH preconditioner shift (I - L S0)(I - S1 L): %s, "
+                                   "factors made %" PetscInt_FMT " and %" PetscInt_FMT " times\n",
+                                   single_ ? "one factor (s0 = s1)" : "two factors", made_[0],
+                                   made_[1]));
+  PetscCall(PetscViewerASCIIPushTab(viewer));
+  for (int k = 0; k < 2; ++k)
+    if (ksp_[k]) PetscCall(KSPView(ksp_[k], viewer));
+  PetscCall(PetscViewerASCIIPopTab(viewer));
   PetscFunctionReturn(0);
 }
 

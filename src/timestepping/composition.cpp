@@ -78,12 +78,8 @@ CompositionProblem::~CompositionProblem() {
   VecDestroy(&work2_);
   VecDestroy(&res_);
   VecDestroy(&res2_);
-  MatDestroy(&mixed_);
-  KSPDestroy(&mixed_ksp_);
-  VecDestroy(&mixed_x_);
   VecDestroy(&d2v_);
   MatDestroy(&lap_sell_);
-  VecDestroy(&mixed_b_);
   VecDestroy(&noise_unit_);
 }
 
@@ -106,7 +102,6 @@ PetscErrorCode CompositionProblem::Setup(const SpamSurface &surface, Mat lap, Ve
   PetscCall(MatCreateVecs(lap, &work_, &work2_));
   PetscCall(RefreshProducts());
   PetscCall(SetPcOperators());
-  factored_.set_amg_above(params_.solver.factor_amg_above);
   PetscCall(VecDuplicate(work_, &coupling_));
   PetscCall(VecSet(coupling_, 0.0));
   PetscCall(FillCoupling()); // dC/dphi does not depend on phi: computed once per geometry

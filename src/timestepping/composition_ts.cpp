@@ -263,10 +263,8 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscCall(FillCoupling()); // dC/dphi follows the new curvature
   PetscCall(UseWeights(surface_->lumped_areas()));
   if (lap != lap_) { // a new pattern: every matrix made from L is made again
-    for (Mat *m : {&dmu_, &drhs_, &stiff_, &mixed_, &jac_, &lrc_, &imex_ld_, &imex_lap_})
+    for (Mat *m : {&dmu_, &drhs_, &stiff_, &jac_, &lrc_, &imex_ld_, &imex_lap_})
       PetscCall(MatDestroy(m));
-    PetscCall(VecDestroy(&mixed_x_));
-    PetscCall(VecDestroy(&mixed_b_));
     lap_ = lap;
     PetscCall(AttachFunctions(ts, phi));
   } else if (stiff_) { // same pattern, new values
@@ -471,11 +469,8 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PCShellSetContext(pc, this));
     PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
     PetscCall(PCShellSetApply(pc, ChPcApply));
-    PetscCall(PCShellSetName(pc, params_.solver.ch_pc == ChPreconditioner::Mixed
-                                     ? "exact (phi, mu) block solve"
-                                 : params_.solver.ch_pc == ChPreconditioner::Hessian
-                                     ? "M (K + alpha W) W^-1 (H + kappa beta W)"
-                                     : "shift (I - L S0)(I - S1 L)"));
+    PetscCall(PCShellSetView(pc, ChPcView));
+    PetscCall(PCShellSetName(pc, ch_pc_->Name()));
   } else { // the LG Jacobian has the Laplacian's pattern: a direct solve is cheap
     PetscCall(KSPSetType(ksp, KSPPREONLY));
     PetscCall(PCSetType(pc, PCLU)); // the CH Jacobian is indefinite and ILU fails on it

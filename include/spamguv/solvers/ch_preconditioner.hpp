@@ -8,6 +8,8 @@
 // one algebraic multigrid V-cycle when it is far from its diagonal (-ch_factor_amg_above).
 #pragma once
 
+#include "spamguv/solvers/ch_newton_pc.hpp"
+
 #include <petscksp.h>
 
 #include <cmath>
@@ -21,22 +23,24 @@ PetscErrorCode SetOptionDefault(const std::string &name, const char *value);
 /// with the prefix (e.g. "ch_factor_") win over the defaults.
 PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix);
 
-class ChFactorPreconditioner {
+class ChFactorPreconditioner : public ChNewtonPreconditioner {
 public:
   ChFactorPreconditioner() = default;
   ChFactorPreconditioner(const ChFactorPreconditioner &) = delete;
   ChFactorPreconditioner &operator=(const ChFactorPreconditioner &) = delete;
-  ~ChFactorPreconditioner();
+  ~ChFactorPreconditioner() override;
 
   /// lap: L (referenced); weights: w_i of mean 1 with W L symmetric (nullptr: all 1). A call
   /// with new operators makes P again at the next Update.
-  PetscErrorCode SetOperators(Mat lap, Vec weights);
+  PetscErrorCode SetOperators(Mat lap, Vec weights) override;
   /// Makes P for this shift (1/dt scaled by the scheme) and d2v (V'' at the linearisation point;
   /// the IMEX implicit part's S; nullptr: 0). The factors are kept while their roots stay within
   /// a factor 1.5 of those they were made for.
-  PetscErrorCode Update(double shift, double mobility, double kappa, Vec d2v);
+  PetscErrorCode Update(double shift, double mobility, double kappa, Vec d2v) override;
   /// y = P^-1 x, with sum_i w_i y_i = sum_i w_i x_i / shift exactly (as for J^-1 when 1^T W L = 0).
-  PetscErrorCode Apply(Vec x, Vec y);
+  PetscErrorCode Apply(Vec x, Vec y) override;
+  PetscErrorCode View(PetscViewer viewer) const override;
+  const char *Name() const override { return "shift (I - L S0)(I - S1 L)"; }
 
   /// Factors whose Gershgorin bound max s ||L||_inf is above c get one AMG V-cycle, not ILU
   void set_amg_above(double c) { amg_above_ = c; }
@@ -59,6 +63,7 @@ private:
   double amg_above_ = INFINITY;         // factors with max s ||L||_inf above this get multigrid
   bool amg_[2] = {false, false};        // the kind of solver ksp_[k] is
   bool single_ = false;                 // s0 = s1 everywhere: one factor
+  PetscInt made_[2] = {0, 0};           // how often each factor was made (for View)
 };
 
 } // namespace spamguv

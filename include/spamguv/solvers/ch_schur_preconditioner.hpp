@@ -7,29 +7,32 @@
 // (alpha large) and where the Hessian does (alpha -> 0, the long steps of coarsening).
 #pragma once
 
+#include "spamguv/solvers/ch_newton_pc.hpp"
+
 #include <petscksp.h>
 
 namespace spamguv {
 
-class ChSchurPreconditioner {
+class ChSchurPreconditioner : public ChNewtonPreconditioner {
 public:
   ChSchurPreconditioner() = default;
   ChSchurPreconditioner(const ChSchurPreconditioner &) = delete;
   ChSchurPreconditioner &operator=(const ChSchurPreconditioner &) = delete;
-  ~ChSchurPreconditioner();
+  ~ChSchurPreconditioner() override;
 
   /// lap: L (referenced); weights: w_i with W L symmetric (nullptr: all 1). New operators make
   /// both factors again at the next Update.
-  PetscErrorCode SetOperators(Mat lap, Vec weights);
+  PetscErrorCode SetOperators(Mat lap, Vec weights) override;
   /// Makes P for this shift and d2v (V'' at the linearisation point; nullptr: 0). The shifted
   /// Laplacian K + alpha W is kept while alpha stays within a factor kReuse of the one it was
   /// made for (beta then absorbs the change, so that alpha beta is exact); H + kappa beta W is
   /// made at every call.
-  PetscErrorCode Update(double shift, double mobility, double kappa, Vec d2v);
+  PetscErrorCode Update(double shift, double mobility, double kappa, Vec d2v) override;
   /// y = P^-1 W x on the W-mean-free part of x, plus the W-mean of x / shift (as J^-1 x has).
-  PetscErrorCode Apply(Vec x, Vec y);
+  PetscErrorCode Apply(Vec x, Vec y) override;
 
-  PetscErrorCode View(PetscViewer viewer) const;
+  PetscErrorCode View(PetscViewer viewer) const override;
+  const char *Name() const override { return "M (K + alpha W) W^-1 (H + kappa beta W)"; }
 
 private:
   PetscErrorCode MakeKsp(int k, const char *prefix);

@@ -7,14 +7,14 @@
 #pragma once
 
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "spamguv/operators/operators.hpp"
 #include "spamguv/physics/free_energy.hpp"
 #include "spamguv/physics/thermal_noise.hpp"
-#include "spamguv/solvers/ch_preconditioner.hpp"
-#include "spamguv/solvers/ch_schur_preconditioner.hpp"
+#include "spamguv/solvers/ch_newton_pc.hpp"
 #include "spamguv/timestepping/solver_params.hpp"
 #include "spamguv/timestepping/ts_types.hpp"
 
@@ -199,12 +199,9 @@ private:
   Mat imex_lap_ = nullptr;      // L in K's pattern (linearised split)
   bool imex_lap_fresh_ = false; // imex_lap_ holds L's current values
   PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi
-  Mat shell_ = nullptr;     // matrix-free CH IJacobian (factored and mixed preconditioners)
-  Mat mixed_ = nullptr;     // mixed: [[shift I, -M* L], [-B, I]] interleaved
-  KSP mixed_ksp_ = nullptr; // its exact solve
-  ChFactorPreconditioner factored_;
-  ChSchurPreconditioner hessian_;
-  PetscErrorCode SetUpMixedSolver(PC pc);
+  Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
+  std::unique_ptr<ChNewtonPreconditioner> ch_pc_; // the one -comp_ch_pc names (not assembled)
+  static PetscErrorCode ChPcView(PC, PetscViewer);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   ThermalNoise noise_;
   Vec noise_unit_ = nullptr;    // the step's noise increment for a unit step (nullptr: no noise)
@@ -215,10 +212,9 @@ private:
   PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)
   Vec rw_ = nullptr;          // relative weights w_i = W_i / mean W (nullptr: all 1)
   double total_weight_ = 0.0; // sum_i w_i
-  Vec mixed_x_ = nullptr, mixed_b_ = nullptr, d2v_ = nullptr;
+  Vec d2v_ = nullptr;         // V* at the linearisation point (IMEX: S), for the CH preconditioner
   bool imex_b_ = false; // B = S - kappa L (IMEX implicit part) rather than the full linearisation
   double stab_ = 0.0;   // the IMEX stabilisation S in use
-  PetscErrorCode AssembleMixed();
   PetscInt n_ = 0;
   double dt_floor_ = 0.0;                           // -comp_dt_min in effect
   std::string floor_note_;                          // set when StepFloor stopped the run
