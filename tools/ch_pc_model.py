@@ -11,7 +11,10 @@ by right-preconditioned GMRES (no restart) to rtol 1e-2, with exact (LU) solves 
   hessian  P = M (K + alpha I)(H + kappa alpha I), H = D + kappa K, alpha = sqrt(shift/(M kappa))
            (spamguv's -comp_ch_pc hessian)
 
-    /usr/bin/python3 tools/ch_pc_model.py [n] [T]      # default 64 100; about 1 minute
+    /usr/bin/python3 tools/ch_pc_model.py [n] [T] [discs]   # default 64 100 0; about 1 minute
+
+discs > 0 puts that many discs of radius 5-8 at seeded random places (periodic), instead of the
+three fixed ones, to see whether the counts grow with the number of domains.
 """
 import sys
 
@@ -52,6 +55,7 @@ def gmres_count(a, pinv, b, rtol=1e-2, maxit=200):
 def main():
     n = int(sys.argv[1]) if len(sys.argv) > 1 else 64
     t_relax = float(sys.argv[2]) if len(sys.argv) > 2 else 100.0
+    discs = int(sys.argv[3]) if len(sys.argv) > 3 else 0
     hx = 48.0 / n
     t1 = sp.diags([1, 1, -2, 1, 1], [-n + 1, -1, 0, 1, n - 1], shape=(n, n))
     eye_n = sp.identity(n)
@@ -65,7 +69,16 @@ def main():
     def disc(cx, cy, r):
         return np.tanh((r - np.sqrt((xx - cx) ** 2 + (yy - cy) ** 2)) / width)
 
-    s = np.maximum(disc(14, 14, 8), np.maximum(disc(34, 30, 10), disc(12, 36, 6)))
+    if discs > 0:
+        rng = np.random.default_rng(3)
+        s = -np.ones((n, n))
+        for _ in range(discs):
+            cx, cy, r = rng.uniform(0, 48), rng.uniform(0, 48), rng.uniform(5, 8)
+            dx = np.minimum(abs(xx - cx), 48 - abs(xx - cx))
+            dy = np.minimum(abs(yy - cy), 48 - abs(yy - cy))
+            s = np.maximum(s, np.tanh((r - np.sqrt(dx**2 + dy**2)) / width))
+    else:
+        s = np.maximum(disc(14, 14, 8), np.maximum(disc(34, 30, 10), disc(12, 36, 6)))
     c = (0.5 + 0.2 * s).ravel()
     t, dt = 0.0, 0.01
     while t < t_relax:  # backward Euler, exact Newton
@@ -100,7 +113,7 @@ def main():
         f1 = sla.splu((KAPPA * k + sp.diags(d2 + KAPPA * alpha)).tocsc()).solve
         return lambda v: f1(f0(v)) / MOB
 
-    print(f"n = {n}, relaxed to t = {t_relax:g}: c in [{c.min():.4f}, {c.max():.4f}]")
+    print(f"n = {n}, {discs or 3} discs, relaxed to t = {t_relax:g}: c in [{c.min():.4f}, {c.max():.4f}]")
     print("| dt | GMRES, local roots | GMRES, hessian |")
     print("|---|---|---|")
     for dt in [1e-3, 1e-2, 1e-1, 1, 3, 10, 30, 1e2, 3e2, 1e3, 1e4, 1e5]:
