@@ -37,11 +37,10 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-geom_shape",
                               "Membrane shape: sphere, ellipsoid or patch (flat, periodic)",
                               kShapeNames, &shape_i, &set));
-  PetscCall(OptionsEnumByName(
-      PetscOptionsObject, "-geom_surface",
-      "Annealing preset: smooth (tight constraint, long anneal), rough "
-      "(loose constraint, early stop, seeded dents and bulges) or raw (no anneal)",
-      kSurfaceNames, &surface_i, &set));
+  PetscCall(
+      OptionsEnumByName(PetscOptionsObject, "-geom_surface",
+                        "Annealing preset: smooth, rough (loose, seeded dents) or raw (no anneal)",
+                        kSurfaceNames, &surface_i, &set));
   surface = (Surface)surface_i;
   switch (surface) { // presets first, so that the options below override them
   case Surface::Smooth:
@@ -64,9 +63,8 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
   }
   PetscCall(OptionsEnumByName(
       PetscOptionsObject, "-geom_order",
-      "Global order of the particles: lattice (the Fibonacci lattice's index) or bands "
-      "(latitude bands of the lattice, each by azimuth, so that neighbours lie close in index)",
-      kOrderNames, &order_i, &set));
+      "Particle order: lattice (Fibonacci index) or bands (latitude bands by azimuth)", kOrderNames,
+      &order_i, &set));
   order = (ParticleOrder)order_i;
   // a shape's, an order's or a preset's own options are read only where they apply (all under
   // -help), so that a run names the ones it ignored (WarnUnusedOptions)
@@ -122,9 +120,8 @@ PetscErrorCode GeometryParams::SetFromOptions(MPI_Comm comm) {
                                bump_width, &bump_width, nullptr));
   }
   PetscCall(PetscOptionsString("-geom_cache",
-                               "Directory of the annealed-vesicle cache, made when missing, or "
-                               "none (default: $SPAMGUV_CACHE, else $XDG_CACHE_HOME/spamguv, "
-                               "else $HOME/.cache/spamguv)",
+                               "Vesicle cache directory or none (default $SPAMGUV_CACHE, "
+                               "$XDG_CACHE_HOME/spamguv, ~/.cache/spamguv)",
                                nullptr, cache_dir, cache_dir, sizeof(cache_dir), &cache_set));
   PetscOptionsEnd();
   const std::string cache_option =

@@ -29,8 +29,7 @@ PetscErrorCode CompareStateParams::SetFromOptions(MPI_Comm comm) {
                          nullptr, f, f, sizeof(f), nullptr));
   PetscCall(
       PetscOptionsReal("-compare_final_state_rtol",
-                       "Allowed relative difference of the final phi (2-norm) and free energy "
-                       "from the reference [-]",
+                       "Allowed relative difference of the final phi and F from the reference [-]",
                        nullptr, rtol, &rtol, nullptr));
   PetscCall(
       PetscOptionsBool("-compare_final_state_write",

@@ -23,8 +23,7 @@ PetscErrorCode OutputParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscStrncpy(buf, file.c_str(), sizeof(buf)));
   PetscOptionsBegin(comm, nullptr, "Output", "spamguv");
   PetscCall(PetscOptionsString(
-      "-out_file",
-      "HDF5 time series of the particle fields, indexed by FILE.xmf (XDMF) beside it (empty: none)",
+      "-out_file", "HDF5 series of the particle fields, with FILE.xmf beside it (empty: none)",
       nullptr, buf, buf, sizeof(buf), nullptr));
   PetscCall(PetscOptionsReal(
       "-out_interval", "Simulated time between outputs, also written at the start and the end [us]",

@@ -23,8 +23,7 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
                              &sigma, nullptr));
   PetscCall(OptionsEnumByName(
       PetscOptionsObject, "-spam_laplacian",
-      "Laplacian: seed (div of grad, Eqs 34, 38), brookshaw (direct pairwise), corrected "
-      "(local least squares, exact for polynomials) or cotangent (triangulation, lumped areas)",
+      "Laplacian: seed (Eqs 34, 38), brookshaw, corrected or cotangent (docs/theory.md)",
       LaplacianNames(), &lap, nullptr));
   PetscCall(PetscOptionsReal("-spam_corrected_neighbours",
                              "Mean neighbour count in the support of the corrected operator [-]",

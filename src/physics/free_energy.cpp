@@ -14,8 +14,7 @@ PetscErrorCode FreeEnergyParams::SetFromOptions(MPI_Comm comm) {
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Free energy (scaled, Eqs 4-15)", "spamguv");
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-fe_potential",
-                              "Local potential: landau (a*(phi^n/n - phi^m/m), Eq 7) or quartic "
-                              "(rho_s (c-c_a)^2 (c_b-c)^2)",
+                              "Local potential: landau (Eq 7) or quartic (PFHub 1)",
                               kPotentialNames, &p, nullptr));
   // each potential's and the coupling's own options are read only where they apply (all under
   // -help)

@@ -15,10 +15,10 @@ PetscErrorCode InitialParams::SetFromOptions(MPI_Comm comm) {
   PetscBool set, fset;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Initial composition", "spamguv");
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-init_type",
-                              "Initial phi: random (uniform in [-1,1], zero mean), noise (mean +- "
-                              "amplitude), expression or file (HDF5)",
-                              kInitialNames, &t, nullptr));
+  PetscCall(OptionsEnumByName(
+      PetscOptionsObject, "-init_type",
+      "Initial phi: random (uniform, zero mean), noise, expression or file (HDF5)", kInitialNames,
+      &t, nullptr));
   PetscCall(PetscOptionsInt("-init_seed", "Seed of the random initial composition [-]", nullptr,
                             seed, &seed, nullptr));
   PetscCall(PetscOptionsReal("-init_mean", "Mean composition of the noise type [-]", nullptr, mean,
@@ -26,10 +26,7 @@ PetscErrorCode InitialParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal("-init_amplitude", "Noise amplitude [-]", nullptr, amplitude,
                              &amplitude, nullptr));
   PetscCall(PetscOptionsReal("-init_correlation_length",
-                             "Random and noise types: > 0 gives a Gaussian random field with this "
-                             "correlation length and the "
-                             "variance of the uniform values, the same at every N; 0: independent "
-                             "values per particle [um]",
+                             "Correlation length of random phi (0: independent per particle) [um]",
                              nullptr, correlation_length, &correlation_length, nullptr));
   PetscCall(PetscOptionsString("-init_expression",
                                "phi as an expression of x, y, z [um], theta, phi [rad]", nullptr,

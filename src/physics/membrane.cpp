@@ -33,10 +33,9 @@ PetscErrorCode MembraneParams::SetFromOptions(MPI_Comm comm) {
       "-mem_rest_tol",
       "Kinetic energy per particle below which the membrane is at rest [m_u um^2/us^2]", nullptr,
       rest_tol, &rest_tol, nullptr));
-  PetscCall(PetscOptionsReal("-mem_wake_tol",
-                             "Change of the stress since rest (through lambda(phi)), relative to "
-                             "lambda0, that sets the membrane moving again [-]",
-                             nullptr, wake_tol, &wake_tol, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-mem_wake_tol", "Stress change since rest, relative to lambda0, that wakes the membrane [-]",
+      nullptr, wake_tol, &wake_tol, nullptr));
   PetscCall(PetscOptionsReal("-mem_skin", "Verlet skin of the membrane's neighbour list [sigma]",
                              nullptr, skin, &skin, nullptr));
   PetscOptionsEnd();

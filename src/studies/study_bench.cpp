@@ -129,15 +129,13 @@ PetscErrorCode RunSpamBenchmark(MPI_Comm comm) {
   if (!set) nn = 3;
   PetscCall(PetscOptionsInt("-bench_repeat", "Repetitions of each timing (the best is kept) [-]",
                             nullptr, reps, &reps, nullptr));
-  PetscCall(PetscOptionsInt("-bench_products",
-                            "Operator applies y = L x timed per operator and format, in 5 rounds "
-                            "of products/5 against a STREAM triad (0: none) [-]",
-                            nullptr, products, &products, nullptr));
-  PetscCall(PetscOptionsStringArray("-bench_mat_type",
-                                    "Matrix formats of the timed operator applies, a list of: aij "
-                                    "(CSR, as assembled), sell (sliced "
-                                    "ELLPACK, the CH products' default)",
-                                    nullptr, types, &ntypes, &set));
+  PetscCall(PetscOptionsInt(
+      "-bench_products",
+      "Products y = L x timed per operator and format, against a STREAM triad (0: none) [-]",
+      nullptr, products, &products, nullptr));
+  PetscCall(PetscOptionsStringArray(
+      "-bench_mat_type", "Formats of the timed products: aij (CSR), sell (sliced ELLPACK)", nullptr,
+      types, &ntypes, &set));
   if (!set) ntypes = 0;
   PetscCall(PetscOptionsInt("-bench_triad_n", "Doubles per array and rank of the STREAM triad [-]",
                             nullptr, triad_n, &triad_n, nullptr));

@@ -91,16 +91,14 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
       "-stiff_n", "Particle counts (sigma from -geom_rho_star); default: the scene's N [-]",
       nullptr, nlist, &nn, &set));
   if (!set) nn = 1;
-  PetscCall(PetscOptionsReal("-stiff_phi",
-                             "Uniform state of the linearisation (default 1, a minimum of the "
-                             "Landau well, where every mode decays) [-]",
-                             nullptr, phi_u, &phi_u, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-stiff_phi", "Uniform state of the linearisation (default 1, the Landau minimum) [-]",
+      nullptr, phi_u, &phi_u, nullptr));
   PetscCall(PetscOptionsReal("-stiff_amplitude",
                              "Amplitude of the random perturbation of the explicit runs [-]",
                              nullptr, amplitude, &amplitude, nullptr));
   PetscCall(PetscOptionsReal("-stiff_bound",
-                             "max |phi| above which an explicit run counts as unstable (default "
-                             "|phi| + 100 amplitude) [-]",
+                             "max |phi| above which an explicit run counts as unstable [-]",
                              nullptr, bound, &bound, nullptr));
   PetscCall(PetscOptionsInt("-stiff_steps", "Steps of each explicit run of the bisection [-]",
                             nullptr, steps, &steps, nullptr));

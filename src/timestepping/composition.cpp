@@ -27,8 +27,7 @@ PetscErrorCode CompositionParams::SetFromOptions(MPI_Comm comm) {
     PetscCall(PetscOptionsReal("-comp_gamma", "LG coefficient Gamma* (Table 1) [um^2/us]", nullptr,
                                gamma, &gamma, nullptr));
     PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_stat",
-                                "LG composition-stat: projection (exact, the default), feedback "
-                                "(the seed's integral feedback, Eq 41) or none",
+                                "LG composition-stat: projection (exact), feedback (Eq 41) or none",
                                 kStatNames, &s, nullptr));
   }
   if (help || (!ch && (CompositionStat)s == CompositionStat::Feedback))

@@ -15,16 +15,13 @@ PetscErrorCode CouplingParams::SetFromOptions(MPI_Comm comm) {
   PetscBool set;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Coupling of membrane and composition", "spamguv");
+  PetscCall(OptionsEnumByName(PetscOptionsObject, "-couple_splitting",
+                              "Splitting of membrane and composition: lie or strang",
+                              kSplittingNames, &split, nullptr));
   PetscCall(OptionsEnumByName(
-      PetscOptionsObject, "-couple_splitting",
-      "Splitting of membrane and composition: lie (membrane, then composition) or strang "
-      "(half membrane, composition, half membrane)",
-      kSplittingNames, &split, nullptr));
-  PetscCall(OptionsEnumByName(PetscOptionsObject, "-couple_advection",
-                              "Advection term u . grad phi of Eqs 41, 42: none (particles carry "
-                              "phi, the term is in their motion) "
-                              "or seed (added as the seed writes it)",
-                              kAdvectionNames, &adv, nullptr));
+      PetscOptionsObject, "-couple_advection",
+      "Advection u . grad phi (Eqs 41, 42): none (carried by the particles) or seed",
+      kAdvectionNames, &adv, nullptr));
   PetscCall(PetscOptionsReal("-couple_dt", "Coupling interval while the membrane moves [us]",
                              nullptr, interval, &interval, nullptr));
   PetscCall(PetscOptionsReal("-couple_dt_rest", "Coupling interval while the membrane rests [us]",

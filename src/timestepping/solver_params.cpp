@@ -46,10 +46,10 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
   PetscCall(PetscOptionsBool("-comp_newton_max_norm",
                              "-comp_newton_tol in the max norm instead of the weighted RMS norm",
                              nullptr, max_norm, &max_norm, nullptr));
-  PetscCall(PetscOptionsReal("-comp_newton_bound",
-                             "Bound Newton's iterates to the last range widened by this fraction "
-                             "(negative: unbounded) [-]",
-                             nullptr, newton_bound, &newton_bound, nullptr));
+  PetscCall(PetscOptionsReal(
+      "-comp_newton_bound",
+      "Bound Newton's iterates to the last range widened by this fraction (<0: none) [-]", nullptr,
+      newton_bound, &newton_bound, nullptr));
   PetscCall(
       PetscOptionsInt("-comp_newton_bound_its",
                       "Fail a stage after this many clipped iterates (0: at -snes_max_it) [-]",
