@@ -7,9 +7,11 @@
 
 namespace spamguv {
 
-// The CH preconditioner in use gets L and the weights (it makes its factors anew)
+// The CH preconditioner in use gets L and the weights (it makes its factors anew). LG and
+// -comp_ch_pc assembled have no shell preconditioner, so nothing is made for them.
 PetscErrorCode CompositionProblem::SetPcOperators() {
   PetscFunctionBeginUser;
+  if (!ShellPc()) PetscFunctionReturn(0);
   if (!ch_pc_) {
     switch (params_.solver.ch_pc) {
     case ChPreconditioner::Mixed:
@@ -18,7 +20,7 @@ PetscErrorCode CompositionProblem::SetPcOperators() {
     case ChPreconditioner::Hessian:
       ch_pc_ = std::make_unique<ChSchurPreconditioner>();
       break;
-    default: { // factored; also made (not used) under -comp_ch_pc assembled, as it always was
+    default: { // factored
       auto factored = std::make_unique<ChFactorPreconditioner>();
       factored->set_amg_above(params_.solver.factor_amg_above);
       ch_pc_ = std::move(factored);

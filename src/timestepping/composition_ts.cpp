@@ -183,8 +183,7 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
   if (!d2v_) PetscCall(VecDuplicate(work_, &d2v_));
   switch (formulation_) {
   case Formulation::Implicit: {
-    if (params_.dynamics == Dynamics::CahnHilliard &&
-        params_.solver.ch_pc != ChPreconditioner::Assembled) {
+    if (ShellPc()) {
       // the shell preconditioners never look at the assembled Jacobian (with L B's wider stencil)
       PetscInt nl;
       PetscCall(VecGetLocalSize(phi, &nl));
@@ -357,9 +356,7 @@ PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type,
     break;
   }
   // the CH shell Jacobian (factored and mixed preconditioners) is matrix-free
-  const bool shell = formulation_ == Formulation::Implicit &&
-                     params_.dynamics == Dynamics::CahnHilliard &&
-                     params_.solver.ch_pc != ChPreconditioner::Assembled;
+  const bool shell = formulation_ == Formulation::Implicit && ShellPc();
   PetscCheck(!shell || tr->shell, comm, PETSC_ERR_USER_INPUT,
              "-ts_type %s needs an assembled Jacobian (%s): use -comp_ch_pc assembled with "
              "-comp_formulation %s",
@@ -450,8 +447,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCall(TSGetSNES(*ts, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
-  if (params_.dynamics == Dynamics::CahnHilliard &&
-      params_.solver.ch_pc != ChPreconditioner::Assembled) {
+  if (ShellPc()) {
     PetscCall(KSPSetType(ksp, KSPGMRES));
     PetscCall(KSPSetTolerances(ksp, 1e-2, 1e-50, PETSC_DEFAULT, 500)); // inexact Newton
     // full Newton steps: GMRES (left-preconditioned, rtol 1e-2) need not give a descent direction

@@ -134,6 +134,11 @@ public:
   static PetscErrorCode StepFloor(TS, PetscReal);
   // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
   PetscErrorCode SetPcOperators(); // L and the weights to the CH preconditioner in use
+  /// CH with a shell preconditioner (every -comp_ch_pc but assembled): the Jacobian is matrix-free
+  bool ShellPc() const {
+    return params_.dynamics == Dynamics::CahnHilliard &&
+           params_.solver.ch_pc != ChPreconditioner::Assembled;
+  }
   static PetscErrorCode ChPcSetUp(PC);
   static PetscErrorCode ChPcApply(PC, Vec, Vec);
   // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L

@@ -79,7 +79,6 @@ struct StepperParams {
 /// A fault the robustness tests inject to see a failing run fail cleanly (-test_fault_nan_time).
 struct FaultInjection {
   double nan_time = INFINITY; ///< R of particle 0 is NaN from this time on (inf: never) [us]
-  bool enabled() const { return !std::isinf(nan_time); }
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
