@@ -327,18 +327,18 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
                         monitor.energy_increases(), monitor.largest_increase()));
   if (comp.dynamics == Dynamics::LandauGinzburg && comp.stat == CompositionStat::Feedback)
     PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.alpha()));
-  if (problem.guess_clips() > 0 || problem.iterate_clips() > 0)
+  if (problem.newton_guards().guess_clips() > 0 || problem.newton_guards().iterate_clips() > 0)
     PetscCall(PetscPrintf(
         comm,
         "  Newton's initial guesses clipped to the last state's phi range at %" PetscInt_FMT
         " particle-solves, iterates to its widened range at %" PetscInt_FMT "\n",
-        problem.guess_clips(), problem.iterate_clips()));
-  if (problem.bound_failures() > 0)
+        problem.newton_guards().guess_clips(), problem.newton_guards().iterate_clips()));
+  if (problem.newton_guards().bound_failures() > 0)
     PetscCall(PetscPrintf(
         comm,
         "  stages failed by -comp_newton_bound_its (retried with smaller steps): %" PetscInt_FMT
         "\n",
-        problem.bound_failures()));
+        problem.newton_guards().bound_failures()));
 
   if (curved) {
     double r = 0.0;

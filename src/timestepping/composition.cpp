@@ -62,7 +62,6 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&drhs_);
   MatDestroy(&jac_);
   MatDestroy(&shell_);
-  VecDestroy(&newton_prev_);
   VecDestroy(&step_prev_);
   VecDestroy(&imex_d_);
   MatDestroy(&imex_ld_);
@@ -422,15 +421,17 @@ PetscErrorCode CompositionProblem::UseWeights(Vec areas) {
   PetscFunctionBeginUser;
   PetscCall(VecDestroy(&rw_));
   total_weight_ = (double)n_;
-  if (!areas) PetscFunctionReturn(0);
-  PetscScalar sum;
-  PetscCall(VecDuplicate(areas, &rw_));
-  PetscCall(VecCopy(areas, rw_));
-  PetscCall(VecSum(rw_, &sum));
-  weight_ = PetscRealPart(sum) / n_;
-  PetscCall(VecScale(rw_, 1.0 / weight_));
-  PetscCall(VecSum(rw_, &sum));
-  total_weight_ = PetscRealPart(sum);
+  if (areas) {
+    PetscScalar sum;
+    PetscCall(VecDuplicate(areas, &rw_));
+    PetscCall(VecCopy(areas, rw_));
+    PetscCall(VecSum(rw_, &sum));
+    weight_ = PetscRealPart(sum) / n_;
+    PetscCall(VecScale(rw_, 1.0 / weight_));
+    PetscCall(VecSum(rw_, &sum));
+    total_weight_ = PetscRealPart(sum);
+  }
+  guards_.SetConservation(params_.dynamics == Dynamics::CahnHilliard, rw_, total_weight_);
   PetscFunctionReturn(0);
 }
 

@@ -29,7 +29,9 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
     PetscInt step;
     PetscCall(TSGetStepNumber(ts, &step));
     PetscCall(p->noise_.Increment(step, 1.0, p->noise_unit_));
-    PetscCall(VecNorm(p->noise_unit_, NORM_INFINITY, &p->noise_reach_));
+    PetscReal reach;
+    PetscCall(VecNorm(p->noise_unit_, NORM_INFINITY, &reach));
+    p->guards_.SetNoiseReach(reach);
   }
   PetscFunctionReturn(0);
 }
@@ -536,19 +538,8 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCall(AttachFunctions(*ts, phi0));
   if (params_.noise.on()) PetscCall(CheckNoiseStepper(*ts));
   if (formulation_ == Formulation::Explicit) PetscCall(ExplicitDefaultStep(*ts, phi0));
-  ts_ = *ts;
-  newton_clipped_ = false;
-  const bool states = formulation_ != Formulation::Explicit && traits.solves_states;
-  if (states && params_.solver.clip_guess)
-    PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
-  if (states && (params_.solver.newton_bound >= 0 || params_.dynamics == Dynamics::CahnHilliard)) {
-    SNESLineSearch ls;
-    PetscCall(SNESGetLineSearch(snes, &ls));
-    PetscCall(SNESLineSearchSetPostCheck(ls, NewtonPostCheck, this));
-  }
-  if (formulation_ != Formulation::Explicit && params_.solver.newton_tol > 0) {
-    PetscCall(SNESSetConvergenceTest(snes, NewtonConverged, this, nullptr));
-  }
+  if (formulation_ != Formulation::Explicit)
+    PetscCall(guards_.Attach(*ts, params_.solver, traits.solves_states));
   PetscCall(TSSetPreStep(*ts, PreStep));
   PetscCall(TSSetPostStep(*ts, PostStep));
   PetscCall(TSSetFunctionDomainError(*ts, FiniteStage));

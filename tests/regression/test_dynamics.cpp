@@ -364,8 +364,8 @@ TEST(CahnHilliard, ClippedNewtonSolvesTheSameSteps) {
               0);
     EXPECT_EQ(o.reason, TS_CONVERGED_TIME);
     EXPECT_LT(o.drift, 1e-12) << "clip " << clip;
-    clips[clip][0] = r.problem.guess_clips();
-    clips[clip][1] = r.problem.iterate_clips();
+    clips[clip][0] = r.problem.newton_guards().guess_clips();
+    clips[clip][1] = r.problem.newton_guards().iterate_clips();
     ASSERT_EQ(VecDuplicate(r.phi, &phi[clip]), 0);
     ASSERT_EQ(VecCopy(r.phi, phi[clip]), 0);
   }
@@ -411,9 +411,9 @@ TEST(CahnHilliard, ClippedIteratesFailTheStage) {
     std::printf("  -comp_newton_bound_its %d: %s after %d Newton iterations, %d particle-iterates "
                 "clipped\n",
                 k, SNESConvergedReasons[o.snes_reason], (int)o.snes_its,
-                (int)r.problem.iterate_clips());
+                (int)r.problem.newton_guards().iterate_clips());
     EXPECT_EQ(o.snes_reason, k ? SNES_DIVERGED_FUNCTION_DOMAIN : SNES_DIVERGED_MAX_IT);
     EXPECT_EQ(o.snes_its, k ? k : 12);
-    EXPECT_EQ(r.problem.bound_failures(), k ? 1 : 0);
+    EXPECT_EQ(r.problem.newton_guards().bound_failures(), k ? 1 : 0);
   }
 }

@@ -15,6 +15,7 @@
 #include "spamguv/physics/free_energy.hpp"
 #include "spamguv/physics/thermal_noise.hpp"
 #include "spamguv/solvers/ch_newton_pc.hpp"
+#include "spamguv/timestepping/newton_guards.hpp"
 #include "spamguv/timestepping/solver_params.hpp"
 #include "spamguv/timestepping/ts_types.hpp"
 
@@ -41,12 +42,6 @@ struct CompositionParams {
   PetscErrorCode Check(MPI_Comm comm) const;
 };
 
-/// Clips x to [lo, hi]. With keep_sum the clipped-off amount is added back to every entry as
-/// one constant, so that sum_i w_i x_i is unchanged (w: weights, nullptr for 1; the entries may
-/// then lie that constant outside the range). *count: entries clipped, summed over the ranks.
-PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, PetscInt *count,
-                           Vec weights = nullptr);
-
 /// A scene's -ts_time_span (the times a run lands on exactly) sets the end time to its last entry;
 /// a -ts_max_time given on the command line wins and cuts the span, and a restarted run's span
 /// starts at its time. Call after TSSetFromOptions and after a restart has set the time.
@@ -72,12 +67,8 @@ public:
   /// curvature field (refilled in place) changed. Remakes what depends on them and, for a new
   /// pattern, gives ts the new Jacobian; the preconditioner is set up again at its next use.
   PetscErrorCode OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi);
-  /// Particles whose value in Newton's initial guess was clipped (-comp_clip_guess), summed
-  /// over the solves, and likewise for the iterates (-comp_newton_bound)
-  PetscInt guess_clips() const { return clipped_; }
-  PetscInt iterate_clips() const { return iterate_clipped_; }
-  /// Stages failed by -comp_newton_bound_its
-  PetscInt bound_failures() const { return bound_failures_; }
+  /// Newton's guards (newton_guards.hpp): what they clipped and the stages they failed
+  const NewtonGuards &newton_guards() const { return guards_; }
   /// Stages and steps rejected for leaving the physical range (-comp_range_margin)
   PetscInt range_rejections() const { return range_rejections_; }
   /// The physical range of phi (-comp_range_margin): the outer roots of V*'(phi) = -+max |dC/dphi|
@@ -143,14 +134,6 @@ public:
   static PetscErrorCode ChPcApply(PC, Vec, Vec);
   // matrix-free CH IJacobian: y = shift x - M* L (V*'' x - kappa L x), two sparse products with L
   static PetscErrorCode ChJacobianMult(Mat, Vec, Vec);
-  static PetscErrorCode ClipGuess(SNES, Vec, void *);
-  static PetscErrorCode NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec, PetscBool *, PetscBool *,
-                                        void *);
-  /// [min phi, max phi] of the TS's last accepted state, widened by the largest noise increment of
-  /// the step when there is noise
-  PetscErrorCode StateRange(PetscReal *lo, PetscReal *hi) const;
-  static PetscErrorCode NewtonConverged(SNES, PetscInt, PetscReal, PetscReal, PetscReal,
-                                        SNESConvergedReason *, void *);
 
 private:
   PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
@@ -180,10 +163,7 @@ private:
   Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr,
       res2_ = nullptr;
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
-  TS ts_ = nullptr;               // the TS of NewtonConverged and ClipGuess (not owned)
-  bool newton_clipped_ = false;   // NewtonPostCheck clipped Newton's last iterate
-  int clipped_its_ = 0;           // iterates of this Newton solve that NewtonPostCheck clipped
-  PetscInt bound_failures_ = 0;   // stages failed by -comp_newton_bound_its
+  NewtonGuards guards_;           // Newton's guards on the stages of the TS made by CreateTS
   PetscInt range_rejections_ = 0; // stages and steps outside -comp_range_margin
   bool range_on_stages_ = true;   // the type passes states to FiniteStage (not rosw's increments)
   mutable PetscInt function_calls_ = 0;             // calls of the TS functions (CheckStepMoved)
@@ -191,10 +171,6 @@ private:
   PetscInt step_range_rejections_ = 0;              // range_rejections_ at the start of the step
   PetscReal coupling_max_ = 0.0;                    // max_i |dC/dphi_i|
   double seen_lo_ = INFINITY, seen_hi_ = -INFINITY; // phi range over the accepted steps
-  PetscInt clipped_ = 0,
-           iterate_clipped_ =
-               0; // entries ClipGuess and NewtonPostCheck clipped (summed over ranks and solves)
-  Vec newton_prev_ = nullptr;
   Vec step_prev_ =
       nullptr; // the state before the last step: a step that leaves it unchanged is an error
   std::function<double(double)> landing_; // SetLandingTimes
@@ -209,9 +185,8 @@ private:
   static PetscErrorCode ChPcView(PC, PetscViewer);
   PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   ThermalNoise noise_;
-  Vec noise_unit_ = nullptr;    // the step's noise increment for a unit step (nullptr: no noise)
-  PetscReal noise_reach_ = 0.0; // max_i |noise_unit_i| of the step
-  PetscErrorCode SetUpNoise();  // noise_ for the particles' current weights and Laplacian
+  Vec noise_unit_ = nullptr;   // the step's noise increment for a unit step (nullptr: no noise)
+  PetscErrorCode SetUpNoise(); // noise_ for the particles' current weights and Laplacian
   PetscErrorCode CheckNoiseStepper(TS ts) const; // the TS can step the noise (fixed steps)
   PetscErrorCode WeightedSum(Vec x, PetscScalar *s) const; // sum_i w_i x_i
   PetscErrorCode UseWeights(Vec areas);                    // w from lumped areas (nullptr: 1)

@@ -1,5 +1,6 @@
-// Newton's guards and convergence test for the stage equations of a composition problem.
-#include "spamguv/timestepping/composition.hpp"
+#include "spamguv/timestepping/newton_guards.hpp"
+
+#include "spamguv/core/common.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -35,12 +36,41 @@ PetscErrorCode ClipToRange(Vec x, PetscReal lo, PetscReal hi, bool keep_sum, Pet
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) const {
+NewtonGuards::~NewtonGuards() {
+  VecDestroy(&prev_);
+}
+
+void NewtonGuards::SetConservation(bool conserve, Vec weights, double total_weight) {
+  conserve_ = conserve;
+  weights_ = weights;
+  total_weight_ = total_weight;
+}
+
+PetscErrorCode NewtonGuards::Attach(TS ts, const ChSolverParams &params, bool solves_states) {
+  SNES snes;
+  PetscFunctionBeginUser;
+  params_ = params;
+  ts_ = ts;
+  last_clipped_ = false;
+  PetscCall(TSGetSNES(ts, &snes));
+  if (solves_states && params_.clip_guess)
+    PetscCall(SNESSetComputeInitialGuess(snes, ClipGuess, this));
+  if (solves_states && (params_.newton_bound >= 0 || conserve_)) {
+    SNESLineSearch ls;
+    PetscCall(SNESGetLineSearch(snes, &ls));
+    PetscCall(SNESLineSearchSetPostCheck(ls, PostCheck, this));
+  }
+  if (params_.newton_tol > 0) PetscCall(SNESSetConvergenceTest(snes, Converged, this, nullptr));
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode NewtonGuards::StateRange(PetscReal *lo, PetscReal *hi) const {
   Vec u;
   PetscFunctionBeginUser;
   PetscCall(TSGetSolution(ts_, &u));
   PetscCall(VecRange(u, lo, hi));
-  if (noise_unit_) { // the step's increment moves particles beyond that range by up to its size
+  if (noise_reach_ >
+      0) { // the step's increment moves particles beyond that range by up to its size
     PetscReal dt;
     PetscCall(TSGetTimeStep(ts_, &dt));
     *lo -= noise_reach_ * std::sqrt(dt);
@@ -54,8 +84,8 @@ PetscErrorCode CompositionProblem::StateRange(PetscReal *lo, PetscReal *hi) cons
 // (up to 3 |phi| for BDF2 at equal steps), and through the cubic V*' the first residual is then
 // 1e4-1e9 times that of the previous state's guess: at N = 1e6 Newton then diverged from it at
 // dt ~ 2-8 us. Values inside the range of the last accepted state are kept.
-PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
-  auto *p = static_cast<CompositionProblem *>(ctx);
+PetscErrorCode NewtonGuards::ClipGuess(SNES, Vec x, void *ctx) {
+  auto *p = static_cast<NewtonGuards *>(ctx);
   Vec u;
   PetscReal lo, hi;
   PetscInt count;
@@ -63,8 +93,8 @@ PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
   PetscCall(TSGetSolution(p->ts_, &u));
   if (u == x) PetscFunctionReturn(0);
   PetscCall(p->StateRange(&lo, &hi));
-  PetscCall(ClipToRange(x, lo, hi, p->params_.dynamics == Dynamics::CahnHilliard, &count, p->rw_));
-  p->clipped_ += count;
+  PetscCall(ClipToRange(x, lo, hi, p->conserve_, &count, p->weights_));
+  p->guess_clipped_ += count;
   if (count)
     PetscCall(PetscInfo(
         p->ts_, "Newton's initial guess clipped to [%g, %g] at %" PetscInt_FMT " particles\n",
@@ -72,30 +102,29 @@ PetscErrorCode CompositionProblem::ClipGuess(SNES, Vec x, void *ctx) {
   PetscFunctionReturn(0);
 }
 
-// After each Newton update: for CH the iterate's sum is set to that of the last accepted state,
-// which every stage must keep. GMRES keeps the mean of its right-hand side only as well as its
-// residual polynomial treats the mean mode, and a sum error of round-off size can then grow from
-// one Newton iteration to the next: on the shortened last step of smooth-static-ch it grew
-// twelvefold per iteration, to 5.7e-8 (2.9e-11 of sum |phi0|).
-// With newton_bound >= 0 the iterate is also kept within the range of the last accepted state
-// widened by newton_bound of its width (at least 1) on either side. Far outside the wells the
-// cubic V*' makes Newton crawl back by 2/3 per iteration; at N = 1e6 single particles were left
-// at phi = -4 when the RMS test stopped. A stage whose last iterate was clipped has not converged.
-PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec w, PetscBool *,
-                                                   PetscBool *changed_w, void *ctx) {
-  auto *p = static_cast<CompositionProblem *>(ctx);
+// After each Newton update: when the composition is conserved (CH) the iterate's sum is set to that
+// of the last accepted state, which every stage must keep. GMRES keeps the mean of its right-hand
+// side only as well as its residual polynomial treats the mean mode, and a sum error of round-off
+// size can then grow from one Newton iteration to the next: on the shortened last step of
+// smooth-static-ch it grew twelvefold per iteration, to 5.7e-8 (2.9e-11 of sum |phi0|). With
+// newton_bound >= 0 the iterate is also kept within the range of the last accepted state widened by
+// newton_bound of its width (at least 1) on either side. Far outside the wells the cubic V*' makes
+// Newton crawl back by 2/3 per iteration; at N = 1e6 single particles were left at phi = -4 when
+// the RMS test stopped. A stage whose last iterate was clipped has not converged.
+PetscErrorCode NewtonGuards::PostCheck(SNESLineSearch, Vec, Vec, Vec w, PetscBool *,
+                                       PetscBool *changed_w, void *ctx) {
+  auto *p = static_cast<NewtonGuards *>(ctx);
   PetscFunctionBeginUser;
-  p->newton_clipped_ = false;
-  const bool ch = p->params_.dynamics == Dynamics::CahnHilliard;
-  if (p->params_.solver.newton_bound >= 0) {
+  p->last_clipped_ = false;
+  if (p->params_.newton_bound >= 0) {
     PetscReal lo, hi;
     PetscInt count;
     PetscCall(p->StateRange(&lo, &hi));
     // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
     // counts as 1, so that phi can leave it as fast as the dynamics need
-    const PetscReal m = p->params_.solver.newton_bound * std::max(hi - lo, (PetscReal)1.0);
+    const PetscReal m = p->params_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
     PetscCall(ClipToRange(w, lo - m, hi + m, false, &count)); // for CH the sum is set below
-    p->newton_clipped_ = count > 0;
+    p->last_clipped_ = count > 0;
     p->iterate_clipped_ += count;
     if (count) {
       *changed_w = PETSC_TRUE;
@@ -104,12 +133,12 @@ PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec
                           (double)(lo - m), (double)(hi + m), count));
     }
   }
-  if (ch) {
+  if (p->conserve_) {
     Vec u;
     PetscScalar su, sw;
     PetscCall(TSGetSolution(p->ts_, &u));
-    PetscCall(p->WeightedSum(u, &su));
-    PetscCall(p->WeightedSum(w, &sw));
+    PetscCall(WeightedSum(u, p->weights_, &su));
+    PetscCall(WeightedSum(w, p->weights_, &sw));
     PetscCall(VecShift(w, (su - sw) / p->total_weight_));
     *changed_w = PETSC_TRUE;
   }
@@ -120,29 +149,26 @@ PetscErrorCode CompositionProblem::NewtonPostCheck(SNESLineSearch, Vec, Vec, Vec
 // largest weighted entry, -comp_newton_max_norm), is an estimate of the error left in the stage:
 // below newton_tol of the error tolerance it cannot spoil the step's error estimate (the
 // criterion of the BDF codes of Hindmarsh and Brown). After an iterate was clipped
-// (NewtonPostCheck) the stage has not converged, however small the update.
-PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, PetscReal xnorm,
-                                                   PetscReal snorm, PetscReal fnorm,
-                                                   SNESConvergedReason *reason, void *ctx) {
-  auto *p = static_cast<CompositionProblem *>(ctx);
+// (PostCheck) the stage has not converged, however small the update.
+PetscErrorCode NewtonGuards::Converged(SNES snes, PetscInt it, PetscReal xnorm, PetscReal snorm,
+                                       PetscReal fnorm, SNESConvergedReason *reason, void *ctx) {
+  auto *p = static_cast<NewtonGuards *>(ctx);
   Vec x;
   PetscFunctionBeginUser;
   PetscCall(SNESConvergedDefault(snes, it, xnorm, snorm, fnorm, reason, nullptr));
   PetscCall(SNESGetSolution(snes, &x));
-  if (!p->newton_prev_) PetscCall(VecDuplicate(x, &p->newton_prev_));
+  if (!p->prev_) PetscCall(VecDuplicate(x, &p->prev_));
   if (it == 0)
     p->clipped_its_ = 0;
-  else if (p->newton_clipped_)
+  else if (p->last_clipped_)
     ++p->clipped_its_;
   if (it > 0 && *reason == SNES_CONVERGED_ITERATING) {
     PetscReal wrms, wa, wr;
-    PetscCall(TSErrorWeightedNorm(p->ts_, x, p->newton_prev_,
-                                  p->params_.solver.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms,
-                                  &wa, &wr));
-    if (wrms < p->params_.solver.newton_tol && !p->newton_clipped_)
+    PetscCall(TSErrorWeightedNorm(
+        p->ts_, x, p->prev_, p->params_.newton_max_norm ? NORM_INFINITY : NORM_2, &wrms, &wa, &wr));
+    if (wrms < p->params_.newton_tol && !p->last_clipped_)
       *reason = SNES_CONVERGED_SNORM_RELATIVE;
-    else if (p->params_.solver.newton_bound_its > 0 &&
-             p->clipped_its_ >= p->params_.solver.newton_bound_its) {
+    else if (p->params_.newton_bound_its > 0 && p->clipped_its_ >= p->params_.newton_bound_its) {
       // Newton came back to the bound: at N = 1e6 such stages cycled, the same few particles
       // clipped every sixth iteration, ||F|| jumping 600-fold each time, until -snes_max_it
       *reason = SNES_DIVERGED_FUNCTION_DOMAIN;
@@ -152,7 +178,7 @@ PetscErrorCode CompositionProblem::NewtonConverged(SNES snes, PetscInt it, Petsc
                           p->clipped_its_));
     }
   }
-  PetscCall(VecCopy(x, p->newton_prev_));
+  PetscCall(VecCopy(x, p->prev_));
   PetscFunctionReturn(0);
 }
 
