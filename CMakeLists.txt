@@ -42,7 +42,19 @@ endif()
 
 file(GLOB_RECURSE SPAMGUV_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM SPAMGUV_SOURCES ${CMAKE_SOURCE_DIR}/src/app/main.cpp)
-add_library(spamguv_core STATIC ${SPAMGUV_SOURCES} ${SPAMGUV_REVISION_SOURCE})
+# The solvers' default settings (options/defaults/*.opts), compiled in as text
+file(GLOB SPAMGUV_DEFAULT_OPTIONS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/options/defaults/*.opts)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${SPAMGUV_DEFAULT_OPTIONS})
+set(SPAMGUV_DEFAULTS_TABLE "")
+foreach(file ${SPAMGUV_DEFAULT_OPTIONS})
+  get_filename_component(name ${file} NAME_WE)
+  file(READ ${file} text)
+  string(APPEND SPAMGUV_DEFAULTS_TABLE "      {\"${name}\", R\"spamguv(${text})spamguv\"},\n")
+endforeach()
+set(SPAMGUV_DEFAULTS_SOURCE ${CMAKE_BINARY_DIR}/generated/option_defaults_data.cpp)
+configure_file(${CMAKE_SOURCE_DIR}/cmake/option_defaults_data.cpp.in ${SPAMGUV_DEFAULTS_SOURCE} @ONLY)
+
+add_library(spamguv_core STATIC ${SPAMGUV_SOURCES} ${SPAMGUV_REVISION_SOURCE} ${SPAMGUV_DEFAULTS_SOURCE})
 add_dependencies(spamguv_core spamguv_revision)
 target_include_directories(spamguv_core PUBLIC ${CMAKE_SOURCE_DIR}/include)
 target_compile_definitions(spamguv_core PUBLIC

@@ -1,7 +1,8 @@
 #include "spamguv/app/scene.hpp"
 
+#include "spamguv/core/option_defaults.hpp"
+
 #include <fstream>
-#include <sstream>
 
 namespace spamguv {
 
@@ -86,14 +87,12 @@ PetscErrorCode ParseOptionsFile(MPI_Comm comm, const std::string &path,
     for (unsigned char c : line)
       PetscCheck(c == '\t' || c == '\r' || (c >= 32 && c < 127), comm, PETSC_ERR_USER_INPUT,
                  "%s:%d: not a text options file (byte 0x%02x)", path.c_str(), lineno, (unsigned)c);
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.erase(hash);
-    std::istringstream ls(line);
-    std::string key, value, extra;
-    if (!(ls >> key)) continue;
+    std::string key, value;
+    SplitOptionLine(line, &key, &value);
+    if (key.empty()) continue;
     if (key == "include") {
-      PetscCheck((bool)(ls >> value) && !(ls >> extra), comm, PETSC_ERR_USER_INPUT,
-                 "%s:%d: expected 'include FILE'", path.c_str(), lineno);
+      PetscCheck(!value.empty() && value.find_first_of(" \t") == std::string::npos, comm,
+                 PETSC_ERR_USER_INPUT, "%s:%d: expected 'include FILE'", path.c_str(), lineno);
       PetscCall(ParseOptionsFile(comm, dir + "/" + value, entries, depth + 1));
       ++found;
       continue;
@@ -102,9 +101,6 @@ PetscErrorCode ParseOptionsFile(MPI_Comm comm, const std::string &path,
                PETSC_ERR_USER_INPUT,
                "%s:%d: expected '-option [value]' or 'include FILE', got '%s'", path.c_str(),
                lineno, key.c_str());
-    std::getline(ls >> std::ws, value);
-    while (!value.empty() && std::isspace((unsigned char)value.back()))
-      value.pop_back();
     entries.emplace_back(key, value);
     ++found;
   }

@@ -1,6 +1,7 @@
 #include "spamguv/solvers/ch_preconditioner.hpp"
 
 #include "spamguv/core/common.hpp"
+#include "spamguv/core/option_defaults.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -51,47 +52,34 @@ PetscErrorCode ChFactorPreconditioner::SetOperators(Mat lap, Vec weights) {
   PetscFunctionReturn(0);
 }
 
-// One BoomerAMG V-cycle for the 2-D surface Laplacian: PMIS coarsening with one level of
-// aggressive coarsening, extended+i interpolation of at most 4 entries per row, strong threshold
-// 0.5, and a symmetric cycle of one forward and one backward l1-Gauss-Seidel sweep (half the time
-// of a symmetric sweep each way at the same GMRES counts; docs/performance.md). Options given
-// with the prefix win. Without hypre: GAMG.
-PetscErrorCode SetOptionDefault(const std::string &name, const char *value) {
-  PetscBool set;
-  PetscFunctionBeginUser;
-  PetscCall(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set));
-  if (!set) PetscCall(PetscOptionsSetValue(nullptr, name.c_str(), value));
-  PetscFunctionReturn(0);
-}
-
-PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix) {
+PetscErrorCode SetSurfaceMultigrid(PC pc) {
   PetscFunctionBeginUser;
 #if defined(PETSC_HAVE_HYPRE)
-  const char *defaults[][2] = {{"coarsen_type", "PMIS"},
-                               {"agg_nl", "1"},
-                               {"interp_type", "ext+i"},
-                               {"P_max", "4"},
-                               {"strong_threshold", "0.5"},
-                               {"relax_type_down", "l1-Gauss-Seidel"},
-                               {"relax_type_up", "backward-l1-Gauss-Seidel"},
-                               {"relax_type_coarse", "Gaussian-elimination"}};
-  for (const auto &kv : defaults)
-    PetscCall(SetOptionDefault(std::string("-") + prefix + "pc_hypre_boomeramg_" + kv[0], kv[1]));
   PetscCall(PCSetType(pc, PCHYPRE));
   PetscCall(PCHYPRESetType(pc, "boomeramg"));
 #else
-  (void)prefix;
   PetscCall(PCSetType(pc, PCGAMG));
 #endif
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode KSPSetFromOptionsWithDefaults(KSP ksp, const char *name) {
+  const char *prefix;
+  PushedOptions pushed;
+  PetscFunctionBeginUser;
+  PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
+  PetscCall(PushOptionDefaults(PetscObjectComm((PetscObject)ksp), name, prefix, &pushed));
+  PetscCall(KSPSetFromOptions(ksp));
+  PetscCall(PopOptionDefaults(&pushed));
+  PetscFunctionReturn(0);
+}
+
 // F_k = W S_k^-1 + A with A = -W L: symmetric positive definite when W L is symmetric (the
 // cotangent Laplacian). Its Jacobi-scaled form I - S_k L has its eigenvalues in
-// [1, 1 + max s_k ||L||_inf] (Gershgorin). The factor gets ILU, level 2 for the large root and 0
-// for the small one (additive Schwarz with 2 and 1 layers of overlap on more than one rank), and
-// one AMG V-cycle instead when that bound is above amg_above_ (default inf: one V-cycle cost 4-5
-// ILU applies here at N >= 1.6e5 and did not save as many GMRES iterations; docs/theory.md 7.3).
+// [1, 1 + max s_k ||L||_inf] (Gershgorin). The factor gets ILU (additive Schwarz on more than one
+// rank; options/defaults/ch-factor-large.opts and ch-factor-small.opts), and one AMG V-cycle
+// instead when that bound is above amg_above_ (default inf: one V-cycle cost 4-5 ILU applies here
+// at N >= 1.6e5 and did not save as many GMRES iterations; docs/theory.md 7.3).
 PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
   PetscReal smax;
   PetscFunctionBeginUser;
@@ -120,18 +108,12 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
     PetscMPIInt size;
     PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)lap_), &size));
     if (amg)
-      PetscCall(SetSurfaceMultigrid(pc, prefix));
-    else {
-      const PetscInt levels = k == 0 ? 2 : 0;
+      PetscCall(SetSurfaceMultigrid(pc));
+    else
       PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
-      if (size > 1) {
-        PetscCall(PCASMSetOverlap(pc, k == 0 ? 2 : 1));
-        PetscCall(SetOptionDefault(std::string("-") + prefix + "sub_pc_factor_levels",
-                                   std::to_string(levels).c_str()));
-      } else
-        PetscCall(PCFactorSetLevels(pc, levels));
-    }
-    PetscCall(KSPSetFromOptions(ksp_[k]));
+    PetscCall(KSPSetFromOptionsWithDefaults(ksp_[k], amg      ? "surface-amg"
+                                                     : k == 0 ? "ch-factor-large"
+                                                              : "ch-factor-small"));
     amg_[k] = amg;
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));

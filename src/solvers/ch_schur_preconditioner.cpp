@@ -49,11 +49,9 @@ PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
   PetscFunctionReturn(0);
 }
 
-// Each factor's solver is a KSP of its own prefix, applied once by default (preonly): one
-// BoomerAMG V-cycle for the shifted Laplacian, whose condition grows as alpha falls (the
-// settings of the factored preconditioner's V-cycle), and ILU(2) (block Jacobi on more than one
-// rank) for the Hessian factor, indefinite inside the interfaces at long steps, where ILU(0)
-// doubled the GMRES count (docs/performance.md). Options of the two prefixes win.
+// Each factor's solver is a KSP of its own prefix, applied once by default (preonly): one AMG
+// V-cycle for the shifted Laplacian (options/defaults/surface-amg.opts) and ILU (block Jacobi on
+// more than one rank) for the Hessian factor (ch-hessian.opts). Options of the two prefixes win.
 PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
   PetscFunctionBeginUser;
   if (!ksp_[k]) {
@@ -65,14 +63,10 @@ PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
     PetscCall(KSPSetType(ksp_[k], KSPPREONLY));
     PetscCall(KSPGetPC(ksp_[k], &pc));
     if (k == 0)
-      PetscCall(SetSurfaceMultigrid(pc, prefix));
-    else {
+      PetscCall(SetSurfaceMultigrid(pc));
+    else
       PetscCall(PCSetType(pc, size > 1 ? PCBJACOBI : PCILU));
-      PetscCall(SetOptionDefault(std::string("-") + prefix +
-                                     (size > 1 ? "sub_pc_factor_levels" : "pc_factor_levels"),
-                                 "2"));
-    }
-    PetscCall(KSPSetFromOptions(ksp_[k]));
+    PetscCall(KSPSetFromOptionsWithDefaults(ksp_[k], k == 0 ? "surface-amg" : "ch-hessian"));
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
   PetscCall(KSPSetUp(ksp_[k]));

@@ -2,6 +2,7 @@
 #include "spamguv/timestepping/composition.hpp"
 
 #include "spamguv/core/checks.hpp"
+#include "spamguv/core/option_defaults.hpp"
 #include "spamguv/operators/spectrum.hpp"
 #include "spamguv/timestepping/monitor.hpp"
 #include "spamguv/timestepping/ts_types.hpp"
@@ -449,20 +450,9 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   PetscCall(TSGetSNES(*ts, &snes));
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
+  PushedOptions pushed; // the CH solve's GMRES and Newton settings: options/defaults/ch-krylov.opts
   if (ShellPc()) {
-    PetscCall(KSPSetType(ksp, KSPGMRES));
-    PetscCall(KSPSetTolerances(ksp, 1e-2, 1e-50, PETSC_DEFAULT, 500)); // inexact Newton
-    // full Newton steps: GMRES (left-preconditioned, rtol 1e-2) need not give a descent direction
-    // for ||F||, and the backtracking line search then fails the stage. At N = 1e6 from t = 6 to
-    // 8 us that cost 29 steps (12 rejected, 10 of them by the line search) and 226 s, against 5
-    // steps and 62 s with full steps; right preconditioning also avoids the failures but needs
-    // 2.6x the GMRES iterations there. The TS error control rejects a step Newton got wrong.
-    {
-      SNESLineSearch ls;
-      PetscCall(SNESGetLineSearch(snes, &ls));
-      PetscCall(SNESLineSearchSetType(ls, SNESLINESEARCHBASIC));
-    }
-    PetscCall(KSPGMRESSetRestart(ksp, 100));
+    PetscCall(PushOptionDefaults(comm, "ch-krylov", nullptr, &pushed));
     PetscCall(PCSetType(pc, PCSHELL));
     PetscCall(PCShellSetContext(pc, this));
     PetscCall(PCShellSetSetUp(pc, ChPcSetUp));
@@ -479,6 +469,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", name, sizeof(name), nullptr));
     PetscCall(ChooseFormulation(comm, name, &traits));
     PetscCall(SetFromOptionsGlle(*ts, name));
+    PetscCall(PopOptionDefaults(&pushed));
     // The IMEX split's default tableau is ARK2c, not PETSc's ARK3: two implicit stages instead of
     // three, 13 rejected steps instead of 17 on smooth-static-ch at 1e-3 and a smaller error
     // (docs/studies.md, work-precision); -ts_arkimex_type picks another

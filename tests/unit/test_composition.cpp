@@ -123,6 +123,46 @@ TEST(Composition, JacobiansAreExact) {
   }
 }
 
+// The CH stage's Krylov and Newton settings come from options/defaults/ch-krylov.opts, a
+// command-line value wins over the file's, and none of the file's options is left behind.
+TEST(Composition, ChSolveSettingsComeFromTheDefaultsFile) {
+  for (bool user : {false, true}) {
+    CompFixture f;
+    test::SmallRoughVesicle(f);
+    ASSERT_EQ(f.Build(), 0);
+    if (user) PetscOptionsSetValue(nullptr, "-ksp_gmres_restart", "37");
+    TS ts;
+    SNES snes;
+    KSP ksp;
+    SNESLineSearch ls;
+    KSPType type;
+    SNESLineSearchType lstype;
+    PetscReal rtol, atol, dtol;
+    PetscInt maxit, restart;
+    ASSERT_EQ(f.problem.CreateTS(f.phi, &ts), 0);
+    TSGetSNES(ts, &snes);
+    SNESGetKSP(snes, &ksp);
+    SNESGetLineSearch(snes, &ls);
+    KSPGetType(ksp, &type);
+    KSPGetTolerances(ksp, &rtol, &atol, &dtol, &maxit);
+    KSPGMRESGetRestart(ksp, &restart);
+    SNESLineSearchGetType(ls, &lstype);
+    EXPECT_STREQ(type, KSPGMRES);
+    EXPECT_EQ(rtol, 1e-2);
+    EXPECT_EQ(atol, 1e-50);
+    EXPECT_EQ(maxit, 500);
+    EXPECT_EQ(restart, user ? 37 : 100);
+    EXPECT_STREQ(lstype, SNESLINESEARCHBASIC);
+    PetscBool left;
+    PetscOptionsHasName(nullptr, nullptr, "-ksp_rtol", &left);
+    EXPECT_FALSE(left);
+    PetscOptionsHasName(nullptr, nullptr, "-snes_linesearch_type", &left);
+    EXPECT_FALSE(left);
+    if (user) PetscOptionsClearValue(nullptr, "-ksp_gmres_restart");
+    TSDestroy(&ts);
+  }
+}
+
 // mu is the variational derivative of the discrete energy when L is symmetric (Brookshaw):
 // E(phi + e v) - E(phi) = e (A/N) mu.v + O(e^2).
 static PetscErrorCode EnergyDerivativeRate(CompFixture &f, double *rate) {

@@ -1,4 +1,5 @@
 #include "spamguv/app/scene.hpp"
+#include "spamguv/core/option_defaults.hpp"
 #include "test_util.hpp"
 
 #include <cstdio>
@@ -45,5 +46,51 @@ TEST(Scenes, EveryRegisteredSceneHasAFile) {
               0)
         << s.name;
     EXPECT_FALSE(e.empty()) << s.name;
+  }
+}
+
+// A solver's defaults (options/defaults/*.opts) go in under its prefix only where nothing is set,
+// and come out again without touching what the user set.
+TEST(OptionDefaults, PushSetsOnlyWhatIsUnsetAndPopRemovesIt) {
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-test_defaults_pc_factor_levels", "7"), 0);
+  PushedOptions pushed;
+  ASSERT_EQ(PushOptionDefaults(PETSC_COMM_SELF, "ch-hessian", "test_defaults_", &pushed), 0);
+  ASSERT_EQ(pushed.size(), 1u);
+  EXPECT_EQ(pushed[0], "-test_defaults_sub_pc_factor_levels");
+  PetscInt levels = -1;
+  PetscBool set;
+  ASSERT_EQ(
+      PetscOptionsGetInt(nullptr, nullptr, "-test_defaults_sub_pc_factor_levels", &levels, &set),
+      0);
+  EXPECT_TRUE(set);
+  EXPECT_EQ(levels, 2);
+  ASSERT_EQ(PopOptionDefaults(&pushed), 0);
+  EXPECT_TRUE(pushed.empty());
+  ASSERT_EQ(PetscOptionsHasName(nullptr, nullptr, "-test_defaults_sub_pc_factor_levels", &set), 0);
+  EXPECT_FALSE(set);
+  ASSERT_EQ(PetscOptionsGetInt(nullptr, nullptr, "-test_defaults_pc_factor_levels", &levels, &set),
+            0);
+  EXPECT_EQ(levels, 7); // the user's value is kept
+  ASSERT_EQ(PetscOptionsClearValue(nullptr, "-test_defaults_pc_factor_levels"), 0);
+  EXPECT_NE(test::Quietly([&] {
+              return PushOptionDefaults(PETSC_COMM_SELF, "no-such-solver", nullptr, &pushed);
+            }),
+            0);
+}
+
+// Every file in options/defaults is compiled in and holds only '-option [value]' lines.
+TEST(OptionDefaults, EveryFileIsCompiledInAndWellFormed) {
+  for (const char *name :
+       {"ch-krylov", "surface-amg", "ch-factor-large", "ch-factor-small", "ch-hessian"}) {
+    std::vector<std::pair<std::string, std::string>> e;
+    ASSERT_EQ(ParseOptionsFile(
+                  PETSC_COMM_SELF,
+                  std::string(SPAMGUV_SOURCE_DIR) + "/options/defaults/" + name + ".opts", e),
+              0)
+        << name;
+    PushedOptions pushed;
+    ASSERT_EQ(PushOptionDefaults(PETSC_COMM_SELF, name, "test_every_", &pushed), 0) << name;
+    EXPECT_EQ(pushed.size(), e.size()) << name;
+    ASSERT_EQ(PopOptionDefaults(&pushed), 0);
   }
 }

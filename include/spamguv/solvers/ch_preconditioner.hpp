@@ -17,11 +17,12 @@
 
 namespace spamguv {
 
-/// Sets the option name (with its '-') to value unless the user gave it
-PetscErrorCode SetOptionDefault(const std::string &name, const char *value);
-/// Makes pc one BoomerAMG V-cycle tuned for surface Laplacians (GAMG without hypre); options
-/// with the prefix (e.g. "ch_factor_") win over the defaults.
-PetscErrorCode SetSurfaceMultigrid(PC pc, const char *prefix);
+/// Makes pc one BoomerAMG V-cycle (GAMG without hypre); its settings for surface Laplacians are
+/// options/defaults/surface-amg.opts.
+PetscErrorCode SetSurfaceMultigrid(PC pc);
+/// KSPSetFromOptions with the options of options/defaults/NAME.opts, under the KSP's prefix, for
+/// those the user did not give.
+PetscErrorCode KSPSetFromOptionsWithDefaults(KSP ksp, const char *name);
 
 class ChFactorPreconditioner : public ChNewtonPreconditioner {
 public:
