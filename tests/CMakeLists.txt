@@ -101,21 +101,30 @@ function(spamguv_pfhub scene tmax times labels)
   set_tests_properties(${scene}_reference_${tmax} PROPERTIES LABELS "${labels}" FIXTURES_REQUIRED ${scene}_${tmax}
     PASS_REGULAR_EXPRESSION "PASS")
 endfunction()
-# The CH solver's iteration bounds (docs/theory.md 7.3): PFHub 1(d) at three N (sigma as 1/sqrt(N))
-# on one rank and at one N on two, each to t = 3000 us, where dt runs from 1e-3 to above 10 us;
-# in every decade of dt at most 4 Newton iterations per step and 15 GMRES iterations per Newton
-# iteration (tools/check_solver_bound.py). It asserts the bounds, not the counts.
+# The CH solver's iteration bounds (docs/theory.md 7.3): PFHub 1(d) (the Hessian preconditioner)
+# at three N (sigma as 1/sqrt(N)) on one rank and at one N on two, each to t = 3000 us, where dt
+# runs from 1e-3 to above 10 us; N = 2562 on one and two ranks to t = 1e6, where dt reaches 1e5;
+# and the factored preconditioner at N = 10242 to t = 3000. In every decade of dt at most 4 Newton
+# iterations per step and 15 GMRES iterations per Newton iteration
+# (tools/check_solver_bound.py). It asserts the bounds, not the counts.
 set(bound_csvs)
-foreach(case "2562;10;1" "10242;5;1" "40962;2.5;1" "10242;5;2")
+foreach(case "2562;10;1;3000;hessian" "10242;5;1;3000;hessian" "40962;2.5;1;3000;hessian"
+             "10242;5;2;3000;hessian" "2562;10;1;1000000;hessian" "2562;10;2;1000000;hessian"
+             "10242;5;1;3000;factored")
   list(GET case 0 n)
   list(GET case 1 sigma)
   list(GET case 2 np)
-  set(csv ${CMAKE_CURRENT_BINARY_DIR}/ch_bound_${n}_np${np}.csv)
+  list(GET case 3 tmax)
+  list(GET case 4 pc)
+  set(name ${n}_np${np}_${tmax}_${pc})
+  set(csv ${CMAKE_CURRENT_BINARY_DIR}/ch_bound_${name}.csv)
   list(APPEND bound_csvs ${csv})
-  add_test(NAME ch_solver_bound_run_${n}_np${np} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} $<TARGET_FILE:spamguv>
-    -scene pfhub1d -geom_n ${n} -spam_sigma ${sigma} -ts_max_time 3000 -mon_progress 0 -mon_file ${csv} -options_left)
-  set_tests_properties(ch_solver_bound_run_${n}_np${np} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
-    FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 3000\\. us \\(CONVERGED_TIME\\)"
+  add_test(NAME ch_solver_bound_run_${name} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} $<TARGET_FILE:spamguv>
+    -scene pfhub1d -geom_n ${n} -spam_sigma ${sigma} -ts_time_span 0,1,5,10,20,50,100,200,500,1000,2000,5000,10000,20000,50000,100000,200000,500000,1000000
+    -ts_max_time ${tmax}
+    -comp_ch_pc ${pc} -mon_progress 0 -mon_file ${csv} -options_left)
+  set_tests_properties(ch_solver_bound_run_${name} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+    FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = [^ ]+ us \\(CONVERGED_TIME\\)"
     FIXTURES_SETUP ch_solver_bound)
 endforeach()
 add_test(NAME ch_solver_bound COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_solver_bound.py --min-decades 5 ${bound_csvs})

@@ -7,7 +7,8 @@
 #   [end time of the PFHub 1(d) series, default 1000 us] [N list of that series, default the N list]
 #   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
 #   BENCH_SCENE=0 tools/bench_ch.sh build/spamguv "" 20 1,2 1000 2562,10242,40962,163842   # PFHub 1(d) series only
-#   BENCH_HESSIAN=1 adds a row with the Hessian CH preconditioner to each PFHub 1(d) row
+#   BENCH_FACTORED=1 adds a row with the factored CH preconditioner to each PFHub 1(d) row (whose
+#   scene uses the Hessian one); the PFHub 1(d) end time may go up to 1e6 (the span is extended)
 set -euo pipefail
 exe="${1:-build/spamguv}"
 list="${2:-}"
@@ -50,12 +51,13 @@ if [ -n "$list" ]; then
     done
   done
 fi
+span=0,1,5,10,20,50,100,200,500,1000,2000,5000,10000,20000,50000,100000,200000,500000,1000000
 if [ -n "$plist" ]; then
   for n in ${plist//,/ }; do
     sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", 1.25 * sqrt(163842 / n) }')"
     for np in ${nps//,/ }; do
-      row "$np" "$n" "$tp" "pfhub1d (cotangent Laplacian, scene default)" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma"
-      [ "${BENCH_HESSIAN:-0}" = 0 ] || row "$np" "$n" "$tp" "pfhub1d, -comp_ch_pc hessian" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma" -comp_ch_pc hessian
+      row "$np" "$n" "$tp" "pfhub1d (scene default: Hessian preconditioner)" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma" -ts_time_span "$span"
+      [ "${BENCH_FACTORED:-0}" = 0 ] || row "$np" "$n" "$tp" "pfhub1d, -comp_ch_pc factored" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma" -ts_time_span "$span" -comp_ch_pc factored
     done
   done
 fi

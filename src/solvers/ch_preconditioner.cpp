@@ -63,13 +63,14 @@ PetscErrorCode SetSurfaceMultigrid(PC pc) {
   PetscFunctionReturn(0);
 }
 
-PetscErrorCode KSPSetFromOptionsWithDefaults(KSP ksp, const char *name) {
+PetscErrorCode KSPSetUpWithDefaults(KSP ksp, const char *name, bool from_options) {
   const char *prefix;
   PushedOptions pushed;
   PetscFunctionBeginUser;
   PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
   PetscCall(PushOptionDefaults(PetscObjectComm((PetscObject)ksp), name, prefix, &pushed));
-  PetscCall(KSPSetFromOptions(ksp));
+  if (from_options) PetscCall(KSPSetFromOptions(ksp));
+  PetscCall(KSPSetUp(ksp));
   PetscCall(PopOptionDefaults(&pushed));
   PetscFunctionReturn(0);
 }
@@ -98,7 +99,8 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
   PetscCall(VecMax(s_[k], nullptr, &smax));
   const bool amg = smax * lap_norm_ > amg_above_;
   if (ksp_[k] && amg != amg_[k]) PetscCall(KSPDestroy(&ksp_[k]));
-  if (!ksp_[k]) {
+  const bool fresh = !ksp_[k];
+  if (fresh) {
     PC pc;
     PetscCall(KSPCreate(PetscObjectComm((PetscObject)lap_), &ksp_[k]));
     const char *prefix = amg ? "ch_factor_" : k == 0 ? "ch_factor_large_" : "ch_factor_small_";
@@ -111,13 +113,14 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
       PetscCall(SetSurfaceMultigrid(pc));
     else
       PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
-    PetscCall(KSPSetFromOptionsWithDefaults(ksp_[k], amg      ? "surface-amg"
-                                                     : k == 0 ? "ch-factor-large"
-                                                              : "ch-factor-small"));
     amg_[k] = amg;
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
-  PetscCall(KSPSetUp(ksp_[k]));
+  PetscCall(KSPSetUpWithDefaults(ksp_[k],
+                                 amg      ? "surface-amg"
+                                 : k == 0 ? "ch-factor-large"
+                                          : "ch-factor-small",
+                                 fresh));
   ++made_[k];
   PetscFunctionReturn(0);
 }

@@ -50,11 +50,12 @@ PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
 }
 
 // Each factor's solver is a KSP of its own prefix, applied once by default (preonly): one AMG
-// V-cycle for the shifted Laplacian (options/defaults/surface-amg.opts) and ILU (block Jacobi on
-// more than one rank) for the Hessian factor (ch-hessian.opts). Options of the two prefixes win.
+// V-cycle for the shifted Laplacian (options/defaults/surface-amg.opts) and ILU (additive Schwarz
+// on more than one rank) for the Hessian factor (ch-hessian.opts). Options of the two prefixes win.
 PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
   PetscFunctionBeginUser;
-  if (!ksp_[k]) {
+  const bool fresh = !ksp_[k];
+  if (fresh) {
     PC pc;
     PetscMPIInt size;
     PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)lap_), &size));
@@ -65,11 +66,10 @@ PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
     if (k == 0)
       PetscCall(SetSurfaceMultigrid(pc));
     else
-      PetscCall(PCSetType(pc, size > 1 ? PCBJACOBI : PCILU));
-    PetscCall(KSPSetFromOptionsWithDefaults(ksp_[k], k == 0 ? "surface-amg" : "ch-hessian"));
+      PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
-  PetscCall(KSPSetUp(ksp_[k]));
+  PetscCall(KSPSetUpWithDefaults(ksp_[k], k == 0 ? "surface-amg" : "ch-hessian", fresh));
   ++made_[k];
   PetscFunctionReturn(0);
 }

@@ -50,28 +50,38 @@ TEST(Scenes, EveryRegisteredSceneHasAFile) {
 }
 
 // A solver's defaults (options/defaults/*.opts) go in under its prefix only where nothing is set,
-// and come out again without touching what the user set.
+// with the file's values, and come out again without touching what the user set.
 TEST(OptionDefaults, PushSetsOnlyWhatIsUnsetAndPopRemovesIt) {
-  ASSERT_EQ(PetscOptionsSetValue(nullptr, "-test_defaults_pc_factor_levels", "7"), 0);
+  std::vector<std::pair<std::string, std::string>> e;
+  ASSERT_EQ(ParseOptionsFile(PETSC_COMM_SELF,
+                             std::string(SPAMGUV_SOURCE_DIR) + "/options/defaults/ch-hessian.opts",
+                             e),
+            0);
+  ASSERT_GE(e.size(), 2u);
+  const std::string user = "-test_defaults_" + e[0].first.substr(1);
+  ASSERT_EQ(PetscOptionsSetValue(nullptr, user.c_str(), "7"), 0);
   PushedOptions pushed;
   ASSERT_EQ(PushOptionDefaults(PETSC_COMM_SELF, "ch-hessian", "test_defaults_", &pushed), 0);
-  ASSERT_EQ(pushed.size(), 1u);
-  EXPECT_EQ(pushed[0], "-test_defaults_sub_pc_factor_levels");
-  PetscInt levels = -1;
+  ASSERT_EQ(pushed.size(), e.size() - 1);
+  char value[64];
   PetscBool set;
-  ASSERT_EQ(
-      PetscOptionsGetInt(nullptr, nullptr, "-test_defaults_sub_pc_factor_levels", &levels, &set),
-      0);
-  EXPECT_TRUE(set);
-  EXPECT_EQ(levels, 2);
+  for (size_t k = 1; k < e.size(); ++k) {
+    const std::string name = "-test_defaults_" + e[k].first.substr(1);
+    EXPECT_EQ(pushed[k - 1], name);
+    ASSERT_EQ(PetscOptionsGetString(nullptr, nullptr, name.c_str(), value, sizeof(value), &set), 0);
+    EXPECT_TRUE(set) << name;
+    EXPECT_EQ(std::string(value), e[k].second) << name;
+  }
   ASSERT_EQ(PopOptionDefaults(&pushed), 0);
   EXPECT_TRUE(pushed.empty());
-  ASSERT_EQ(PetscOptionsHasName(nullptr, nullptr, "-test_defaults_sub_pc_factor_levels", &set), 0);
-  EXPECT_FALSE(set);
-  ASSERT_EQ(PetscOptionsGetInt(nullptr, nullptr, "-test_defaults_pc_factor_levels", &levels, &set),
-            0);
-  EXPECT_EQ(levels, 7); // the user's value is kept
-  ASSERT_EQ(PetscOptionsClearValue(nullptr, "-test_defaults_pc_factor_levels"), 0);
+  for (size_t k = 1; k < e.size(); ++k) {
+    const std::string name = "-test_defaults_" + e[k].first.substr(1);
+    ASSERT_EQ(PetscOptionsHasName(nullptr, nullptr, name.c_str(), &set), 0);
+    EXPECT_FALSE(set) << name;
+  }
+  ASSERT_EQ(PetscOptionsGetString(nullptr, nullptr, user.c_str(), value, sizeof(value), &set), 0);
+  EXPECT_EQ(std::string(value), "7"); // the user's value is kept
+  ASSERT_EQ(PetscOptionsClearValue(nullptr, user.c_str()), 0);
   EXPECT_NE(test::Quietly([&] {
               return PushOptionDefaults(PETSC_COMM_SELF, "no-such-solver", nullptr, &pushed);
             }),

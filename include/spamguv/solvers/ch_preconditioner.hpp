@@ -20,9 +20,10 @@ namespace spamguv {
 /// Makes pc one BoomerAMG V-cycle (GAMG without hypre); its settings for surface Laplacians are
 /// options/defaults/surface-amg.opts.
 PetscErrorCode SetSurfaceMultigrid(PC pc);
-/// KSPSetFromOptions with the options of options/defaults/NAME.opts, under the KSP's prefix, for
-/// those the user did not give.
-PetscErrorCode KSPSetFromOptionsWithDefaults(KSP ksp, const char *name);
+/// KSPSetUp of ksp, after KSPSetFromOptions when from_options, with the options of
+/// options/defaults/NAME.opts under the KSP's prefix for those the user did not give. They are
+/// pushed for the set-up too, where additive Schwarz and block Jacobi make their blocks' solvers.
+PetscErrorCode KSPSetUpWithDefaults(KSP ksp, const char *name, bool from_options);
 
 class ChFactorPreconditioner : public ChNewtonPreconditioner {
 public:
