@@ -7,6 +7,7 @@
 #   [end time of the PFHub 1(d) series, default 1000 us] [N list of that series, default the N list]
 #   e.g. tools/bench_ch.sh build/spamguv 4000,16000,64000 700 1
 #   BENCH_SCENE=0 tools/bench_ch.sh build/spamguv "" 20 1,2 1000 2562,10242,40962,163842   # PFHub 1(d) series only
+#   BENCH_CSV_DIR=DIR keeps each row's monitor CSV there (per-decade counts: tools/check_solver_bound.py)
 #   BENCH_FACTORED=1 adds a row with the factored CH preconditioner to each PFHub 1(d) row (whose
 #   scene uses the Hessian one); the PFHub 1(d) end time may go up to 1e6 (the span is extended)
 set -euo pipefail
@@ -23,7 +24,12 @@ echo "machine: $(lscpu | sed -n 's/^Model name: *//p'), $(nproc) cores, $(free -
 row() { # ranks N T label options... (the scene is smooth-static-ch unless the options give one)
   local np="$1" n="$2" t="$3" label="$4"; shift 4
   local out="$tmp/run.log"
-  /usr/bin/time -f "%e %M" -o "$tmp/time" mpiexec -n "$np" "$exe" -scene smooth-static-ch -ts_max_time "$t" -mon_progress 0 "$@" > "$out" 2>&1
+  local mon=()
+  if [ -n "${BENCH_CSV_DIR:-}" ]; then # the monitor CSV of each row, for tools/check_solver_bound.py
+    mkdir -p "$BENCH_CSV_DIR"
+    mon=(-mon_file "$BENCH_CSV_DIR/$(tr -c 'A-Za-z0-9\n' _ <<<"$label" | tr -s _)_np${np}_N${n}.csv")
+  fi
+  /usr/bin/time -f "%e %M" -o "$tmp/time" mpiexec -n "$np" "$exe" -scene smooth-static-ch -ts_max_time "$t" -mon_progress 0 "$@" "${mon[@]}" > "$out" 2>&1
   local line steps rej newton krylov tswall wall mem
   line="$(grep 'reached t' "$out")"
   steps="$(sed -E 's/.* in ([0-9]+) steps.*/\1/' <<<"$line")"
