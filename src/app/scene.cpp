@@ -97,8 +97,7 @@ PetscErrorCode ParseOptionsFile(MPI_Comm comm, const std::string &path,
       ++found;
       continue;
     }
-    PetscCheck(key.size() > 1 && key[0] == '-' && !std::isdigit((unsigned char)key[1]), comm,
-               PETSC_ERR_USER_INPUT,
+    PetscCheck(IsOptionName(key), comm, PETSC_ERR_USER_INPUT,
                "%s:%d: expected '-option [value]' or 'include FILE', got '%s'", path.c_str(),
                lineno, key.c_str());
     entries.emplace_back(key, value);

@@ -17,6 +17,10 @@ void SplitOptionLine(std::string line, std::string *key, std::string *value) {
     value->pop_back();
 }
 
+bool IsOptionName(const std::string &key) {
+  return key.size() > 1 && key[0] == '-' && !std::isdigit((unsigned char)key[1]);
+}
+
 PetscErrorCode PushOptionDefaults(MPI_Comm comm, const std::string &name, const char *prefix,
                                   PushedOptions *pushed) {
   PetscFunctionBeginUser;
@@ -29,9 +33,8 @@ PetscErrorCode PushOptionDefaults(MPI_Comm comm, const std::string &name, const 
     ++lineno;
     SplitOptionLine(line, &key, &value);
     if (key.empty()) continue;
-    PetscCheck(key.size() > 1 && key[0] == '-' && !std::isdigit((unsigned char)key[1]), comm,
-               PETSC_ERR_PLIB, "options/defaults/%s.opts:%d: expected '-option [value]'",
-               name.c_str(), lineno);
+    PetscCheck(IsOptionName(key), comm, PETSC_ERR_PLIB,
+               "options/defaults/%s.opts:%d: expected '-option [value]'", name.c_str(), lineno);
     const std::string full = "-" + std::string(prefix ? prefix : "") + key.substr(1);
     PetscBool set;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, full.c_str(), &set));

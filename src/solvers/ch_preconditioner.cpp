@@ -99,11 +99,13 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
   PetscCall(VecMax(s_[k], nullptr, &smax));
   const bool amg = smax * lap_norm_ > amg_above_;
   if (ksp_[k] && amg != amg_[k]) PetscCall(KSPDestroy(&ksp_[k]));
+  // the factor's solver: its options prefix and its defaults file in options/defaults/
+  const char *prefix = amg ? "ch_factor_" : k == 0 ? "ch_factor_large_" : "ch_factor_small_";
+  const char *defaults = amg ? "surface-amg" : k == 0 ? "ch-factor-large" : "ch-factor-small";
   const bool fresh = !ksp_[k];
   if (fresh) {
     PC pc;
     PetscCall(KSPCreate(PetscObjectComm((PetscObject)lap_), &ksp_[k]));
-    const char *prefix = amg ? "ch_factor_" : k == 0 ? "ch_factor_large_" : "ch_factor_small_";
     PetscCall(KSPSetOptionsPrefix(ksp_[k], prefix));
     PetscCall(KSPSetType(ksp_[k], KSPPREONLY));
     PetscCall(KSPGetPC(ksp_[k], &pc));
@@ -116,11 +118,7 @@ PetscErrorCode ChFactorPreconditioner::MakeFactor(int k) {
     amg_[k] = amg;
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
-  PetscCall(KSPSetUpWithDefaults(ksp_[k],
-                                 amg      ? "surface-amg"
-                                 : k == 0 ? "ch-factor-large"
-                                          : "ch-factor-small",
-                                 fresh));
+  PetscCall(KSPSetUpWithDefaults(ksp_[k], defaults, fresh));
   ++made_[k];
   PetscFunctionReturn(0);
 }

@@ -69,8 +69,8 @@ PetscErrorCode NewtonGuards::StateRange(PetscReal *lo, PetscReal *hi) const {
   PetscFunctionBeginUser;
   PetscCall(TSGetSolution(ts_, &u));
   PetscCall(VecRange(u, lo, hi));
-  if (noise_reach_ >
-      0) { // the step's increment moves particles beyond that range by up to its size
+  // the step's noise increment moves particles beyond that range by up to its size
+  if (noise_reach_ > 0) {
     PetscReal dt;
     PetscCall(TSGetTimeStep(ts_, &dt));
     *lo -= noise_reach_ * std::sqrt(dt);

@@ -3,6 +3,7 @@
 #include "test_util.hpp"
 
 #include <cstdio>
+#include <filesystem>
 #include <fstream>
 
 using namespace spamguv;
@@ -90,17 +91,18 @@ TEST(OptionDefaults, PushSetsOnlyWhatIsUnsetAndPopRemovesIt) {
 
 // Every file in options/defaults is compiled in and holds only '-option [value]' lines.
 TEST(OptionDefaults, EveryFileIsCompiledInAndWellFormed) {
-  for (const char *name :
-       {"ch-krylov", "surface-amg", "ch-factor-large", "ch-factor-small", "ch-hessian"}) {
+  int files = 0;
+  for (const auto &f :
+       std::filesystem::directory_iterator(std::string(SPAMGUV_SOURCE_DIR) + "/options/defaults")) {
+    if (f.path().extension() != ".opts") continue;
+    const std::string name = f.path().stem().string();
     std::vector<std::pair<std::string, std::string>> e;
-    ASSERT_EQ(ParseOptionsFile(
-                  PETSC_COMM_SELF,
-                  std::string(SPAMGUV_SOURCE_DIR) + "/options/defaults/" + name + ".opts", e),
-              0)
-        << name;
+    ASSERT_EQ(ParseOptionsFile(PETSC_COMM_SELF, f.path().string(), e), 0) << name;
     PushedOptions pushed;
     ASSERT_EQ(PushOptionDefaults(PETSC_COMM_SELF, name, "test_every_", &pushed), 0) << name;
     EXPECT_EQ(pushed.size(), e.size()) << name;
     ASSERT_EQ(PopOptionDefaults(&pushed), 0);
+    ++files;
   }
+  EXPECT_GE(files, 5); // ch-krylov, surface-amg, ch-factor-large, ch-factor-small, ch-hessian
 }

@@ -16,6 +16,10 @@ namespace spamguv {
 /// `#` starts a comment. *key is empty for a blank or comment line.
 void SplitOptionLine(std::string line, std::string *key, std::string *value);
 
+/// An option's name in an options file: '-' and at least one more character, not a digit (so
+/// that '-1' is read as a value, not a name).
+bool IsOptionName(const std::string &key);
+
 /// The text of options/defaults/NAME.opts as compiled in (nullptr: no such file).
 const char *OptionDefaultsText(const std::string &name);
 
