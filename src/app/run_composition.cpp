@@ -217,7 +217,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
         PetscFunctionReturn(0);
       },
       resume ? &state.output : nullptr, state.time));
-  if (output.enabled()) problem.SetLandingTimes([&output](double) { return output.cursor().next; });
+  if (output.enabled())
+    problem.steps().SetLandingTimes([&output](double) { return output.cursor().next; });
   RunState identity;
   identity.particles = ps.size();
   PetscCall(PositionsChecksum(ps, &identity.positions_checksum));
@@ -273,7 +274,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
       PetscCall(monitor.Finish());
       const std::string advice =
           monitor.blew_up() ? "Remedy: a smaller -ts_dt or an implicit -ts_type (bdf, beuler)"
-                            : problem.StopReason(ts);
+                            : problem.steps().StopReason(ts);
       PetscCall(TSDestroy(&ts));
       PetscCall(VecDestroy(&phi));
       PetscCall(MatDestroy(&lap));
@@ -319,7 +320,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
         PetscPrintf(comm,
                     "  phi over the accepted steps in [%.4f, %.4f]; physical range [%.4g, %.4g] "
                     "(-comp_range_margin), %" PetscInt_FMT " stages or steps rejected outside it\n",
-                    problem.seen_min(), problem.seen_max(), lo, hi, problem.range_rejections()));
+                    problem.steps().seen_min(), problem.steps().seen_max(), lo, hi,
+                    problem.steps().range_rejections()));
   }
   PetscCall(PetscPrintf(comm,
                         "  free-energy increases between accepted steps: %" PetscInt_FMT

@@ -257,7 +257,7 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
     if (blow.blown)
       r->reason = "blow-up (max |phi| above the bound or not finite)";
     else if (reason < 0)
-      r->reason = problem.StopReason(ts);
+      r->reason = problem.steps().StopReason(ts);
   }
   if (ts) r->formulation = FormulationName(problem.formulation());
   if (ierr) {

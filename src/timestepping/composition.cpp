@@ -62,7 +62,6 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&drhs_);
   MatDestroy(&jac_);
   MatDestroy(&shell_);
-  VecDestroy(&step_prev_);
   VecDestroy(&imex_d_);
   MatDestroy(&imex_ld_);
   MatDestroy(&imex_lap_);
@@ -112,15 +111,19 @@ PetscErrorCode CompositionProblem::FillCoupling() {
   PetscScalar *c;
   PetscInt nl;
   PetscFunctionBeginUser;
-  if (!h_) PetscFunctionReturn(0);
-  PetscCall(VecGetLocalSize(h_, &nl));
-  PetscCall(VecGetArrayRead(h_, &hh));
-  PetscCall(VecGetArray(coupling_, &c));
-  for (PetscInt i = 0; i < nl; ++i)
-    c[i] = fe_.dC(hh[i]);
-  PetscCall(VecRestoreArray(coupling_, &c));
-  PetscCall(VecRestoreArrayRead(h_, &hh));
-  PetscCall(VecNorm(coupling_, NORM_INFINITY, &coupling_max_));
+  if (h_) {
+    PetscCall(VecGetLocalSize(h_, &nl));
+    PetscCall(VecGetArrayRead(h_, &hh));
+    PetscCall(VecGetArray(coupling_, &c));
+    for (PetscInt i = 0; i < nl; ++i)
+      c[i] = fe_.dC(hh[i]);
+    PetscCall(VecRestoreArray(coupling_, &c));
+    PetscCall(VecRestoreArrayRead(h_, &hh));
+    PetscCall(VecNorm(coupling_, NORM_INFINITY, &coupling_max_));
+  }
+  double lo, hi; // the physical range follows the coupling
+  PhysicalRange(&lo, &hi);
+  steps_.SetRange(lo, hi);
   PetscFunctionReturn(0);
 }
 
@@ -245,46 +248,12 @@ static PetscErrorCode ShiftMinus(Mat x, PetscReal shift, Mat out) {
   PetscFunctionReturn(0);
 }
 
-std::string CompositionProblem::StopReason(TS ts) const {
-  if (!floor_note_.empty()) return floor_note_;
-  std::string s;
-  if (range_rejections_ > 0) {
-    double lo, hi;
-    PhysicalRange(&lo, &hi);
-    char buf[256];
-    std::snprintf(
-        buf, sizeof(buf),
-        "phi left the physical range [%.4g, %.4g] (-comp_range_margin) in %d stage(s) or step(s). ",
-        lo, hi, (int)range_rejections_);
-    s = buf;
-  }
-  return s + DivergenceAdvice(ts);
-}
-
-// Before every stage, retries included: a step below -comp_dt_min (unless it is the last one,
-// which meets the end time) stops the run with the reason, instead of crawling on ever smaller
-// steps towards a time the solver cannot pass.
-PetscErrorCode CompositionProblem::StepFloor(TS ts, PetscReal) {
+// Before every stage, retries included (StepControl::CheckFloor).
+PetscErrorCode CompositionProblem::PreStage(TS ts, PetscReal) {
   CompositionProblem *p;
-  PetscReal t, dt, tmax;
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &p));
-  PetscCall(TSGetTime(ts, &t));
-  PetscCall(TSGetTimeStep(ts, &dt));
-  PetscCall(TSGetMaxTime(ts, &tmax));
-  if (dt < p->dt_floor_ && t + dt < tmax - p->dt_floor_ && p->floor_note_.empty()) {
-    char note[512];
-    std::snprintf(
-        note, sizeof(note),
-        "TS stopped: the step fell to %.3g us at t = %.10g us, below -comp_dt_min = %.3g us, so "
-        "the "
-        "solver cannot pass this time (every larger step was rejected: a non-finite or singular "
-        "state?). Remedy: check the "
-        "last outputs and the monitor file; a smaller -comp_dt_min only allows smaller steps",
-        (double)dt, (double)t, p->dt_floor_);
-    p->floor_note_ = note;
-    PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
-  }
+  PetscCall(p->steps_.CheckFloor(ts));
   PetscFunctionReturn(0);
 }
 
@@ -306,7 +275,7 @@ PetscErrorCode CompositionProblem::IFunctionImplicit(TS ts, PetscReal t, Vec u, 
                                                      void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
-  ++p->function_calls_;
+  p->steps_.CountCall();
   PetscCall(p->RightHandSide(u, f));
   PetscCall(p->InjectFault(t, f));
   if (p->noise_unit_) { // R + eta / dt, eta = sqrt(dt) (the step's unit increment)
@@ -359,7 +328,7 @@ PetscErrorCode CompositionProblem::IJacobianImplicit(TS, PetscReal, Vec u, Vec, 
 PetscErrorCode CompositionProblem::IFunctionImex(TS, PetscReal, Vec u, Vec udot, Vec f, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
-  ++p->function_calls_;
+  p->steps_.CountCall();
   PetscCall(MatMult(p->stiff_, u, f));
   PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - K u
   PetscFunctionReturn(0);
@@ -377,7 +346,7 @@ PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscR
 PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal t, Vec u, Vec g, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
-  ++p->function_calls_;
+  p->steps_.CountCall();
   PetscCall(p->ExplicitPart(u, g));
   PetscCall(p->InjectFault(t, g));
   PetscFunctionReturn(0);
@@ -386,7 +355,7 @@ PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal t, Vec u, Vec g
 PetscErrorCode CompositionProblem::RHSFunctionFull(TS, PetscReal t, Vec u, Vec g, void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
-  ++p->function_calls_;
+  p->steps_.CountCall();
   PetscCall(p->RightHandSide(u, g));
   PetscCall(p->InjectFault(t, g));
   PetscFunctionReturn(0);

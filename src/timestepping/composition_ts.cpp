@@ -18,11 +18,7 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &p));
   PetscCall(TSGetSolution(ts, &u));
-  if (!p->step_prev_) PetscCall(VecDuplicate(u, &p->step_prev_));
-  PetscCall(VecCopy(u, p->step_prev_));
-  p->step_calls_ = p->function_calls_;
-  p->step_range_rejections_ = p->range_rejections_;
-  if (p->landing_) PetscCall(p->LandOnTime(ts));
+  PetscCall(p->steps_.BeginStep(ts));
   if (p->formulation_ == Formulation::Imex &&
       p->params_.stepper.imex_split == ImexSplit::Linearised)
     PetscCall(p->RelineariseImex(u));
@@ -37,81 +33,19 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   PetscFunctionReturn(0);
 }
 
-// Outputs fall on their times exactly, not on the first step after them. A fixed step is shortened
-// once and restored in PostStep; an adaptive one is split evenly over the last two steps, so that
-// the adaptor never sees a sliver (and BDF no extreme step ratio).
-PetscErrorCode CompositionProblem::LandOnTime(TS ts) {
-  PetscReal t, dt;
-  TSAdapt adapt;
-  PetscBool fixed;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetTime(ts, &t));
-  PetscCall(TSGetTimeStep(ts, &dt));
-  PetscCall(TSGetAdapt(ts, &adapt));
-  PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &fixed));
-  const double target = landing_(t), left = target - t;
-  if (!std::isfinite(target) || left <= 1e-12 * std::max(1.0, std::abs((double)t)))
-    PetscFunctionReturn(0);
-  if (t + dt >= target) {
-    if (fixed) unclipped_dt_ = dt;
-    PetscCall(TSSetTimeStep(ts, left));
-  } else if (!fixed && t + 2 * dt > target) {
-    PetscCall(TSSetTimeStep(ts, 0.5 * left));
-  }
-  PetscFunctionReturn(0);
-}
-
-// A step that leaves phi bitwise unchanged without one call of the formulation's function: the
-// type stepped a function this formulation does not set (glee on an IFunction reports success so).
-PetscErrorCode CompositionProblem::CheckStepMoved(TS ts, Vec u, PetscReal t0, PetscReal t) {
-  PetscBool same;
-  TSConvergedReason reason;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetConvergedReason(ts, &reason));
-  if (!step_prev_ || reason < 0)
-    PetscFunctionReturn(0); // a failed step (StepFloor) ends the run unchanged
-  PetscCall(VecEqual(u, step_prev_, &same));
-  if (!same || function_calls_ > step_calls_) PetscFunctionReturn(0);
-  TSType type;
-  PetscCall(TSGetType(ts, &type));
-  SETERRQ(PetscObjectComm((PetscObject)ts), PETSC_ERR_SUP,
-          "-ts_type %s: the step from t = %g to %g us left phi unchanged without calling the "
-          "function of "
-          "-comp_formulation %s",
-          type, (double)t0, (double)t, FormulationName(formulation_).c_str());
-}
-
 PetscErrorCode CompositionProblem::PostStep(TS ts) {
   CompositionProblem *p;
-  PetscReal t, t0;
-  Vec u;
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &p));
-  PetscCall(TSGetTime(ts, &t));
-  PetscCall(TSGetPrevTime(ts, &t0));
-  PetscCall(TSGetSolution(ts, &u));
-  PetscCall(p->CheckStepMoved(ts, u, t0, t));
-  if (p->unclipped_dt_ > 0) { // a fixed step went on after landing on an output time
-    PetscCall(TSSetTimeStep(ts, p->unclipped_dt_));
-    p->unclipped_dt_ = 0.0;
-  }
-  { // fixed steps: a stage rejected for its range was retried at a quarter of dt; stop instead
-    TSAdapt adapt;
-    PetscBool none;
-    PetscCall(TSGetAdapt(ts, &adapt));
-    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &none));
-    if (none && p->range_rejections_ > p->step_range_rejections_)
-      PetscCall(TSSetConvergedReason(ts, TS_DIVERGED_STEP_REJECTED));
-  }
-  {
-    PetscReal lo, hi;
-    PetscCall(VecRange(u, &lo, &hi));
-    p->seen_lo_ = std::min(p->seen_lo_, (double)lo);
-    p->seen_hi_ = std::max(p->seen_hi_, (double)hi);
-  }
+  PetscCall(p->steps_.EndStep(ts));
   if (p->params_.dynamics == Dynamics::LandauGinzburg &&
       p->params_.stat == CompositionStat::Feedback) {
+    PetscReal t, t0;
+    Vec u;
     double total = 0.0;
+    PetscCall(TSGetTime(ts, &t));
+    PetscCall(TSGetPrevTime(ts, &t0));
+    PetscCall(TSGetSolution(ts, &u));
     PetscCall(p->TotalComposition(u, &total));
     p->alpha_ += p->params_.stat_gain * (t - t0) *
                  (total / p->total_weight_ - p->mean0_); // integral feedback (Eq 41)
@@ -144,28 +78,12 @@ void CompositionProblem::PhysicalRange(double *lo, double *hi) const {
   *hi = outer(w1, 1.0) + params_.stepper.range_margin * width;
 }
 
-// A stage with Inf or NaN (a failed linear solve, an explicit scheme past its limit), or outside
-// the physical range (-comp_range_margin), is outside the domain: TSAdapt rejects the step and
-// retries with a smaller one instead of propagating it (an explicit scheme past its limit grows
-// by orders of magnitude per stage, until its error norm overflows).
+// The domain check of a stage (StepControl::AcceptStage)
 PetscErrorCode CompositionProblem::FiniteStage(TS ts, PetscReal, Vec y, PetscBool *accept) {
   CompositionProblem *p;
-  PetscReal norm;
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &p));
-  PetscCall(VecNorm(y, NORM_INFINITY, &norm)); // VecRange skips NaN
-  *accept = PetscIsInfOrNanReal(norm) ? PETSC_FALSE : PETSC_TRUE;
-  // rosw and irk pass stage increments or stacked stages here, not states
-  if (*accept && p->params_.stepper.range_margin >= 0 && p->range_on_stages_) {
-    PetscReal lo, hi;
-    double r0, r1;
-    PetscCall(VecRange(y, &lo, &hi));
-    p->PhysicalRange(&r0, &r1);
-    if (lo < r0 || hi > r1) {
-      *accept = PETSC_FALSE;
-      ++p->range_rejections_;
-    }
-  }
+  PetscCall(p->steps_.AcceptStage(y, accept));
   PetscFunctionReturn(0);
 }
 
@@ -507,14 +425,12 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   {
     PetscReal tmax;
     PetscCall(TSGetMaxTime(*ts, &tmax));
-    dt_floor_ = params_.stepper.dt_min >= 0 ? params_.stepper.dt_min : 1e-12 * tmax;
-    floor_note_.clear();
-    if (dt_floor_ > 0) PetscCall(TSSetPreStage(*ts, StepFloor));
+    const double floor = params_.stepper.dt_min >= 0 ? params_.stepper.dt_min : 1e-12 * tmax;
+    PetscCall(steps_.Attach(floor, params_.stepper.range_margin >= 0,
+                            formulation_ == Formulation::Explicit || traits.solves_states,
+                            FormulationName(formulation_)));
+    if (floor > 0) PetscCall(TSSetPreStage(*ts, PreStage));
   }
-  range_on_stages_ = formulation_ == Formulation::Explicit || traits.solves_states;
-  range_rejections_ = 0;
-  seen_lo_ = INFINITY;
-  seen_hi_ = -INFINITY;
   if (params_.stepper.range_margin >= 0) {
     double r0, r1;
     PetscReal lo, hi;

@@ -6,7 +6,6 @@
 // stiff linear part implicit, the rest explicit) and explicit (RHSFunction).
 #pragma once
 
-#include <functional>
 #include <memory>
 #include <string>
 #include <vector>
@@ -17,6 +16,7 @@
 #include "spamguv/solvers/ch_newton_pc.hpp"
 #include "spamguv/timestepping/newton_guards.hpp"
 #include "spamguv/timestepping/solver_params.hpp"
+#include "spamguv/timestepping/step_control.hpp"
 #include "spamguv/timestepping/ts_types.hpp"
 
 #include <petscts.h>
@@ -69,14 +69,12 @@ public:
   PetscErrorCode OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi);
   /// Newton's guards (newton_guards.hpp): what they clipped and the stages they failed
   const NewtonGuards &newton_guards() const { return guards_; }
-  /// Stages and steps rejected for leaving the physical range (-comp_range_margin)
-  PetscInt range_rejections() const { return range_rejections_; }
+  /// The step and stage checks (step_control.hpp): landing times, range rejections, phi's range
+  StepControl &steps() { return steps_; }
+  const StepControl &steps() const { return steps_; }
   /// The physical range of phi (-comp_range_margin): the outer roots of V*'(phi) = -+max |dC/dphi|
   /// (the wells of V* without a coupling), widened by range_margin of the wells' separation.
   void PhysicalRange(double *lo, double *hi) const;
-  /// The smallest and largest phi of the accepted steps so far
-  double seen_min() const { return seen_lo_; }
-  double seen_max() const { return seen_hi_; }
 
   PetscErrorCode ChemicalPotential(Vec phi, Vec mu) const;
   /// Full right-hand side R(phi) with the current alpha.
@@ -92,9 +90,6 @@ public:
   Formulation formulation() const { return formulation_; }
   double alpha() const { return alpha_; }
   void set_alpha(double a) { alpha_ = a; }
-  /// Steps are shortened to land exactly on the time next(t) returns after t (the next output;
-  /// INFINITY: none). An adaptive run also halves the step before, so that no sliver is left.
-  void SetLandingTimes(std::function<double(double)> next) { landing_ = std::move(next); }
   /// The composition-stat's reference mean <phi>_0 (from phi0 in CreateTS).
   double stat_reference() const { return mean0_; }
   /// Continues the composition-stat of a checkpointed run; call after CreateTS.
@@ -106,9 +101,6 @@ public:
   const FreeEnergyParams &free_energy() const { return fe_; }
   Mat laplacian() const { return lap_; }
   PetscInt size() const { return n_; }
-  /// Why ts stopped, with a remedy: the step fell below -comp_dt_min, or the TS's own reason
-  /// (DivergenceAdvice; "" when it did not fail).
-  std::string StopReason(TS ts) const;
 
   // TS callbacks
   static PetscErrorCode IFunctionImplicit(TS, PetscReal, Vec, Vec, Vec, void *);
@@ -119,10 +111,9 @@ public:
   static PetscErrorCode RHSFunctionFull(TS, PetscReal, Vec, Vec, void *);
   static PetscErrorCode RHSJacobianFull(TS, PetscReal, Vec, Mat, Mat, void *);
   static PetscErrorCode PreStep(TS);
-  PetscErrorCode LandOnTime(TS ts);
   static PetscErrorCode PostStep(TS);
   static PetscErrorCode FiniteStage(TS, PetscReal, Vec, PetscBool *);
-  static PetscErrorCode StepFloor(TS, PetscReal);
+  static PetscErrorCode PreStage(TS, PetscReal);
   // CH preconditioners: J = shift I - M* L B with B = diag(V*'') - kappa L (IMEX: -kappa L)
   PetscErrorCode SetPcOperators(); // L and the weights to the CH preconditioner in use
   /// CH with a shell preconditioner (every -comp_ch_pc but assembled): the Jacobian is matrix-free
@@ -147,7 +138,6 @@ private:
   /// Without -ts_dt, an explicit run starts at the stability limit of its linearisation at phi.
   PetscErrorCode ExplicitDefaultStep(TS ts, Vec phi);
   PetscErrorCode FillCoupling(); // dC/dphi(H) from the curvature field
-  PetscErrorCode CheckStepMoved(TS ts, Vec u, PetscReal t0, PetscReal t);
 
   const SpamSurface *surface_ = nullptr;
   FreeEnergyParams fe_;
@@ -163,22 +153,13 @@ private:
   Vec h_ = nullptr, coupling_ = nullptr, work_ = nullptr, work2_ = nullptr, res_ = nullptr,
       res2_ = nullptr;
   double weight_ = 1.0, alpha_ = 0.0, mean0_ = 0.0, shift_ = 1.0;
-  NewtonGuards guards_;           // Newton's guards on the stages of the TS made by CreateTS
-  PetscInt range_rejections_ = 0; // stages and steps outside -comp_range_margin
-  bool range_on_stages_ = true;   // the type passes states to FiniteStage (not rosw's increments)
-  mutable PetscInt function_calls_ = 0;             // calls of the TS functions (CheckStepMoved)
-  PetscInt step_calls_ = 0;                         // ... at the start of the step
-  PetscInt step_range_rejections_ = 0;              // range_rejections_ at the start of the step
-  PetscReal coupling_max_ = 0.0;                    // max_i |dC/dphi_i|
-  double seen_lo_ = INFINITY, seen_hi_ = -INFINITY; // phi range over the accepted steps
-  Vec step_prev_ =
-      nullptr; // the state before the last step: a step that leaves it unchanged is an error
-  std::function<double(double)> landing_; // SetLandingTimes
-  double unclipped_dt_ = 0.0;   // a fixed step shortened by PreStep to land on a time (0: none)
-  Vec imex_d_ = nullptr;        // the V*'' in the IMEX implicit part now (linearised split)
-  Mat imex_ld_ = nullptr;       // work: L diag(change of V*''), in K's pattern
-  Mat imex_lap_ = nullptr;      // L in K's pattern (linearised split)
-  bool imex_lap_fresh_ = false; // imex_lap_ holds L's current values
+  NewtonGuards guards_;          // Newton's guards on the stages of the TS made by CreateTS
+  StepControl steps_;            // the checks around its steps and stages
+  PetscReal coupling_max_ = 0.0; // max_i |dC/dphi_i|
+  Vec imex_d_ = nullptr;         // the V*'' in the IMEX implicit part now (linearised split)
+  Mat imex_ld_ = nullptr;        // work: L diag(change of V*''), in K's pattern
+  Mat imex_lap_ = nullptr;       // L in K's pattern (linearised split)
+  bool imex_lap_fresh_ = false;  // imex_lap_ holds L's current values
   PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   std::unique_ptr<ChNewtonPreconditioner> ch_pc_; // the one -comp_ch_pc names (not assembled)
@@ -196,8 +177,6 @@ private:
   bool imex_b_ = false; // B = S - kappa L (IMEX implicit part) rather than the full linearisation
   double stab_ = 0.0;   // the IMEX stabilisation S in use
   PetscInt n_ = 0;
-  double dt_floor_ = 0.0;                           // -comp_dt_min in effect
-  std::string floor_note_;                          // set when StepFloor stopped the run
   Formulation formulation_ = Formulation::Implicit; // the formulation in use (from -ts_type)
 };
 
