@@ -137,16 +137,18 @@ add_test(NAME imex_stabilised_energy COMMAND $<TARGET_FILE:spamguv> -scene smoot
 set_tests_properties(imex_stabilised_energy PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL};free-energy increases between accepted steps: [1-9]"
   PASS_REGULAR_EXPRESSION "reached t = 10\\. us \\(CONVERGED_TIME\\)")
+# (scene runs that run at the same time as others in this directory each name their own
+# -mon_file: the default spamguv_monitor.csv.partial would be shared, and one run's rename fails)
 # a CH run on an operator that is not self-adjoint in the particle weights says so at start-up
 add_test(NAME ch_not_energy_stable_note COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 5 -ts_max_time 0.1
-  -spam_laplacian corrected -mon_progress 0 -options_left)
+  -spam_laplacian corrected -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/ch_not_energy_stable_note.csv -options_left)
 set_tests_properties(ch_not_energy_stable_note PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "the corrected Laplacian is not self-adjoint")
 
 # a restart inside a scene's time span continues from its own time to the span's next entries
 set(SPAMGUV_PFHUB_SMALL -scene pfhub1a -geom_n 2500 -spam_sigma 6 -mon_progress 0)
 add_test(NAME pfhub1a_span_checkpoint COMMAND $<TARGET_FILE:spamguv> ${SPAMGUV_PFHUB_SMALL} -ts_max_time 20
-  -checkpoint_file ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.h5 -options_left)
+  -checkpoint_file ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.h5 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.csv -options_left)
 add_test(NAME pfhub1a_span_restart COMMAND $<TARGET_FILE:spamguv> ${SPAMGUV_PFHUB_SMALL} -ts_max_time 100
   -restart ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.h5 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/pfhub1a_span.csv -options_left)
 set_tests_properties(pfhub1a_span_checkpoint PROPERTIES FIXTURES_SETUP pfhub1a_span)
@@ -159,9 +161,9 @@ set_tests_properties(pfhub1a_span_checkpoint pfhub1a_span_restart PROPERTIES LAB
 set(SPAMGUV_CACHE_RUN -scene smooth-static-ch -geom_radius 5 -mon_progress 0 -geom_cache ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache)
 add_test(NAME vesicle_cache_clean COMMAND ${CMAKE_COMMAND} -E rm -rf ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache)
 add_test(NAME vesicle_cache_cold COMMAND $<TARGET_FILE:spamguv> ${SPAMGUV_CACHE_RUN} -ts_max_time 1
-  -checkpoint_file ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache_ck.h5 -info :sys -options_left)
+  -checkpoint_file ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache_ck.h5 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache.csv -info :sys -options_left)
 add_test(NAME vesicle_cache_warm_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2 $<TARGET_FILE:spamguv>
-  ${SPAMGUV_CACHE_RUN} -ts_max_time 2 -restart ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache_ck.h5 -info :sys -options_left)
+  ${SPAMGUV_CACHE_RUN} -ts_max_time 2 -restart ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache_ck.h5 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/vesicle_cache.csv -info :sys -options_left)
 set_tests_properties(vesicle_cache_clean PROPERTIES FIXTURES_SETUP vesicle_cache_clean)
 set_tests_properties(vesicle_cache_cold PROPERTIES FIXTURES_REQUIRED vesicle_cache_clean FIXTURES_SETUP vesicle_cache
   PASS_REGULAR_EXPRESSION "Vesicle cache: wrote")
@@ -287,10 +289,11 @@ spamguv_bad_input(checkpoint_interval_negative "Option -checkpoint_interval = -1
 spamguv_bad_input(out_dir_missing "Option -out_file: cannot write /nonexistent/dir/run.h5" -scene smooth-static-ch -geom_radius 5 -out_file /nonexistent/dir/run.h5)
 spamguv_bad_input(checkpoint_dir_missing "Option -checkpoint_file: cannot write /nonexistent/dir/ck.h5.tmp" -scene smooth-static-ch -geom_radius 5 -checkpoint_file /nonexistent/dir/ck.h5)
 spamguv_bad_input(restart_missing "Option -restart: cannot read /nonexistent/ck.h5" -scene smooth-static-ch -geom_radius 5 -restart /nonexistent/ck.h5)
-# one format over the tree (.clang-format, 100 columns), no source file over 700 lines, and the
-# layers kept (tools/check_layers.py)
+# one format over the tree (.clang-format, 100 columns), no source file over 700 lines, the
+# layers kept (tools/check_layers.py) and option help in one line with its unit
+# (tools/check_option_help.py, the script's last check)
 add_test(NAME format COMMAND ${CMAKE_SOURCE_DIR}/tools/check_format.sh)
-set_tests_properties(format PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "every spamguv include from its own layer")
+set_tests_properties(format PROPERTIES LABELS "unit" PASS_REGULAR_EXPRESSION "numeric ones end with a unit")
 # what a user meets (docs/architecture.md, "Errors and warnings"): a vesicle whose kernel operators
 # would have an isolated particle, a value PETSc cannot parse (named by its option), and the full
 # traceback only on request
@@ -303,11 +306,11 @@ set_tests_properties(debug_errors_traceback PROPERTIES LABELS "unit" ENVIRONMENT
 # options that a run does not use are named with what reads them; a sphere runs without the
 # patch's option and the header says what the run solves
 add_test(NAME unused_option_named COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 5 -ts_max_time 0.1
-  -mon_progress 0 -geom_patch_side 3 -fe_rho_s 4 -comp_gamma 2 -no_such_option 1)
+  -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/unused_option_named.csv -geom_patch_side 3 -fe_rho_s 4 -comp_gamma 2 -no_such_option 1)
 set_tests_properties(unused_option_named PROPERTIES LABELS "unit" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
   PASS_REGULAR_EXPRESSION "option -geom_patch_side was given but not used: only the flat patch reads it.*-fe_rho_s was given but not used: only the quartic potential.*-comp_gamma was given but not used: only Landau-Ginzburg.*-no_such_option was given but not used: no part of spamguv reads it")
 add_test(NAME sphere_r100_header COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_radius 100 -geom_n 10242
-  -spam_sigma 4.954 -fe_coupling none -ts_max_time 1 -mon_progress 0)
+  -spam_sigma 4.954 -fe_coupling none -ts_max_time 1 -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/sphere_r100_header.csv)
 set_tests_properties(sphere_r100_header PROPERTIES LABELS "unit" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL};error"
   PASS_REGULAR_EXPRESSION "Cahn-Hilliard \\(M\\* = [0-9.]+\\), Landau potential a\\* = 0.2, n = 10, m = 2, kappa = 1, no curvature coupling, to t = 1 us")

@@ -1,6 +1,8 @@
 #!/usr/bin/env bash
 # Fails (listing the files) when a C++ source of the tree is not as clang-format (.clang-format,
-# 100 columns) would write it. Fix with: clang-format -i FILE...
+# 100 columns) would write it (fix with: clang-format -i FILE...), when a source is over 700 lines,
+# when a layer includes from a layer above it (tools/check_layers.py), or when an option's help is
+# not one line ending with its unit (tools/check_option_help.py).
 set -euo pipefail
 cd "$(dirname "${BASH_SOURCE[0]}")/.."
 command -v clang-format > /dev/null || { echo "clang-format is not installed (tools/setup.sh installs it)"; exit 1; }
@@ -17,3 +19,4 @@ long=$(find src include -name "*.cpp" -o -name "*.hpp" | xargs wc -l | awk '$2 !
 if [ -n "$long" ]; then echo "files over 700 lines: $long"; exit 1; fi
 echo "PASS: ${#files[@]} files clang-formatted, none in src/ or include/ over 700 lines"
 /usr/bin/env python3 tools/check_layers.py
+/usr/bin/env python3 tools/check_option_help.py

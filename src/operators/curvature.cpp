@@ -22,7 +22,7 @@ PetscErrorCode CurvatureParams::SetFromOptions(MPI_Comm comm) {
                              "Kernel width sigma_c of the curvature estimators [sigma]", nullptr,
                              width, &width, nullptr));
   PetscCall(PetscOptionsReal("-curv_omega",
-                             "Omega of H = Omega lap(rho) [um^4/m_u]; 0 calibrates it by Eq 45",
+                             "Omega of H = Omega lap(rho), 0: calibrated by Eq 45 [um^4/m_u]",
                              nullptr, omega, &omega, nullptr));
   PetscOptionsEnd();
   estimator = (CurvatureEstimator)e;

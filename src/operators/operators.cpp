@@ -30,7 +30,7 @@ PetscErrorCode SpamParams::SetFromOptions(MPI_Comm comm) {
                              nullptr, corrected_neighbours, &corrected_neighbours, nullptr));
   PetscCall(PetscOptionsReal(
       "-spam_corrected_support",
-      "Support radius of the corrected operator [sigma]; 0: from -spam_corrected_neighbours",
+      "Support radius of the corrected operator, 0: from -spam_corrected_neighbours [sigma]",
       nullptr, corrected_support, &corrected_support, nullptr));
   PetscCall(PetscOptionsInt("-spam_corrected_degree",
                             "Polynomial degree of the corrected operator [-]", nullptr,

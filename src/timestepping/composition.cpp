@@ -62,10 +62,6 @@ CompositionProblem::~CompositionProblem() {
   MatDestroy(&drhs_);
   MatDestroy(&jac_);
   MatDestroy(&shell_);
-  VecDestroy(&imex_d_);
-  MatDestroy(&imex_ld_);
-  MatDestroy(&imex_lap_);
-  MatDestroy(&stiff_);
   MatDestroy(&lrc_);
   MatDestroy(&lrc_u_);
   MatDestroy(&lrc_v_);
@@ -257,27 +253,13 @@ PetscErrorCode CompositionProblem::PreStage(TS ts, PetscReal) {
   PetscFunctionReturn(0);
 }
 
-// -test_fault_nan_time: from that time on, the right-hand side of particle 0 is NaN (a fault
-// injected to test how a run detects and stops on non-finite values)
-PetscErrorCode CompositionProblem::InjectFault(PetscReal t, Vec r) const {
-  PetscFunctionBeginUser;
-  if (t >= params_.fault.nan_time) {
-    PetscInt lo;
-    PetscCall(VecGetOwnershipRange(r, &lo, nullptr));
-    if (lo == 0) PetscCall(VecSetValue(r, 0, NAN, INSERT_VALUES));
-    PetscCall(VecAssemblyBegin(r));
-    PetscCall(VecAssemblyEnd(r));
-  }
-  PetscFunctionReturn(0);
-}
-
 PetscErrorCode CompositionProblem::IFunctionImplicit(TS ts, PetscReal t, Vec u, Vec udot, Vec f,
                                                      void *ctx) {
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   p->steps_.CountCall();
   PetscCall(p->RightHandSide(u, f));
-  PetscCall(p->InjectFault(t, f));
+  PetscCall(p->params_.fault.Apply(t, f));
   if (p->noise_unit_) { // R + eta / dt, eta = sqrt(dt) (the step's unit increment)
     PetscReal dt;
     PetscCall(TSGetTimeStep(ts, &dt)); // a retried step is shorter: its increment too
@@ -329,7 +311,7 @@ PetscErrorCode CompositionProblem::IFunctionImex(TS, PetscReal, Vec u, Vec udot,
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   p->steps_.CountCall();
-  PetscCall(MatMult(p->stiff_, u, f));
+  PetscCall(MatMult(p->imex_.matrix(), u, f));
   PetscCall(VecAYPX(f, -1.0, udot)); // F = udot - K u
   PetscFunctionReturn(0);
 }
@@ -339,7 +321,7 @@ PetscErrorCode CompositionProblem::IJacobianImex(TS, PetscReal, Vec, Vec, PetscR
   auto *p = static_cast<CompositionProblem *>(ctx);
   PetscFunctionBeginUser;
   p->shift_ = shift;
-  PetscCall(ShiftMinus(p->stiff_, shift, pmat));
+  PetscCall(ShiftMinus(p->imex_.matrix(), shift, pmat));
   PetscFunctionReturn(0);
 }
 
@@ -348,7 +330,7 @@ PetscErrorCode CompositionProblem::RHSFunctionImex(TS, PetscReal t, Vec u, Vec g
   PetscFunctionBeginUser;
   p->steps_.CountCall();
   PetscCall(p->ExplicitPart(u, g));
-  PetscCall(p->InjectFault(t, g));
+  PetscCall(p->params_.fault.Apply(t, g));
   PetscFunctionReturn(0);
 }
 
@@ -357,7 +339,7 @@ PetscErrorCode CompositionProblem::RHSFunctionFull(TS, PetscReal t, Vec u, Vec g
   PetscFunctionBeginUser;
   p->steps_.CountCall();
   PetscCall(p->RightHandSide(u, g));
-  PetscCall(p->InjectFault(t, g));
+  PetscCall(p->params_.fault.Apply(t, g));
   PetscFunctionReturn(0);
 }
 

@@ -129,7 +129,6 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
     break;
   }
   case Formulation::Imex: {
-    imex_b_ = true;
     { // the stage equation is linear: one linear solve (ksponly), to newton_tol of the TS
       // tolerance (1e-10 with fixed steps) unless -ksp_rtol is given
       const char *prefix;
@@ -147,16 +146,19 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
         PetscCall(KSPSetTolerances(ksp, std::max(tol, 1e-12), PETSC_DEFAULT, PETSC_DEFAULT,
                                    PETSC_DEFAULT));
     }
-    stab_ = params_.stepper.imex_split == ImexSplit::Linearised ? 0.0 : params_.stepper.imex_stab;
-    if (stab_ < 0) { // the largest V*'' of the state, at least 0
+    double stab =
+        params_.stepper.imex_split == ImexSplit::Linearised ? 0.0 : params_.stepper.imex_stab;
+    if (stab < 0) { // the largest V*'' of the state, at least 0
       PetscReal dmax;
       PetscCall(LocalTerms(phi, d2v_, true));
       PetscCall(VecMax(d2v_, nullptr, &dmax));
-      stab_ = std::max((double)dmax, 0.0);
+      stab = std::max((double)dmax, 0.0);
     }
-    PetscCall(VecSet(d2v_, stab_)); // the preconditioners' V*'' of the implicit part
+    PetscCall(VecSet(d2v_, stab)); // the preconditioners' V*'' of the implicit part
+    const bool ch = params_.dynamics == Dynamics::CahnHilliard;
+    imex_.Configure(ch, ch ? params_.mobility : params_.gamma, fe_.kappa, stab);
     Mat k;
-    PetscCall(StiffMatrix(&k));
+    PetscCall(imex_.Matrix(lap_, &k));
     if (params_.stepper.imex_split == ImexSplit::Linearised) PetscCall(RelineariseImex(phi));
     if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
     PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
@@ -183,16 +185,13 @@ PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec p
   PetscCall(FillCoupling()); // dC/dphi follows the new curvature
   PetscCall(UseWeights(surface_->lumped_areas()));
   if (lap != lap_) { // a new pattern: every matrix made from L is made again
-    for (Mat *m : {&dmu_, &drhs_, &stiff_, &jac_, &lrc_, &imex_ld_, &imex_lap_})
+    for (Mat *m : {&dmu_, &drhs_, &jac_, &lrc_})
       PetscCall(MatDestroy(m));
+    PetscCall(imex_.Forget());
     lap_ = lap;
     PetscCall(AttachFunctions(ts, phi));
-  } else if (stiff_) { // same pattern, new values
-    if (params_.dynamics == Dynamics::CahnHilliard)
-      PetscCall(MatMatMult(lap_, lap_, MAT_REUSE_MATRIX, PETSC_DEFAULT, &stiff_));
-    else
-      PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
-    PetscCall(ScaleStiff());
+  } else {
+    PetscCall(imex_.Refill(lap_)); // same pattern, new values
   }
   PetscCall(RefreshProducts());
   PetscCall(SetPcOperators()); // made again at its next set-up

@@ -130,4 +130,16 @@ PetscErrorCode FaultInjection::Check(MPI_Comm comm) const {
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode FaultInjection::Apply(PetscReal t, Vec r) const {
+  PetscFunctionBeginUser;
+  if (t >= nan_time) {
+    PetscInt lo;
+    PetscCall(VecGetOwnershipRange(r, &lo, nullptr));
+    if (lo == 0) PetscCall(VecSetValue(r, 0, NAN, INSERT_VALUES));
+    PetscCall(VecAssemblyBegin(r));
+    PetscCall(VecAssemblyEnd(r));
+  }
+  PetscFunctionReturn(0);
+}
+
 } // namespace spamguv

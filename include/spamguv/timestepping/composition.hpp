@@ -14,6 +14,7 @@
 #include "spamguv/physics/free_energy.hpp"
 #include "spamguv/physics/thermal_noise.hpp"
 #include "spamguv/solvers/ch_newton_pc.hpp"
+#include "spamguv/timestepping/imex_part.hpp"
 #include "spamguv/timestepping/newton_guards.hpp"
 #include "spamguv/timestepping/solver_params.hpp"
 #include "spamguv/timestepping/step_control.hpp"
@@ -129,8 +130,6 @@ public:
 private:
   PetscErrorCode LocalTerms(Vec phi, Vec out, bool second) const; // V*' + dC/dphi, or V*''
   PetscErrorCode ExplicitPart(Vec phi, Vec r) const;              // R minus its stiff linear part
-  PetscErrorCode StiffMatrix(Mat *k);                             // the linear part, as dR/dphi
-  PetscErrorCode ScaleStiff(); // stiff_ = its operator, from L (or L^2)
   PetscErrorCode ProjectionCorrection(Mat pmat, Mat *amat);
   PetscErrorCode AttachFunctions(TS ts, Vec phi); // Jacobian and functions for the formulation used
   /// The formulation for the TS's type (ts_types.hpp), or a refusal naming -ts_type.
@@ -145,7 +144,7 @@ private:
   Mat lap_ = nullptr;  // L (referenced)
   Mat dmu_ = nullptr;  // dmu/dphi = diag(V*'') - kappa L
   Mat drhs_ = nullptr; // the right-hand side's Jacobian: M* L dmu/dphi (CH), -Gamma* dmu/dphi (LG)
-  Mat jac_ = nullptr, stiff_ = nullptr;
+  Mat jac_ = nullptr;
   Mat lrc_ = nullptr, lrc_u_ = nullptr, lrc_v_ = nullptr; // rank-one correction of the projection
   Mat lap_sell_ = nullptr; // -comp_lap_format sell: the copy of L for products
   Mat Products() const { return lap_sell_ ? lap_sell_ : lap_; }
@@ -156,15 +155,11 @@ private:
   NewtonGuards guards_;          // Newton's guards on the stages of the TS made by CreateTS
   StepControl steps_;            // the checks around its steps and stages
   PetscReal coupling_max_ = 0.0; // max_i |dC/dphi_i|
-  Vec imex_d_ = nullptr;         // the V*'' in the IMEX implicit part now (linearised split)
-  Mat imex_ld_ = nullptr;        // work: L diag(change of V*''), in K's pattern
-  Mat imex_lap_ = nullptr;       // L in K's pattern (linearised split)
-  bool imex_lap_fresh_ = false;  // imex_lap_ holds L's current values
+  ImexImplicitPart imex_;        // the IMEX formulation's implicit part K
   PetscErrorCode RelineariseImex(Vec phi); // the linearised split's implicit part at phi
   Mat shell_ = nullptr; // matrix-free CH IJacobian (factored and mixed preconditioners)
   std::unique_ptr<ChNewtonPreconditioner> ch_pc_; // the one -comp_ch_pc names (not assembled)
   static PetscErrorCode ChPcView(PC, PetscViewer);
-  PetscErrorCode InjectFault(PetscReal t, Vec r) const;
   ThermalNoise noise_;
   Vec noise_unit_ = nullptr;   // the step's noise increment for a unit step (nullptr: no noise)
   PetscErrorCode SetUpNoise(); // noise_ for the particles' current weights and Laplacian
@@ -174,8 +169,6 @@ private:
   Vec rw_ = nullptr;          // relative weights w_i = W_i / mean W (nullptr: all 1)
   double total_weight_ = 0.0; // sum_i w_i
   Vec d2v_ = nullptr;         // V* at the linearisation point (IMEX: S), for the CH preconditioner
-  bool imex_b_ = false; // B = S - kappa L (IMEX implicit part) rather than the full linearisation
-  double stab_ = 0.0;   // the IMEX stabilisation S in use
   PetscInt n_ = 0;
   Formulation formulation_ = Formulation::Implicit; // the formulation in use (from -ts_type)
 };

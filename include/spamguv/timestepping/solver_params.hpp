@@ -4,7 +4,7 @@
 // them; docs/theory.md 7.3 says why each setting is what it is.
 #pragma once
 
-#include <petscsys.h>
+#include <petscvec.h>
 
 #include <cmath>
 #include <string>
@@ -82,6 +82,8 @@ struct FaultInjection {
 
   PetscErrorCode SetFromOptions(MPI_Comm comm);
   PetscErrorCode Check(MPI_Comm comm) const;
+  /// The hook the model calls on each right-hand side r at time t: injects the fault when due
+  PetscErrorCode Apply(PetscReal t, Vec r) const;
 };
 
 } // namespace spamguv
