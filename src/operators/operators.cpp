@@ -559,9 +559,10 @@ PetscErrorCode SpamSurface::AssembleLaplacian(LaplacianType type, Mat *out) cons
       PetscCall(MatDestroy(&d_));
       g_ = g;
       d_ = d;
-    } else {
+    } else { // nor the product's data for a reuse (a fifth of a static run's memory)
       PetscCall(MatDestroy(&g));
       PetscCall(MatDestroy(&d));
+      PetscCall(MatProductClear(*out));
     }
     break;
   }
