@@ -213,7 +213,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
       [&](Vec u) {
         PetscFunctionBeginUser;
         if (scene.membrane) PetscCall(ps.PositionsToVec(x));
-        PetscCall(problem.ChemicalPotential(u, mu));
+        PetscCall(problem.model().ChemicalPotential(u, mu));
         PetscFunctionReturn(0);
       },
       resume ? &state.output : nullptr, state.time));
@@ -297,8 +297,8 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
   PetscCall(TSGetConvergedReason(ts, &reason));
   FreeEnergy e;
   double total = 0.0, pmin, pmax;
-  PetscCall(problem.Energy(phi, &e));
-  PetscCall(problem.TotalComposition(phi, &total));
+  PetscCall(problem.model().Energy(phi, &e));
+  PetscCall(problem.model().TotalComposition(phi, &total));
   PetscCall(VecRange(phi, &pmin, &pmax));
   PetscCall(PetscPrintf(comm,
                         "  reached t = %g us (%s) in %" PetscInt_FMT " steps, %" PetscInt_FMT
@@ -315,7 +315,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
       std::abs(total - monitor.initial_total()) / monitor.total_scale(), pmin, pmax));
   {
     double lo, hi;
-    problem.PhysicalRange(&lo, &hi);
+    problem.model().PhysicalRange(&lo, &hi);
     PetscCall(
         PetscPrintf(comm,
                     "  phi over the accepted steps in [%.4f, %.4f]; physical range [%.4g, %.4g] "
@@ -328,7 +328,7 @@ PetscErrorCode RunComposition(MPI_Comm comm, const SceneSpec &scene) {
                         " (largest relative %.2e)\n",
                         monitor.energy_increases(), monitor.largest_increase()));
   if (comp.dynamics == Dynamics::LandauGinzburg && comp.stat == CompositionStat::Feedback)
-    PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.alpha()));
+    PetscCall(PetscPrintf(comm, "  composition-stat alpha = %.6g\n", problem.model().alpha()));
   if (problem.newton_guards().guess_clips() > 0 || problem.newton_guards().iterate_clips() > 0)
     PetscCall(PetscPrintf(
         comm,

@@ -233,8 +233,8 @@ PetscErrorCode Checkpointer::Write(TS ts, Vec u) {
   PetscCall(TSGetTime(ts, &state_.time));
   PetscCall(TSGetTimeStep(ts, &state_.dt));
   PetscCall(TSGetStepNumber(ts, &state_.step));
-  state_.alpha = problem_.alpha();
-  state_.mean0 = problem_.stat_reference();
+  state_.alpha = problem_.model().alpha();
+  state_.mean0 = problem_.model().stat_reference();
   state_.monitor = monitor_.state();
   monitor_.Flush();
   state_.output = output_.cursor();

@@ -282,7 +282,7 @@ PetscErrorCode RunScheme(const SchemeContext &ctx, const SchemeSpec &spec, Vec p
       r->ok = false;
       r->reason = "non-finite phi";
     } else
-      PetscCall(problem.Energy(phi, &r->energy));
+      PetscCall(problem.model().Energy(phi, &r->energy));
   }
   PetscCall(TSDestroy(&ts));
   PetscCall(RestoreRunOptions(saved));

@@ -137,7 +137,7 @@ PetscErrorCode RunSpatialStudy(MPI_Comm comm) {
       Mat j;
       PetscCall(VecDuplicate(sc.phi0, &u));
       PetscCall(VecSet(u, phi_u));
-      PetscCall(problem.Linearisation(u, &j));
+      PetscCall(problem.model().Linearisation(u, &j));
       double sh;
       PetscCall(ModeRate(sc.surf, sc.g, j, (int)l, &sh));
       const double lam = MakeMode(sc.g, (int)l).lambda;

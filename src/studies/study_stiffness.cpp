@@ -167,7 +167,7 @@ PetscErrorCode RunStiffnessStudy(MPI_Comm comm) {
       PetscCall(problem.Setup(sc.surf, sc.lap, sc.surf.curvature(), ctx.fe, ctx.comp, ctx.area));
       Mat j;
       double jmax, jmax_i;
-      PetscCall(problem.Linearisation(uniform, &j));
+      PetscCall(problem.model().Linearisation(uniform, &j));
       PetscCall(PetscLogEventBegin(kEvents.study, 0, 0, 0, 0));
       PetscCall(LargestMagnitudeEigenvalue(j, false, &jmax, &jmax_i));
       PetscCall(PetscLogEventEnd(kEvents.study, 0, 0, 0, 0));

@@ -6,14 +6,14 @@ namespace spamguv {
 
 PetscErrorCode CompositionProblem::RelineariseImex(Vec phi) {
   PetscFunctionBeginUser;
-  PetscCall(LocalTerms(phi, d2v_, true)); // also the preconditioners' V*''
-  PetscCall(imex_.Relinearise(lap_, d2v_, work2_));
+  PetscCall(model_.LocalTerms(phi, d2v_, true)); // also the preconditioners' V*''
+  PetscCall(imex_.Relinearise(model_.laplacian(), d2v_, work2_));
   PetscFunctionReturn(0);
 }
 
 PetscErrorCode CompositionProblem::ExplicitPart(Vec phi, Vec r) const {
   PetscFunctionBeginUser;
-  PetscCall(RightHandSide(phi, r));
+  PetscCall(model_.RightHandSide(phi, r));
   PetscCall(MatMult(imex_.matrix(), phi, work_));
   PetscCall(VecAXPY(r, -1.0, work_));
   PetscFunctionReturn(0);

@@ -13,20 +13,21 @@ namespace spamguv {
 PetscErrorCode CompositionProblem::SetUpNoise() {
   Vec areas;
   PetscFunctionBeginUser;
-  PetscCall(VecDuplicate(work_, &areas)); // W_i = weight_ rw_i
-  if (rw_) {
-    PetscCall(VecCopy(rw_, areas));
-    PetscCall(VecScale(areas, weight_));
+  Vec rw = model_.relative_weights();
+  PetscCall(VecDuplicate(work_, &areas)); // W_i = W rw_i
+  if (rw) {
+    PetscCall(VecCopy(rw, areas));
+    PetscCall(VecScale(areas, model_.weight()));
   } else {
-    PetscCall(VecSet(areas, weight_));
+    PetscCall(VecSet(areas, model_.weight()));
   }
-  const auto seed = (std::uint64_t)params_.noise.seed;
-  if (params_.dynamics == Dynamics::CahnHilliard)
-    PetscCall(noise_.SetupConserved(lap_, rw_ ? areas : nullptr, params_.noise.kT, params_.mobility,
-                                    seed));
+  const auto seed = (std::uint64_t)params().noise.seed;
+  if (params().dynamics == Dynamics::CahnHilliard)
+    PetscCall(noise_.SetupConserved(model_.laplacian(), rw ? areas : nullptr, params().noise.kT,
+                                    params().mobility, seed));
   else
-    PetscCall(noise_.SetupLocal(areas, params_.noise.kT, params_.gamma,
-                                params_.stat == CompositionStat::Projection, seed));
+    PetscCall(noise_.SetupLocal(areas, params().noise.kT, params().gamma,
+                                params().stat == CompositionStat::Projection, seed));
   PetscCall(VecDestroy(&areas));
   if (!noise_unit_) PetscCall(VecDuplicate(work_, &noise_unit_));
   PetscCall(VecSet(noise_unit_, 0.0));

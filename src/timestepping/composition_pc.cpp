@@ -13,7 +13,7 @@ PetscErrorCode CompositionProblem::SetPcOperators() {
   PetscFunctionBeginUser;
   if (!ShellPc()) PetscFunctionReturn(0);
   if (!ch_pc_) {
-    switch (params_.solver.ch_pc) {
+    switch (params().solver.ch_pc) {
     case ChPreconditioner::Mixed:
       ch_pc_ = std::make_unique<ChMixedSolve>();
       break;
@@ -22,12 +22,12 @@ PetscErrorCode CompositionProblem::SetPcOperators() {
       break;
     default: { // factored
       auto factored = std::make_unique<ChFactorPreconditioner>();
-      factored->set_amg_above(params_.solver.factor_amg_above);
+      factored->set_amg_above(params().solver.factor_amg_above);
       ch_pc_ = std::move(factored);
     }
     }
   }
-  PetscCall(ch_pc_->SetOperators(lap_, rw_));
+  PetscCall(ch_pc_->SetOperators(model_.laplacian(), model_.relative_weights()));
   PetscFunctionReturn(0);
 }
 
@@ -35,7 +35,8 @@ PetscErrorCode CompositionProblem::ChPcSetUp(PC pc) {
   CompositionProblem *p;
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &p));
-  PetscCall(p->ch_pc_->Update(p->shift_, p->params_.mobility, p->fe_.kappa, p->d2v_)); // IMEX: S
+  PetscCall(p->ch_pc_->Update(p->shift_, p->params().mobility, p->model_.free_energy().kappa,
+                              p->d2v_)); // IMEX: S
   PetscFunctionReturn(0);
 }
 

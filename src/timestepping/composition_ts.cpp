@@ -20,7 +20,7 @@ PetscErrorCode CompositionProblem::PreStep(TS ts) {
   PetscCall(TSGetSolution(ts, &u));
   PetscCall(p->steps_.BeginStep(ts));
   if (p->formulation_ == Formulation::Imex &&
-      p->params_.stepper.imex_split == ImexSplit::Linearised)
+      p->params().stepper.imex_split == ImexSplit::Linearised)
     PetscCall(p->RelineariseImex(u));
   if (p->noise_unit_) { // this step's deviates; the IFunction scales them to the step's length
     PetscInt step;
@@ -38,44 +38,20 @@ PetscErrorCode CompositionProblem::PostStep(TS ts) {
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &p));
   PetscCall(p->steps_.EndStep(ts));
-  if (p->params_.dynamics == Dynamics::LandauGinzburg &&
-      p->params_.stat == CompositionStat::Feedback) {
+  if (p->params().dynamics == Dynamics::LandauGinzburg &&
+      p->params().stat == CompositionStat::Feedback) {
     PetscReal t, t0;
     Vec u;
     double total = 0.0;
     PetscCall(TSGetTime(ts, &t));
     PetscCall(TSGetPrevTime(ts, &t0));
     PetscCall(TSGetSolution(ts, &u));
-    PetscCall(p->TotalComposition(u, &total));
-    p->alpha_ += p->params_.stat_gain * (t - t0) *
-                 (total / p->total_weight_ - p->mean0_); // integral feedback (Eq 41)
+    CompositionModel &m = p->model_;
+    PetscCall(m.TotalComposition(u, &total));
+    m.set_alpha(m.alpha() + p->params().stat_gain * (t - t0) *
+                                (total / m.total_weight() - m.stat_reference())); // Eq 41
   }
   PetscFunctionReturn(0);
-}
-
-// Beyond the outer roots of V*'(phi) = +-max_i |dC/dphi_i| the local force V*' + dC/dphi points
-// back towards the wells at every particle: no state of the free energy lies further out. The
-// range is that interval widened by range_margin of the wells' separation (V*' grows monotonically
-// outside the wells of both potentials, so bisection finds the roots).
-void CompositionProblem::PhysicalRange(double *lo, double *hi) const {
-  double w0, w1;
-  fe_.Wells(&w0, &w1);
-  const double width = w1 - w0, c = coupling_max_;
-  auto outer = [&](double from, double dir) {
-    double a = from, b = from + dir * width;
-    for (int k = 0; dir * fe_.dV(b) < c; ++k) { // dV grows outward, unless V* is flat (a* = 0)
-      if (k == 60) return dir * INFINITY;
-      a = b;
-      b = from + (b - from) * 2;
-    }
-    for (int k = 0; k < 100; ++k) {
-      const double mid = 0.5 * (a + b);
-      (dir * fe_.dV(mid) < c ? a : b) = mid;
-    }
-    return b;
-  };
-  *lo = outer(w0, -1.0) - params_.stepper.range_margin * width;
-  *hi = outer(w1, 1.0) + params_.stepper.range_margin * width;
 }
 
 // The domain check of a stage (StepControl::AcceptStage)
@@ -109,19 +85,20 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
       PetscInt nl;
       PetscCall(VecGetLocalSize(phi, &nl));
       if (!shell_) {
-        PetscCall(MatCreateShell(comm, nl, nl, n_, n_, this, &shell_));
+        PetscCall(MatCreateShell(comm, nl, nl, model_.size(), model_.size(), this, &shell_));
         PetscCall(MatShellSetOperation(shell_, MATOP_MULT, (void (*)(void))ChJacobianMult));
       }
-      PetscCall(LocalTerms(phi, d2v_, true));
+      PetscCall(model_.LocalTerms(phi, d2v_, true));
       PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
       PetscCall(TSSetIJacobian(ts, shell_, shell_, IJacobianImplicit, this));
       if (!std::strcmp(type, TSARKIMEX)) PetscCall(TSARKIMEXSetFullyImplicit(ts, PETSC_TRUE));
       break;
     }
-    PetscCall(Linearisation(phi, &jr));
+    PetscCall(model_.Linearisation(phi, &jr));
     if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
     Mat amat = jac_;
-    if (params_.dynamics == Dynamics::LandauGinzburg && params_.stat == CompositionStat::Projection)
+    if (params().dynamics == Dynamics::LandauGinzburg &&
+        params().stat == CompositionStat::Projection)
       PetscCall(ProjectionCorrection(jac_, &amat));
     PetscCall(TSSetIFunction(ts, res_, IFunctionImplicit, this));
     PetscCall(TSSetIJacobian(ts, amat, jac_, IJacobianImplicit, this));
@@ -140,26 +117,27 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
       PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
       PetscCall(PetscOptionsHasName(nullptr, prefix, "-ksp_rtol", &set));
       PetscCall(TSGetTolerances(ts, &atol, nullptr, &rtol, nullptr));
-      const double tol =
-          params_.solver.newton_tol > 0 ? params_.solver.newton_tol * std::min(atol, rtol) : 1e-10;
+      const double tol = params().solver.newton_tol > 0
+                             ? params().solver.newton_tol * std::min(atol, rtol)
+                             : 1e-10;
       if (!set)
         PetscCall(KSPSetTolerances(ksp, std::max(tol, 1e-12), PETSC_DEFAULT, PETSC_DEFAULT,
                                    PETSC_DEFAULT));
     }
     double stab =
-        params_.stepper.imex_split == ImexSplit::Linearised ? 0.0 : params_.stepper.imex_stab;
+        params().stepper.imex_split == ImexSplit::Linearised ? 0.0 : params().stepper.imex_stab;
     if (stab < 0) { // the largest V*'' of the state, at least 0
       PetscReal dmax;
-      PetscCall(LocalTerms(phi, d2v_, true));
+      PetscCall(model_.LocalTerms(phi, d2v_, true));
       PetscCall(VecMax(d2v_, nullptr, &dmax));
       stab = std::max((double)dmax, 0.0);
     }
     PetscCall(VecSet(d2v_, stab)); // the preconditioners' V*'' of the implicit part
-    const bool ch = params_.dynamics == Dynamics::CahnHilliard;
-    imex_.Configure(ch, ch ? params_.mobility : params_.gamma, fe_.kappa, stab);
+    const bool ch = params().dynamics == Dynamics::CahnHilliard;
+    imex_.Configure(ch, ch ? params().mobility : params().gamma, model_.free_energy().kappa, stab);
     Mat k;
-    PetscCall(imex_.Matrix(lap_, &k));
-    if (params_.stepper.imex_split == ImexSplit::Linearised) PetscCall(RelineariseImex(phi));
+    PetscCall(imex_.Matrix(model_.laplacian(), &k));
+    if (params().stepper.imex_split == ImexSplit::Linearised) PetscCall(RelineariseImex(phi));
     if (!jac_) PetscCall(MatDuplicate(k, MAT_COPY_VALUES, &jac_));
     PetscCall(TSSetIFunction(ts, res_, IFunctionImex, this));
     PetscCall(TSSetIJacobian(ts, jac_, jac_, IJacobianImex, this));
@@ -167,7 +145,7 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
     break;
   }
   case Formulation::Explicit:
-    PetscCall(Linearisation(phi, &jr));
+    PetscCall(model_.Linearisation(phi, &jr));
     if (!jac_) PetscCall(MatDuplicate(jr, MAT_COPY_VALUES, &jac_));
     PetscCall(TSSetRHSFunction(ts, res2_, RHSFunctionFull, this));
     PetscCall(TSSetRHSJacobian(ts, jac_, jac_, RHSJacobianFull, this));
@@ -180,22 +158,19 @@ PetscErrorCode CompositionProblem::AttachFunctions(TS ts, Vec phi) {
 
 PetscErrorCode CompositionProblem::OperatorsChanged(Mat lap, Vec h, TS ts, Vec phi) {
   PetscFunctionBeginUser;
-  PetscCheck(h == h_, PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE,
+  PetscCheck(h == model_.curvature(), PetscObjectComm((PetscObject)ts), PETSC_ERR_ARG_WRONGSTATE,
              "The curvature field is refilled in place");
-  PetscCall(FillCoupling()); // dC/dphi follows the new curvature
-  PetscCall(UseWeights(surface_->lumped_areas()));
-  if (lap != lap_) { // a new pattern: every matrix made from L is made again
-    for (Mat *m : {&dmu_, &drhs_, &jac_, &lrc_})
+  const bool pattern = lap != model_.laplacian();
+  PetscCall(model_.OperatorsChanged(lap));
+  if (pattern) { // a new pattern: every matrix made from L is made again
+    for (Mat *m : {&jac_, &lrc_})
       PetscCall(MatDestroy(m));
     PetscCall(imex_.Forget());
-    lap_ = lap;
     PetscCall(AttachFunctions(ts, phi));
   } else {
-    PetscCall(imex_.Refill(lap_)); // same pattern, new values
+    PetscCall(imex_.Refill(lap)); // same pattern, new values
   }
-  PetscCall(RefreshProducts());
-  PetscCall(SetPcOperators()); // made again at its next set-up
-  if (params_.noise.on()) PetscCall(SetUpNoise());
+  PetscCall(ModelChanged()); // the preconditioner is made again at its next set-up
   PetscFunctionReturn(0);
 }
 
@@ -247,7 +222,7 @@ PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type,
   PetscCall(ProbeTsType(type, tr));
   PetscCheck(tr->refusal.empty(), comm, PETSC_ERR_USER_INPUT, "-ts_type %s is refused: %s", type,
              tr->refusal.c_str());
-  formulation_ = params_.stepper.formulation;
+  formulation_ = params().stepper.formulation;
   if (formulation_ == Formulation::Auto)
     formulation_ = !std::strcmp(type, TSARKIMEX) && tr->imex ? Formulation::Imex
                    : tr->implicit                            ? Formulation::Implicit
@@ -311,14 +286,14 @@ PetscErrorCode CompositionProblem::ExplicitDefaultStep(TS ts, Vec phi) {
         "Note: no explicit stability limit found for this type: the first step is the default\n"));
     PetscFunctionReturn(0);
   }
-  fe_.Wells(&wells[0], &wells[1]);
+  model_.free_energy().Wells(&wells[0], &wells[1]);
   Vec u;
   PetscCall(VecDuplicate(phi, &u));
   for (double w : wells) {
     Mat j;
     double re, im;
     PetscCall(VecSet(u, w));
-    PetscCall(Linearisation(u, &j));
+    PetscCall(model_.Linearisation(u, &j));
     PetscCall(LargestMagnitudeEigenvalue(j, false, &re, &im));
     lam = std::max(lam, std::hypot(re, im));
   }
@@ -348,13 +323,13 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   double total = 0.0;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(comm, &size));
-  PetscCall(TotalComposition(phi0, &total));
-  mean0_ = total / total_weight_;
-  if (params_.dynamics == Dynamics::LandauGinzburg && params_.stat == CompositionStat::Feedback) {
-    PetscCall(ChemicalPotential(phi0, work_)); // start with d<phi>/dt = 0
+  PetscCall(model_.TotalComposition(phi0, &total));
+  model_.set_stat_reference(total / model_.total_weight());
+  if (params().dynamics == Dynamics::LandauGinzburg && params().stat == CompositionStat::Feedback) {
+    PetscCall(model_.ChemicalPotential(phi0, work_)); // start with d<phi>/dt = 0
     PetscScalar s;
-    PetscCall(WeightedSum(work_, &s));
-    alpha_ = -params_.gamma * s / total_weight_;
+    PetscCall(model_.WeightedSum(work_, &s));
+    model_.set_alpha(-params().gamma * s / model_.total_weight());
   }
   PetscCall(TSCreate(comm, ts));
   PetscCall(TSSetApplicationContext(*ts, this));
@@ -424,28 +399,28 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
   {
     PetscReal tmax;
     PetscCall(TSGetMaxTime(*ts, &tmax));
-    const double floor = params_.stepper.dt_min >= 0 ? params_.stepper.dt_min : 1e-12 * tmax;
-    PetscCall(steps_.Attach(floor, params_.stepper.range_margin >= 0,
+    const double floor = params().stepper.dt_min >= 0 ? params().stepper.dt_min : 1e-12 * tmax;
+    PetscCall(steps_.Attach(floor, params().stepper.range_margin >= 0,
                             formulation_ == Formulation::Explicit || traits.solves_states,
                             FormulationName(formulation_)));
     if (floor > 0) PetscCall(TSSetPreStage(*ts, PreStage));
   }
-  if (params_.stepper.range_margin >= 0) {
+  if (params().stepper.range_margin >= 0) {
     double r0, r1;
     PetscReal lo, hi;
-    PhysicalRange(&r0, &r1);
+    model_.PhysicalRange(&r0, &r1);
     PetscCall(VecRange(phi0, &lo, &hi));
     PetscCheck(lo >= r0 && hi <= r1, comm, PETSC_ERR_USER_INPUT,
                "The initial phi, in [%g, %g], leaves the physical range [%g, %g] of "
                "-comp_range_margin %g: "
                "give a larger margin, or -comp_range_margin -1 for no range check",
-               (double)lo, (double)hi, r0, r1, params_.stepper.range_margin);
+               (double)lo, (double)hi, r0, r1, params().stepper.range_margin);
   }
   PetscCall(AttachFunctions(*ts, phi0));
-  if (params_.noise.on()) PetscCall(CheckNoiseStepper(*ts));
+  if (params().noise.on()) PetscCall(CheckNoiseStepper(*ts));
   if (formulation_ == Formulation::Explicit) PetscCall(ExplicitDefaultStep(*ts, phi0));
   if (formulation_ != Formulation::Explicit)
-    PetscCall(guards_.Attach(*ts, params_.solver, traits.solves_states));
+    PetscCall(guards_.Attach(*ts, params().solver, traits.solves_states));
   PetscCall(TSSetPreStep(*ts, PreStep));
   PetscCall(TSSetPostStep(*ts, PostStep));
   PetscCall(TSSetFunctionDomainError(*ts, FiniteStage));

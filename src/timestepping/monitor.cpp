@@ -115,7 +115,7 @@ PetscErrorCode CompositionMonitor::Attach(TS ts, Vec phi0, const MonitorState *r
                                           PetscInt step) {
   PetscMPIInt rank;
   PetscFunctionBeginUser;
-  PetscCall(problem_.TotalComposition(phi0, &total0_));
+  PetscCall(problem_.model().TotalComposition(phi0, &total0_));
   PetscCall(VecNorm(phi0, NORM_1, &scale_));
   if (scale_ == 0.0) scale_ = 1.0;
   if (resume) {
@@ -153,8 +153,8 @@ PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, V
   PetscFunctionBeginUser;
   PetscCall(CheckBlowUp(ts, step, t, u, m->mp_.blowup, &m->blown_));
   if (m->blown_) PetscFunctionReturn(0);
-  PetscCall(m->problem_.Energy(u, &e));
-  PetscCall(m->problem_.TotalComposition(u, &total));
+  PetscCall(m->problem_.model().Energy(u, &e));
+  PetscCall(m->problem_.model().TotalComposition(u, &total));
   PetscCall(VecRange(u, &pmin, &pmax));
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(TSGetStepRejections(ts, &rej));
@@ -178,7 +178,7 @@ PetscErrorCode CompositionMonitor::Callback(TS ts, PetscInt step, PetscReal t, V
     fprintf(m->fp_,
             "%d,%.10g,%.6g,%.12g,%.12g,%.12g,%.12g,%.12g,%.12g,%.3e,%.8g,%.8g,%.8g,%d,%d,%d,%.4f\n",
             (int)step, t, dt, e.total(), e.mixing, e.demixing, e.coupling, e.seed_eq46, total,
-            drift, pmin, pmax, m->problem_.alpha(), (int)s.rejections, (int)s.newton_its,
+            drift, pmin, pmax, m->problem_.model().alpha(), (int)s.rejections, (int)s.newton_its,
             (int)s.krylov_its, s.wall);
   if (m->mp_.progress_interval > 0 && now - m->last_progress_ >= m->mp_.progress_interval) {
     const double frac = m->tmax_ > 0 ? t / m->tmax_ : 0.0,

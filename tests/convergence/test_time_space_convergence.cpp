@@ -116,7 +116,7 @@ TEST(SpatialConvergence, CorrectedModeRateConverges) {
     Mat j;
     VecDuplicate(sc.phi0, &u);
     VecSet(u, 1.0);
-    ASSERT_EQ(problem.Linearisation(u, &j), 0);
+    ASSERT_EQ(problem.model().Linearisation(u, &j), 0);
     double sh;
     ASSERT_EQ(ModeRate(sc.surf, sc.g, j, 3, &sh), 0);
     const double lam = -12.0 / (12.6 * 12.6), s = sc.comp.mobility * lam * (-lam + sc.fe.d2V(1.0));

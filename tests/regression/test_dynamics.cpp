@@ -44,7 +44,7 @@ static PetscErrorCode Evolve(DynRun &r,
   if (stop_on_failure) PetscCall(TSSetErrorIfStepFails(ts, PETSC_FALSE));
   PetscCall(TSSolve(ts, r.phi));
   double total;
-  PetscCall(r.problem.TotalComposition(r.phi, &total));
+  PetscCall(r.problem.model().TotalComposition(r.phi, &total));
   o->drift = std::abs(total - mon.initial_total()) / mon.total_scale();
   o->increases = mon.energy_increases();
   PetscCall(TSGetTime(ts, &o->tf));

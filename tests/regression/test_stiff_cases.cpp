@@ -55,7 +55,7 @@ TEST(Stiffness, ExplicitLimitMatchesTheSpectrum) {
     ASSERT_EQ(problem.Setup(sc.surf, sc.lap, nullptr, ctx.fe, ctx.comp, ctx.area), 0);
     Mat j;
     double lmax, imag;
-    ASSERT_EQ(problem.Linearisation(u, &j), 0);
+    ASSERT_EQ(problem.model().Linearisation(u, &j), 0);
     ASSERT_EQ(LargestMagnitudeEigenvalue(j, false, &lmax, &imag), 0);
     EXPECT_LT(lmax, 0.0);
     EXPECT_LT(std::abs(imag), 1e-8 * std::abs(lmax));
@@ -101,7 +101,7 @@ TEST(Stiffness, RightmostEigenvalueIsTheSphereLinearRate) {
       ASSERT_EQ(problem.Setup(sc.surf, sc.lap, nullptr, sc.fe, comp, 4 * M_PI * 12.6 * 12.6), 0);
       Mat j;
       double right = 0, imag = 1, sphere = 0;
-      ASSERT_EQ(problem.Linearisation(u, &j), 0);
+      ASSERT_EQ(problem.model().Linearisation(u, &j), 0);
       ASSERT_EQ(JacobianRightmost(sc.g.radius, sc.fe, comp, phi_u, j, ones, &right, &imag, &sphere),
                 0);
       std::printf("  %s phi = %g: rightmost %.8g, sphere %.8g, relative error %.2e\n",

@@ -172,14 +172,14 @@ void CheckModeStatistics(const Case &c) {
     PetscOptionsSetValue(nullptr, o.first, o.second);
   TS ts;
   double total0, total;
-  ASSERT_EQ(r.problem.TotalComposition(r.phi, &total0), 0);
+  ASSERT_EQ(r.problem.model().TotalComposition(r.phi, &total0), 0);
   ASSERT_EQ(r.problem.CreateTS(r.phi, &ts), 0);
   ASSERT_EQ(TSMonitorSet(ts, ModeRecorder::Record, &rec, nullptr), 0);
   ASSERT_EQ(TSSolve(ts, r.phi), 0);
   TSDestroy(&ts);
   for (const auto &o : opts)
     PetscOptionsClearValue(nullptr, o.first);
-  ASSERT_EQ(r.problem.TotalComposition(r.phi, &total), 0);
+  ASSERT_EQ(r.problem.model().TotalComposition(r.phi, &total), 0);
   ASSERT_EQ(rec.a.size(), (size_t)(c.steps - kBurn));
 
   const double d2v = r.fe.d2V(-1.0), dt = std::atof(c.dt);

@@ -177,15 +177,15 @@ static PetscErrorCode EnergyDerivativeRate(CompFixture &f, double *rate) {
   ip.type = InitialType::Noise;
   ip.seed = 3;
   PetscCall(SetInitialComposition(f.ps, ip, v));
-  PetscCall(f.problem.ChemicalPotential(f.phi, mu));
+  PetscCall(f.problem.model().ChemicalPotential(f.phi, mu));
   PetscCall(VecDot(mu, v, &dot));
-  PetscCall(f.problem.Energy(f.phi, &e0));
+  PetscCall(f.problem.model().Energy(f.phi, &e0));
   const double w = f.g.Area() / f.ps.size();
   double err[2];
   for (int k = 0; k < 2; ++k) {
     const double e = 1e-3 / (1 << k);
     PetscCall(VecWAXPY(u1, e, v, f.phi));
-    PetscCall(f.problem.Energy(u1, &e1));
+    PetscCall(f.problem.model().Energy(u1, &e1));
     err[k] = std::abs(e1.total() - e0.total() - e * w * dot);
   }
   *rate = std::log2(err[0] / err[1]);
