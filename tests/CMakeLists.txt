@@ -40,13 +40,21 @@ set_tests_properties(mpi_tests PROPERTIES LABELS "mpi" ENVIRONMENT "${SPAMGUV_TE
   FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}|\\[  FAILED  \\]")
 
 # whole-program runs: each scene on 1 and 2 ranks, all options used
+# geometry scenes, on 1 and 2 ranks, assert what geometry fixes: the area (4 pi R^2 for R = 12.6 um,
+# L^2 for the 24 um patch), about 6 neighbours within sigma at rho* = 2 (Eq 44), the smooth
+# vesicle's particles on the sphere to round-off, and the calibrated mean H = -1/R
+set(SPAMGUV_GEOM_NB "neighbours within sigma: mean (5\\.9|6\\.0)[0-9]")
+set(SPAMGUV_GEOM_H "H \\[1/um\\]: mean -0\\.1587[0-9] \\(sphere of equal area: -0\\.15873\\)")
+set(SPAMGUV_GEOM_vesicle "area 1995\\.04 um\\^2.*max offset from surface [0-9.]+e-1[0-9] um.*${SPAMGUV_GEOM_NB}.*${SPAMGUV_GEOM_H}")
+set(SPAMGUV_GEOM_rough-vesicle "area 1995\\.04 um\\^2.*${SPAMGUV_GEOM_NB}.*${SPAMGUV_GEOM_H}")
+set(SPAMGUV_GEOM_patch "area 576\\.00 um\\^2.*max offset from surface 0\\.000e\\+00 um.*${SPAMGUV_GEOM_NB}")
 foreach(scene vesicle rough-vesicle patch)
   add_test(NAME scene_${scene}_np1 COMMAND $<TARGET_FILE:spamguv> -scene ${scene} -options_left)
   add_test(NAME scene_${scene}_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
     $<TARGET_FILE:spamguv> -scene ${scene} -options_left)
   set_tests_properties(scene_${scene}_np1 scene_${scene}_np2 PROPERTIES LABELS "regression"
     ENVIRONMENT "${SPAMGUV_TEST_ENV}" FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
-    PASS_REGULAR_EXPRESSION "There are no unused options")
+    PASS_REGULAR_EXPRESSION "${SPAMGUV_GEOM_${scene}}.*There are no unused options")
 endforeach()
 
 # composition scenes: a short stretch of each on 1 and 2 ranks
