@@ -190,9 +190,12 @@ set(SPAMGUV_DETERMINISM ${CMAKE_CURRENT_SOURCE_DIR}/robustness/determinism.py)
 add_test(NAME determinism_repeat COMMAND /usr/bin/python3 ${SPAMGUV_DETERMINISM} repeat $<TARGET_FILE:spamguv>
   ${CMAKE_CURRENT_BINARY_DIR}/determinism -scene smooth-static-ch -geom_radius 5 -ts_max_time 2 -mon_progress 0)
 set_tests_properties(determinism_repeat PROPERTIES LABELS "regression" PASS_REGULAR_EXPRESSION "PASS")
-foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg)
+# (the thermal noise's deviates are keyed by global particle or edge indices, so the noise scenes
+# agree too)
+foreach(scene smooth-static-ch smooth-static-lg rough-static-ch rough-static-lg flat-spinodal smooth-dent-ch smooth-dent-lg
+        smooth-static-ch-noise pfhub1a-noise nucleation)
   set(kind "")
-  if(scene MATCHES "-ch$|spinodal")
+  if(scene MATCHES "-ch$|spinodal|noise|nucleation")
     set(kind conserved)
   endif()
   add_test(NAME determinism_ranks_${scene} COMMAND /usr/bin/python3 ${SPAMGUV_DETERMINISM} ranks
