@@ -1,10 +1,7 @@
+// The composition problem's set-up and its TS functions and Jacobians (composition.hpp).
 #include "spamguv/timestepping/composition.hpp"
 
-#include "spamguv/core/checks.hpp"
-#include "spamguv/timestepping/monitor.hpp"
-
-#include <algorithm>
-#include <cstring>
+#include <cmath>
 
 namespace spamguv {
 

@@ -1,4 +1,4 @@
-// The model's side of the IMEX formulation (docs/theory.md 7.3): the implicit part K
+// The problem's side of the IMEX formulation (docs/theory.md 7.3): the implicit part K
 // (imex_part.hpp) at the state's V*'' under the linearised split, and the explicit remainder.
 #include "spamguv/timestepping/composition.hpp"
 

@@ -4,7 +4,6 @@
 #include "spamguv/core/checks.hpp"
 #include "spamguv/core/option_defaults.hpp"
 #include "spamguv/operators/spectrum.hpp"
-#include "spamguv/timestepping/monitor.hpp"
 #include "spamguv/timestepping/ts_types.hpp"
 
 #include <cmath>

@@ -81,7 +81,6 @@ public:
 
   const CompositionParams &params() const { return params_; }
   const FreeEnergyParams &free_energy() const { return fe_; }
-  const SpamSurface &surface() const { return *surface_; }
   Mat laplacian() const { return lap_; }
   /// L for products: its SELL copy (-comp_lap_format sell) or L itself
   Mat products() const { return lap_sell_ ? lap_sell_ : lap_; }

@@ -19,7 +19,6 @@ public:
   /// the gradient coefficient; stab: the constant S (0 under the linearised split). Takes effect
   /// when K is next made.
   void Configure(bool conserved, double rate, double kappa, double stab);
-  double stab() const { return stab_; }
   /// K for the Laplacian lap, made on its first use (or after Forget)
   PetscErrorCode Matrix(Mat lap, Mat *k);
   /// K, or nullptr before Matrix
