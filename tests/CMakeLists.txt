@@ -138,6 +138,23 @@ endforeach()
 add_test(NAME ch_solver_bound COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_solver_bound.py --min-decades 5 ${bound_csvs})
 set_tests_properties(ch_solver_bound PROPERTIES LABELS "regression" FIXTURES_REQUIRED ch_solver_bound PASS_REGULAR_EXPRESSION "PASS"
   FAIL_REGULAR_EXPRESSION "FAIL")
+# Through spinodal growth: smooth-static-ch on the cotangent Laplacian with the Hessian
+# preconditioner (N = 16000, to t = 20 us), where the noise decays and the domains grow from a
+# near-uniform state in steps of up to 3 us. In every decade of dt at most 4 Newton iterations
+# per step and 15 GMRES iterations per Newton iteration. When Newton's iterates were bounded
+# inside the physical range, the same particles were clipped at every iterate and stages ran to
+# -snes_max_it (docs/performance.md).
+add_test(NAME ch_spinodal_bound_run COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_n 16000
+  -spam_sigma 0.499379 -geom_surface raw -geom_jitter 0.5 -curv_estimator quadric -spam_laplacian cotangent
+  -comp_ch_pc hessian -ts_max_time 20 -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound.csv
+  -options_left)
+set_tests_properties(ch_spinodal_bound_run PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 20\\. us \\(CONVERGED_TIME\\)"
+  FIXTURES_SETUP ch_spinodal_bound)
+add_test(NAME ch_spinodal_bound COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_solver_bound.py --min-decades 5
+  ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound.csv)
+set_tests_properties(ch_spinodal_bound PROPERTIES LABELS "regression" FIXTURES_REQUIRED ch_spinodal_bound
+  PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL")
 # The stabilised IMEX splitting (docs/theory.md 7.3): adaptive ARK IMEX on smooth-static-ch over
 # 10 us never raises the free energy between accepted steps (unstabilised it did, 35 times)
 add_test(NAME imex_stabilised_energy COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -ts_type arkimex -ts_max_time 10

@@ -3,6 +3,7 @@
 #include "spamguv/core/common.hpp"
 #include "spamguv/solvers/ch_preconditioner.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -81,7 +82,13 @@ PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, doub
              "The Hessian CH preconditioner needs shift, mobility and kappa > 0 (%g, %g, %g)",
              shift, mobility, kappa);
   PetscCall(PetscLogEventBegin(kEvents.ch_factor_make, 0, 0, 0, 0));
-  const double prod = shift / (mobility * kappa), alpha = std::sqrt(prod);
+  // with definite_, beta >= -min V'' / kappa keeps the Hessian factor positive definite, so that
+  // a stationary iteration of V-cycles converges on it; alpha = shift / (M kappa beta) then
+  double min_d2v = 0.0;
+  if (definite_ && d2v) PetscCall(VecMin(d2v, nullptr, &min_d2v));
+  beta_min_ = std::max(0.0, -min_d2v) / kappa;
+  const double prod = shift / (mobility * kappa);
+  const double alpha = prod / std::max(std::sqrt(prod), beta_min_);
   if (remake_ || !factor_[0] || alpha > kReuse * alpha_ || alpha * kReuse < alpha_) {
     alpha_ = alpha;
     if (!factor_[0])
@@ -92,7 +99,9 @@ PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, doub
     PetscCall(MatDiagonalSet(factor_[0], t_, ADD_VALUES));
     PetscCall(MakeKsp(0, "ch_shifted_lap_"));
   }
-  beta_ = prod / alpha_; // alpha beta = shift / (M kappa) exactly, whichever alpha is kept
+  // alpha beta = shift / (M kappa) exactly, whichever alpha is kept, unless that beta would make
+  // the Hessian factor indefinite (definite_)
+  beta_ = std::max(prod / alpha_, beta_min_);
   mobility_ = mobility;
   if (!factor_[1])
     PetscCall(MatDuplicate(stiff_, MAT_COPY_VALUES, &factor_[1]));

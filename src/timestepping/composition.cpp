@@ -40,6 +40,7 @@ PetscErrorCode CompositionProblem::ModelChanged() {
                           model_.total_weight());
   model_.PhysicalRange(&lo, &hi);
   steps_.SetRange(lo, hi);
+  if (params().stepper.range_margin >= 0) guards_.SetPhysicalRange(lo, hi);
   if (params().noise.on()) PetscCall(SetUpNoise());
   PetscFunctionReturn(0);
 }

@@ -18,7 +18,7 @@ PetscErrorCode CompositionProblem::SetPcOperators() {
       ch_pc_ = std::make_unique<ChMixedSolve>();
       break;
     case ChPreconditioner::Hessian:
-      ch_pc_ = std::make_unique<ChSchurPreconditioner>();
+      ch_pc_ = std::make_unique<ChSchurPreconditioner>(params().solver.hessian_definite);
       break;
     default: { // factored
       auto factored = std::make_unique<ChFactorPreconditioner>();

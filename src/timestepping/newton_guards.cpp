@@ -108,9 +108,12 @@ PetscErrorCode NewtonGuards::ClipGuess(SNES, Vec x, void *ctx) {
 // size can then grow from one Newton iteration to the next: on the shortened last step of
 // smooth-static-ch it grew twelvefold per iteration, to 5.7e-8 (2.9e-11 of sum |phi0|). With
 // newton_bound >= 0 the iterate is also kept within the range of the last accepted state widened by
-// newton_bound of its width (at least 1) on either side. Far outside the wells the cubic V*' makes
-// Newton crawl back by 2/3 per iteration; at N = 1e6 single particles were left at phi = -4 when
-// the RMS test stopped. A stage whose last iterate was clipped has not converged.
+// newton_bound of its width (at least 1) on either side, or within the physical range where that
+// is wider. Far outside the wells the cubic V*' makes Newton crawl back by 2/3 per iteration; at
+// N = 1e6 single particles were left at phi = -4 when the RMS test stopped. A stage whose last
+// iterate was clipped has not converged. Inside the physical range the bound would stall Newton:
+// in spinodal growth the same particles were clipped at every iterate, ||F|| constant to 12
+// digits, until -snes_max_it (docs/performance.md).
 PetscErrorCode NewtonGuards::PostCheck(SNESLineSearch, Vec, Vec, Vec w, PetscBool *,
                                        PetscBool *changed_w, void *ctx) {
   auto *p = static_cast<NewtonGuards *>(ctx);
@@ -123,14 +126,20 @@ PetscErrorCode NewtonGuards::PostCheck(SNESLineSearch, Vec, Vec, Vec w, PetscBoo
     // a width below 1 (a state still close to uniform, as at the start of spinodal decomposition)
     // counts as 1, so that phi can leave it as fast as the dynamics need
     const PetscReal m = p->params_.newton_bound * std::max(hi - lo, (PetscReal)1.0);
-    PetscCall(ClipToRange(w, lo - m, hi + m, false, &count)); // for CH the sum is set below
+    lo -= m;
+    hi += m;
+    if (p->phys_lo_ <= p->phys_hi_) { // never inside the physical range, which spinodal growth
+      lo = std::min(lo, p->phys_lo_); // crosses in a few steps from a near-uniform state
+      hi = std::max(hi, p->phys_hi_);
+    }
+    PetscCall(ClipToRange(w, lo, hi, false, &count)); // for CH the sum is set below
     p->last_clipped_ = count > 0;
     p->iterate_clipped_ += count;
     if (count) {
       *changed_w = PETSC_TRUE;
       PetscCall(PetscInfo(p->ts_,
                           "Newton iterate clipped to [%g, %g] at %" PetscInt_FMT " particles\n",
-                          (double)(lo - m), (double)(hi + m), count));
+                          (double)lo, (double)hi, count));
     }
   }
   if (p->conserve_) {

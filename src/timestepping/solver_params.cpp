@@ -21,6 +21,7 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
   int pcv = (int)ch_pc, lf = sell_products ? 1 : 0;
   PetscBool clip = clip_guess ? PETSC_TRUE : PETSC_FALSE;
   PetscBool max_norm = newton_max_norm ? PETSC_TRUE : PETSC_FALSE;
+  PetscBool definite = hessian_definite ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition solver", "spamguv");
   if (PetscOptionsObject->printhelp || ch) {
@@ -32,6 +33,10 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
                          "Factored PC: AMG instead of ILU for a factor with max s ||L|| above "
                          "this (inf: never) [-]",
                          nullptr, factor_amg_above, &factor_amg_above, nullptr));
+    PetscCall(PetscOptionsBool("-ch_hessian_definite",
+                               "Hessian PC: beta at least -min V''/kappa, its factors positive "
+                               "definite",
+                               nullptr, definite, &definite, nullptr));
   }
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
                               "Format of L's copy for residual and Jacobian products",
@@ -48,8 +53,9 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
                              nullptr, max_norm, &max_norm, nullptr));
   PetscCall(PetscOptionsReal(
       "-comp_newton_bound",
-      "Bound Newton's iterates to the last range widened by this fraction (<0: none) [-]", nullptr,
-      newton_bound, &newton_bound, nullptr));
+      "Bound Newton's iterates to the last range widened by this, or the physical range "
+      "(<0: none) [-]",
+      nullptr, newton_bound, &newton_bound, nullptr));
   PetscCall(
       PetscOptionsInt("-comp_newton_bound_its",
                       "Fail a stage after this many clipped iterates (0: at -snes_max_it) [-]",
@@ -59,6 +65,7 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
   sell_products = lf == 1;
   clip_guess = clip;
   newton_max_norm = max_norm;
+  hessian_definite = definite;
   PetscFunctionReturn(0);
 }
 

@@ -385,9 +385,9 @@ TEST(CahnHilliard, ClippedNewtonSolvesTheSameSteps) {
 
 // -comp_newton_bound_its: a stage fails (SNES_DIVERGED_FUNCTION_DOMAIN, so that the TS retries
 // it with a smaller step) at its k-th clipped iterate, instead of iterating on to -snes_max_it.
-// With a bound of 0 the iterates may not leave the range of the noisy initial state, which one
-// long step of spinodal growth must: every iterate is clipped, and the stage fails at iterate
-// k. With 0 for the count the stage runs to -snes_max_it.
+// With a bound of 0 and no physical range the iterates may not leave the range of the noisy
+// initial state, which one long step of spinodal growth must: every iterate is clipped, and the
+// stage fails at iterate k. With 0 for the count the stage runs to -snes_max_it.
 TEST(CahnHilliard, ClippedIteratesFailTheStage) {
   for (int k : {2, 5, 0}) {
     DynRun r;
@@ -395,6 +395,7 @@ TEST(CahnHilliard, ClippedIteratesFailTheStage) {
     r.sp.sigma = test::SigmaFor(r.g);
     r.comp.solver.newton_bound = 0.0;
     r.comp.solver.newton_bound_its = k;
+    r.comp.stepper.range_margin = -1.0;
     ASSERT_EQ(r.Build(), 0);
     InitialParams ip;
     ASSERT_EQ(SetInitialComposition(r.ps, ip, r.phi), 0);

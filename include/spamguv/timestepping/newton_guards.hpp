@@ -28,6 +28,12 @@ public:
   /// A step moves each particle by up to reach sqrt(dt) beyond the last state's range (the
   /// thermal noise increment of the step; 0 without noise).
   void SetNoiseReach(PetscReal reach) { noise_reach_ = reach; }
+  /// The stages' physical range (docs/theory.md 7.3): Newton's iterates are never bounded
+  /// inside it. lo > hi: none.
+  void SetPhysicalRange(PetscReal lo, PetscReal hi) {
+    phys_lo_ = lo;
+    phys_hi_ = hi;
+  }
   /// Installs the guards that params asks for on the SNES of ts. solves_states: the stage
   /// unknowns are states (not increments), so that the guess and iterates can be bounded.
   PetscErrorCode Attach(TS ts, const ChSolverParams &params, bool solves_states);
@@ -48,13 +54,14 @@ private:
                                   SNESConvergedReason *, void *);
 
   ChSolverParams params_;
-  TS ts_ = nullptr;              // the TS whose stages are solved (not owned)
-  bool conserve_ = false;        // keep the weighted sum of the last state
-  Vec weights_ = nullptr;        // w_i (not owned; nullptr: all 1)
-  double total_weight_ = 0.0;    // sum_i w_i
-  PetscReal noise_reach_ = 0.0;  // SetNoiseReach
-  bool last_clipped_ = false;    // PostCheck clipped Newton's last iterate
-  int clipped_its_ = 0;          // iterates of this Newton solve that PostCheck clipped
+  TS ts_ = nullptr;                          // the TS whose stages are solved (not owned)
+  bool conserve_ = false;                    // keep the weighted sum of the last state
+  Vec weights_ = nullptr;                    // w_i (not owned; nullptr: all 1)
+  double total_weight_ = 0.0;                // sum_i w_i
+  PetscReal noise_reach_ = 0.0;              // SetNoiseReach
+  PetscReal phys_lo_ = 1.0, phys_hi_ = -1.0; // SetPhysicalRange (empty: none)
+  bool last_clipped_ = false;                // PostCheck clipped Newton's last iterate
+  int clipped_its_ = 0;                      // iterates of this Newton solve that PostCheck clipped
   PetscInt guess_clipped_ = 0;   // entries ClipGuess clipped (summed over ranks and solves)
   PetscInt iterate_clipped_ = 0; // entries PostCheck clipped (likewise)
   PetscInt bound_failures_ = 0;  // stages failed by -comp_newton_bound_its

@@ -28,6 +28,9 @@ struct ChSolverParams {
   /// A factor I - S L of the factored preconditioner gets one AMG V-cycle instead of ILU when
   /// max s ||L||_inf is above this (its eigenvalues lie in [1, 1 + max s ||L||_inf]) [-]
   double factor_amg_above = INFINITY;
+  /// The Hessian preconditioner keeps beta >= -min V*'' / kappa, so that its Hessian factor is
+  /// positive definite (docs/theory.md 7.3)
+  bool hessian_definite = false;
   /// The Laplacian's copy for the products of the residual and the matrix-free Jacobian: false:
   /// L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
   bool sell_products = true;
