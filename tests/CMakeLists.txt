@@ -144,23 +144,24 @@ set_tests_properties(ch_solver_bound PROPERTIES LABELS "regression" FIXTURES_REQ
 # per step and 15 GMRES iterations per Newton iteration. When Newton's iterates were bounded
 # inside the physical range, the same particles were clipped at every iterate and stages ran to
 # -snes_max_it (docs/performance.md).
-add_test(NAME ch_spinodal_bound_run COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_n 16000
-  -spam_sigma 0.499379 -geom_surface raw -geom_jitter 0.5 -curv_estimator quadric -spam_laplacian cotangent
-  -comp_ch_pc hessian -ts_max_time 20 -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound.csv
-  -options_left)
-set_tests_properties(ch_spinodal_bound_run PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
-  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 20\\. us \\(CONVERGED_TIME\\)"
-  FIXTURES_SETUP ch_spinodal_bound)
-# the same with options/parts/ch-hessian-two-vcycles.opts
-add_test(NAME ch_spinodal_bound_run_two_vcycles COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -geom_n 16000
-  -spam_sigma 0.499379 -geom_surface raw -geom_jitter 0.5 -curv_estimator quadric -spam_laplacian cotangent
-  -options_file ${CMAKE_SOURCE_DIR}/options/parts/ch-hessian-two-vcycles.opts -ts_max_time 20 -mon_progress 0
-  -mon_file ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound_two_vcycles.csv -options_left)
-set_tests_properties(ch_spinodal_bound_run_two_vcycles PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
-  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 20\\. us \\(CONVERGED_TIME\\)"
-  FIXTURES_SETUP ch_spinodal_bound)
+# (once with the defaults, once with options/parts/ch-hessian-two-vcycles.opts)
+set(spinodal_csvs)
+foreach(variant "default" "two_vcycles")
+  set(csv ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound_${variant}.csv)
+  list(APPEND spinodal_csvs ${csv})
+  set(extra -comp_ch_pc hessian)
+  if(variant STREQUAL "two_vcycles")
+    set(extra -options_file ${CMAKE_SOURCE_DIR}/options/parts/ch-hessian-two-vcycles.opts)
+  endif()
+  add_test(NAME ch_spinodal_bound_run_${variant} COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch
+    -geom_n 16000 -spam_sigma 0.499379 -geom_surface raw -geom_jitter 0.5 -curv_estimator quadric
+    -spam_laplacian cotangent ${extra} -ts_max_time 20 -mon_progress 0 -mon_file ${csv} -options_left)
+  set_tests_properties(ch_spinodal_bound_run_${variant} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
+    FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = 20\\. us \\(CONVERGED_TIME\\)"
+    FIXTURES_SETUP ch_spinodal_bound)
+endforeach()
 add_test(NAME ch_spinodal_bound COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/tools/check_solver_bound.py --min-decades 5
-  ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound.csv ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound_two_vcycles.csv)
+  ${spinodal_csvs})
 set_tests_properties(ch_spinodal_bound PROPERTIES LABELS "regression" FIXTURES_REQUIRED ch_spinodal_bound
   PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL")
 # The stabilised IMEX splitting (docs/theory.md 7.3): adaptive ARK IMEX on smooth-static-ch over

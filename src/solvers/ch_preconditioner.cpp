@@ -64,11 +64,17 @@ PetscErrorCode SetSurfaceMultigrid(PC pc) {
 }
 
 PetscErrorCode KSPSetUpWithDefaults(KSP ksp, const char *name, bool from_options) {
+  return KSPSetUpWithDefaults(ksp, {name}, from_options);
+}
+
+PetscErrorCode KSPSetUpWithDefaults(KSP ksp, std::initializer_list<const char *> names,
+                                    bool from_options) {
   const char *prefix;
   PushedOptions pushed;
   PetscFunctionBeginUser;
   PetscCall(KSPGetOptionsPrefix(ksp, &prefix));
-  PetscCall(PushOptionDefaults(PetscObjectComm((PetscObject)ksp), name, prefix, &pushed));
+  for (const char *name : names)
+    PetscCall(PushOptionDefaults(PetscObjectComm((PetscObject)ksp), name, prefix, &pushed));
   if (from_options) PetscCall(KSPSetFromOptions(ksp));
   PetscCall(KSPSetUp(ksp));
   PetscCall(PopOptionDefaults(&pushed));

@@ -52,7 +52,9 @@ PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
 
 // Each factor's solver is a KSP of its own prefix, applied once by default (preonly): one AMG
 // V-cycle for the shifted Laplacian (options/defaults/surface-amg.opts) and ILU (additive Schwarz
-// on more than one rank) for the Hessian factor (ch-hessian.opts). Options of the two prefixes win.
+// on more than one rank) for the Hessian factor (ch-hessian.opts). The Hessian factor gets the
+// surface multigrid's settings too, for -ch_hessian_pc_type hypre
+// (options/parts/ch-hessian-two-vcycles.opts). Options of the two prefixes win.
 PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
   PetscFunctionBeginUser;
   const bool fresh = !ksp_[k];
@@ -70,7 +72,10 @@ PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
       PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
-  PetscCall(KSPSetUpWithDefaults(ksp_[k], k == 0 ? "surface-amg" : "ch-hessian", fresh));
+  if (k == 0)
+    PetscCall(KSPSetUpWithDefaults(ksp_[k], "surface-amg", fresh));
+  else
+    PetscCall(KSPSetUpWithDefaults(ksp_[k], {"ch-hessian", "surface-amg"}, fresh));
   ++made_[k];
   PetscFunctionReturn(0);
 }
@@ -86,9 +91,9 @@ PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, doub
   // a stationary iteration of V-cycles converges on it; alpha = shift / (M kappa beta) then
   double min_d2v = 0.0;
   if (definite_ && d2v) PetscCall(VecMin(d2v, nullptr, &min_d2v));
-  beta_min_ = std::max(0.0, -min_d2v) / kappa;
+  const double beta_min = std::max(0.0, -min_d2v) / kappa;
   const double prod = shift / (mobility * kappa);
-  const double alpha = prod / std::max(std::sqrt(prod), beta_min_);
+  const double alpha = prod / std::max(std::sqrt(prod), beta_min);
   if (remake_ || !factor_[0] || alpha > kReuse * alpha_ || alpha * kReuse < alpha_) {
     alpha_ = alpha;
     if (!factor_[0])
@@ -101,7 +106,7 @@ PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, doub
   }
   // alpha beta = shift / (M kappa) exactly, whichever alpha is kept, unless that beta would make
   // the Hessian factor indefinite (definite_)
-  beta_ = std::max(prod / alpha_, beta_min_);
+  beta_ = std::max(prod / alpha_, beta_min);
   mobility_ = mobility;
   if (!factor_[1])
     PetscCall(MatDuplicate(stiff_, MAT_COPY_VALUES, &factor_[1]));

@@ -13,6 +13,7 @@
 #include <petscksp.h>
 
 #include <cmath>
+#include <initializer_list>
 #include <string>
 
 namespace spamguv {
@@ -24,6 +25,9 @@ PetscErrorCode SetSurfaceMultigrid(PC pc);
 /// options/defaults/NAME.opts under the KSP's prefix for those the user did not give. They are
 /// pushed for the set-up too, where additive Schwarz and block Jacobi make their blocks' solvers.
 PetscErrorCode KSPSetUpWithDefaults(KSP ksp, const char *name, bool from_options);
+/// The same with the options of several files, the first file's where two set one option.
+PetscErrorCode KSPSetUpWithDefaults(KSP ksp, std::initializer_list<const char *> names,
+                                    bool from_options);
 
 class ChFactorPreconditioner : public ChNewtonPreconditioner {
 public:

@@ -48,8 +48,7 @@ private:
   Vec t_ = nullptr, z_ = nullptr;       // work
   double alpha_ = 0.0;                  // the alpha factor_[0] was made for (0: not made)
   double beta_ = 0.0, mobility_ = 1.0;  // of the last Update
-  bool definite_ = false;               // keep beta >= beta_min_
-  double beta_min_ = 0.0;               // -min V'' / kappa (0 if V'' >= 0 or !definite_)
+  bool definite_ = false;               // keep beta >= -min V'' / kappa
   double shift_ = 0.0;                  // the shift in use (0: P not made yet)
   static constexpr double kReuse = 1.5; // K + alpha W kept while alpha stays within this factor
   bool remake_ = true;                  // the operators changed since the factors were made
