@@ -6,6 +6,7 @@
 #include "spamguv/operators/spectrum.hpp"
 #include "spamguv/timestepping/ts_types.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -216,6 +217,22 @@ static PetscErrorCode SetFromOptionsGlle(TS ts, const char type[]) {
   PetscFunctionReturn(0);
 }
 
+// The shell CH preconditioners are made at a stage's first Newton iteration and kept for its
+// later ones (a lag beyond -snes_max_it; PETSc makes them anew at every SNESSolve): the Jacobian
+// stays exact, and the iterations to t = 3000 us of PFHub 1(d) were the same to 0.1% at 15% less
+// time (docs/performance.md). -snes_lag_preconditioner 1 makes them at every iteration.
+static PetscErrorCode LagPreconditionerOverStage(SNES snes) {
+  const char *prefix;
+  PetscBool set;
+  PetscInt max_it;
+  PetscFunctionBeginUser;
+  PetscCall(SNESGetOptionsPrefix(snes, &prefix));
+  PetscCall(PetscOptionsHasName(nullptr, prefix, "-snes_lag_preconditioner", &set));
+  PetscCall(SNESGetTolerances(snes, nullptr, nullptr, nullptr, &max_it, nullptr));
+  if (!set) PetscCall(SNESSetLagPreconditioner(snes, std::max<PetscInt>(max_it, 1) + 1));
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode CompositionProblem::ChooseFormulation(MPI_Comm comm, TSType type, TsTypeTraits *tr) {
   PetscFunctionBeginUser;
   PetscCall(ProbeTsType(type, tr));
@@ -361,6 +378,7 @@ PetscErrorCode CompositionProblem::CreateTS(Vec phi0, TS *ts) {
     PetscCall(ChooseFormulation(comm, name, &traits));
     PetscCall(SetFromOptionsGlle(*ts, name));
     PetscCall(PopOptionDefaults(&pushed));
+    if (ShellPc()) PetscCall(LagPreconditionerOverStage(snes));
     // The IMEX split's default tableau is ARK2c, not PETSc's ARK3: two implicit stages instead of
     // three, 13 rejected steps instead of 17 on smooth-static-ch at 1e-3 and a smaller error
     // (docs/studies.md, work-precision); -ts_arkimex_type picks another
