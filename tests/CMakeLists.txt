@@ -164,6 +164,22 @@ add_test(NAME ch_spinodal_bound COMMAND /usr/bin/python3 ${CMAKE_SOURCE_DIR}/too
   ${spinodal_csvs})
 set_tests_properties(ch_spinodal_bound PROPERTIES LABELS "regression" FIXTURES_REQUIRED ch_spinodal_bound
   PASS_REGULAR_EXPRESSION "PASS" FAIL_REGULAR_EXPRESSION "FAIL")
+# The shell CH preconditioner is made once per stage (a lag beyond -snes_max_it), and
+# -snes_lag_preconditioner 1 makes it at every Newton iteration again (docs/theory.md 7.3)
+foreach(variant "once_per_stage" "every_iteration")
+  set(extra)
+  if(variant STREQUAL "every_iteration")
+    set(extra -snes_lag_preconditioner 1)
+  endif()
+  add_test(NAME ch_pc_${variant} COMMAND $<TARGET_FILE:spamguv> -scene pfhub1d -geom_n 2562 -spam_sigma 10
+    -ts_max_time 2 -mon_progress 0 -mon_file ${CMAKE_CURRENT_BINARY_DIR}/ch_pc_${variant}.csv -snes_view ${extra} -options_left)
+  set_tests_properties(ch_pc_${variant} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}")
+endforeach()
+set_tests_properties(ch_pc_once_per_stage PROPERTIES FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}"
+  PASS_REGULAR_EXPRESSION "Preconditioned is rebuilt every [0-9]+ new Jacobians")
+set_tests_properties(ch_pc_every_iteration PROPERTIES
+  FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL};rebuilt every [0-9]+ new Jacobians"
+  PASS_REGULAR_EXPRESSION "reached t = 2\\. us \\(CONVERGED_TIME\\)")
 # The stabilised IMEX splitting (docs/theory.md 7.3): adaptive ARK IMEX on smooth-static-ch over
 # 10 us never raises the free energy between accepted steps (unstabilised it did, 35 times)
 add_test(NAME imex_stabilised_energy COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch -ts_type arkimex -ts_max_time 10
