@@ -20,7 +20,7 @@ spamguv_gtest(unit_tests unit
   unit/test_kernel.cpp unit/test_particles.cpp unit/test_neighbours.cpp unit/test_geometry.cpp
   unit/test_operators.cpp unit/test_curvature.cpp unit/test_scene.cpp unit/test_composition.cpp unit/test_output.cpp
   unit/test_membrane.cpp unit/test_cotangent.cpp unit/test_geometry_cache.cpp
-  unit/test_ch_preconditioner.cpp)
+  unit/test_ch_preconditioner.cpp unit/test_surface_hierarchy.cpp)
 # thermal noise against the equilibrium mode statistics, on one rank and (the same binary) on two
 spamguv_gtest(statistics_tests statistics statistics/test_noise_statistics.cpp)
 add_test(NAME statistics_tests_np2 COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2
@@ -144,16 +144,20 @@ set_tests_properties(ch_solver_bound PROPERTIES LABELS "regression" FIXTURES_REQ
 # per step and 15 GMRES iterations per Newton iteration. When Newton's iterates were bounded
 # inside the physical range, the same particles were clipped at every iterate and stages ran to
 # -snes_max_it (docs/performance.md).
-# (once with the defaults, once with options/parts/ch-hessian-two-vcycles.opts)
+# (with the defaults, and with options/parts/ch-hessian-hierarchy.opts on one and two ranks)
 set(spinodal_csvs)
-foreach(variant "default" "two_vcycles")
+foreach(variant "default" "hierarchy" "hierarchy_np2")
   set(csv ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound_${variant}.csv)
   list(APPEND spinodal_csvs ${csv})
   set(extra -comp_ch_pc hessian)
-  if(variant STREQUAL "two_vcycles")
-    set(extra -options_file ${CMAKE_SOURCE_DIR}/options/parts/ch-hessian-two-vcycles.opts)
+  set(launch)
+  if(variant MATCHES "hierarchy")
+    set(extra -options_file ${CMAKE_SOURCE_DIR}/options/parts/ch-hessian-hierarchy.opts)
   endif()
-  add_test(NAME ch_spinodal_bound_run_${variant} COMMAND $<TARGET_FILE:spamguv> -scene smooth-static-ch
+  if(variant MATCHES "np2")
+    set(launch ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2)
+  endif()
+  add_test(NAME ch_spinodal_bound_run_${variant} COMMAND ${launch} $<TARGET_FILE:spamguv> -scene smooth-static-ch
     -geom_n 16000 -spam_sigma 0.499379 -geom_surface raw -geom_jitter 0.5 -curv_estimator quadric
     -spam_laplacian cotangent ${extra} -ts_max_time 20 -mon_progress 0 -mon_file ${csv} -options_left)
   set_tests_properties(ch_spinodal_bound_run_${variant} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"

@@ -46,6 +46,12 @@ PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
     PetscCall(MatCopy(lap_, stiff_, SAME_NONZERO_PATTERN));
   PetscCall(MatScale(stiff_, -1.0));
   if (w_) PetscCall(MatDiagonalScale(stiff_, w_, nullptr));
+  // the hierarchy follows K; the KSPs are made again on it
+  if (use_hierarchy_) {
+    PetscCall(hierarchy_.Build(stiff_));
+    for (int k = 0; k < 2; ++k)
+      PetscCall(KSPDestroy(&ksp_[k]));
+  }
   remake_ = true;
   PetscFunctionReturn(0);
 }
@@ -53,8 +59,9 @@ PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
 // Each factor's solver is a KSP of its own prefix, applied once by default (preonly): one AMG
 // V-cycle for the shifted Laplacian (options/defaults/surface-amg.opts) and ILU (additive Schwarz
 // on more than one rank) for the Hessian factor (ch-hessian.opts). The Hessian factor gets the
-// surface multigrid's settings too, for -ch_hessian_pc_type hypre
-// (options/parts/ch-hessian-two-vcycles.opts). Options of the two prefixes win.
+// surface multigrid's settings too, for -ch_hessian_pc_type hypre. With -ch_hessian_hierarchy
+// both are PCMG on one hierarchy of K (SurfaceHierarchy; options/parts/ch-hessian-hierarchy.opts).
+// Options of the two prefixes win.
 PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
   PetscFunctionBeginUser;
   const bool fresh = !ksp_[k];
@@ -66,13 +73,18 @@ PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
     PetscCall(KSPSetOptionsPrefix(ksp_[k], prefix));
     PetscCall(KSPSetType(ksp_[k], KSPPREONLY));
     PetscCall(KSPGetPC(ksp_[k], &pc));
-    if (k == 0)
+    if (use_hierarchy_)
+      PetscCall(hierarchy_.Configure(pc));
+    else if (k == 0)
       PetscCall(SetSurfaceMultigrid(pc));
     else
       PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
-  if (k == 0)
+  if (use_hierarchy_) {
+    if (fresh) PetscCall(KSPSetFromOptions(ksp_[k]));
+    PetscCall(KSPSetUp(ksp_[k]));
+  } else if (k == 0)
     PetscCall(KSPSetUpWithDefaults(ksp_[k], "surface-amg", fresh));
   else
     PetscCall(KSPSetUpWithDefaults(ksp_[k], {"ch-hessian", "surface-amg"}, fresh));
@@ -157,6 +169,11 @@ PetscErrorCode ChSchurPreconditioner::View(PetscViewer viewer) const {
       "Hessian CH preconditioner M (K + alpha W) W^-1 (H + kappa beta W): alpha %g, beta %g, "
       "shifted Laplacian made %" PetscInt_FMT " times, Hessian factor %" PetscInt_FMT " times\n",
       alpha_, beta_, made_[0], made_[1]));
+  if (use_hierarchy_)
+    PetscCall(PetscViewerASCIIPrintf(viewer,
+                                     "both factors on one multigrid hierarchy of K, %" PetscInt_FMT
+                                     " levels, made with the operators\n",
+                                     hierarchy_.Levels()));
   PetscCall(PetscViewerASCIIPushTab(viewer));
   for (int k = 0; k < 2; ++k)
     if (ksp_[k]) PetscCall(KSPView(ksp_[k], viewer));

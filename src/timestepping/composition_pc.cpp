@@ -18,7 +18,8 @@ PetscErrorCode CompositionProblem::SetPcOperators() {
       ch_pc_ = std::make_unique<ChMixedSolve>();
       break;
     case ChPreconditioner::Hessian:
-      ch_pc_ = std::make_unique<ChSchurPreconditioner>(params().solver.hessian_definite);
+      ch_pc_ = std::make_unique<ChSchurPreconditioner>(params().solver.hessian_definite,
+                                                       params().solver.hessian_hierarchy);
       break;
     default: { // factored
       auto factored = std::make_unique<ChFactorPreconditioner>();

@@ -22,6 +22,7 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
   PetscBool clip = clip_guess ? PETSC_TRUE : PETSC_FALSE;
   PetscBool max_norm = newton_max_norm ? PETSC_TRUE : PETSC_FALSE;
   PetscBool definite = hessian_definite ? PETSC_TRUE : PETSC_FALSE;
+  PetscBool hierarchy = hessian_hierarchy ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition solver", "spamguv");
   if (PetscOptionsObject->printhelp || ch) {
@@ -37,6 +38,10 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
                                "Hessian PC: beta at least -min V''/kappa, its factors positive "
                                "definite",
                                nullptr, definite, &definite, nullptr));
+    PetscCall(PetscOptionsBool("-ch_hessian_hierarchy",
+                               "Hessian PC: both factors by PCMG on one hierarchy of K, made "
+                               "once per operator",
+                               nullptr, hierarchy, &hierarchy, nullptr));
   }
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
                               "Format of L's copy for residual and Jacobian products",
@@ -66,6 +71,7 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
   clip_guess = clip;
   newton_max_norm = max_norm;
   hessian_definite = definite;
+  hessian_hierarchy = hierarchy;
   PetscFunctionReturn(0);
 }
 

@@ -8,6 +8,7 @@
 #pragma once
 
 #include "spamguv/solvers/ch_newton_pc.hpp"
+#include "spamguv/solvers/surface_hierarchy.hpp"
 
 #include <petscksp.h>
 
@@ -15,8 +16,11 @@ namespace spamguv {
 
 class ChSchurPreconditioner : public ChNewtonPreconditioner {
 public:
-  /// definite: beta >= -min V'' / kappa, so that the Hessian factor is positive definite
-  explicit ChSchurPreconditioner(bool definite = false) : definite_(definite) {}
+  /// definite: beta >= -min V'' / kappa, so that the Hessian factor is positive definite;
+  /// hierarchy: both factors by PCMG on one hierarchy of K (SurfaceHierarchy) instead of an AMG
+  /// V-cycle and ILU
+  explicit ChSchurPreconditioner(bool definite = false, bool hierarchy = false)
+      : definite_(definite), use_hierarchy_(hierarchy) {}
   ChSchurPreconditioner(const ChSchurPreconditioner &) = delete;
   ChSchurPreconditioner &operator=(const ChSchurPreconditioner &) = delete;
   ~ChSchurPreconditioner() override;
@@ -53,6 +57,8 @@ private:
   static constexpr double kReuse = 1.5; // K + alpha W kept while alpha stays within this factor
   bool remake_ = true;                  // the operators changed since the factors were made
   PetscInt made_[2] = {0, 0};           // how often each factor was made (for View)
+  bool use_hierarchy_ = false;          // both factors: PCMG on hierarchy_
+  SurfaceHierarchy hierarchy_;          // of K, made again with the operators
 };
 
 } // namespace spamguv

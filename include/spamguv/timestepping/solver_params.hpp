@@ -31,6 +31,9 @@ struct ChSolverParams {
   /// The Hessian preconditioner keeps beta >= -min V*'' / kappa, so that its Hessian factor is
   /// positive definite (docs/theory.md 7.3)
   bool hessian_definite = false;
+  /// Both factors of the Hessian preconditioner by PCMG on one multigrid hierarchy of K, made
+  /// once per operator (SurfaceHierarchy), instead of an AMG set-up and ILU at every stage
+  bool hessian_hierarchy = false;
   /// The Laplacian's copy for the products of the residual and the matrix-free Jacobian: false:
   /// L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
   bool sell_products = true;
