@@ -55,13 +55,10 @@ PetscErrorCode Rate(const Sphere &sph, const SurfaceHierarchy &h, double theta, 
   PetscScalar mean;
   PetscCall(VecSum(d, &mean));
   PetscCall(VecGetSize(d, &n));
-  PetscScalar *dd;
-  PetscCall(VecGetArray(d, &dd));
-  for (PetscInt i = 0; i < sph.ps.owned(); ++i) {
-    const Vec3 &p = sph.ps.pos()[i];
-    dd[i] = theta * PetscRealPart(mean) / n * (vary ? 1.0 + 0.9 * p[2] / p.norm() : 1.0);
-  }
-  PetscCall(VecRestoreArray(d, &dd));
+  const double m = PetscRealPart(mean) / n;
+  PetscCall(test::FillField(sph.ps, d, [&](const Vec3 &p) {
+    return theta * m * (vary ? 1.0 + 0.9 * p[2] / p.norm() : 1.0);
+  }));
   PetscCall(VecPointwiseMult(d, d, w));
   PetscCall(MatDiagonalSet(a, d, ADD_VALUES));
   PetscCall(PCCreate(PETSC_COMM_SELF, &pc));

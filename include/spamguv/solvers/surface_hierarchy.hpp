@@ -25,7 +25,6 @@ public:
   /// Makes pc a V-cycle of PCMG on these levels, its coarse operators P^T A P of pc's Pmat.
   PetscErrorCode Configure(PC pc) const;
   PetscInt Levels() const { return (PetscInt)interp_.size() + 1; }
-  bool Built() const { return built_; }
 
 private:
   std::vector<Mat> interp_; // interp_[l - 1]: level l - 1 to level l (0 the coarsest)
