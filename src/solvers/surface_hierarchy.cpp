@@ -8,6 +8,8 @@ namespace spamguv {
 SurfaceHierarchy::~SurfaceHierarchy() {
   for (Mat &p : interp_)
     MatDestroy(&p);
+  for (Mat &r : restrict_)
+    MatDestroy(&r);
 }
 
 PetscErrorCode SurfaceHierarchy::Build(Mat stiff) {
@@ -20,7 +22,10 @@ PetscErrorCode SurfaceHierarchy::Build(Mat stiff) {
   PetscFunctionBeginUser;
   for (Mat &p : interp_)
     PetscCall(MatDestroy(&p));
+  for (Mat &r : restrict_)
+    PetscCall(MatDestroy(&r));
   interp_.clear();
+  restrict_.clear();
   const MPI_Comm comm = PetscObjectComm((PetscObject)stiff);
   // K's rows sum to zero; 1e-6 of its diagonal makes it definite without weakening a connection
   PetscCall(MatDuplicate(stiff, MAT_COPY_VALUES, &a));
@@ -38,8 +43,12 @@ PetscErrorCode SurfaceHierarchy::Build(Mat stiff) {
   PetscCall(PopOptionDefaults(&pushed));
   PetscCall(PCSetUp(pc));
   PetscCall(PCGetInterpolations(pc, &n, &interp));
-  for (PetscInt l = 0; l + 1 < n; ++l)
+  for (PetscInt l = 0; l + 1 < n; ++l) {
+    Mat r;
     interp_.push_back(interp[l]);
+    PetscCall(MatTranspose(interp[l], MAT_INITIAL_MATRIX, &r));
+    restrict_.push_back(r);
+  }
   PetscCall(PetscFree(interp));
   PetscCall(PCDestroy(&pc));
   PetscCall(MatDestroy(&a));
@@ -56,6 +65,10 @@ PetscErrorCode SurfaceHierarchy::Configure(PC pc) const {
   PetscCall(PCMGSetLevels(pc, levels, nullptr));
   for (PetscInt l = 1; l < levels; ++l)
     PetscCall(PCMGSetInterpolation(pc, l, interp_[l - 1]));
+  // restriction by an explicit P^T: a product by rows instead of a transposed one (the V-cycle
+  // took 10-22% less time; docs/performance.md); the Galerkin products become R A P
+  for (PetscInt l = 1; l < levels; ++l)
+    PetscCall(PCMGSetRestriction(pc, l, restrict_[l - 1]));
   PetscCall(PCMGSetGalerkin(pc, PC_MG_GALERKIN_PMAT));
   // one symmetric Gauss-Seidel sweep before and after each coarse correction (through spinodal
   // growth at N = 256000 the largest GMRES count was 8.0 against 13.3 with a forward sweep down

@@ -27,7 +27,8 @@ public:
   PetscInt Levels() const { return (PetscInt)interp_.size() + 1; }
 
 private:
-  std::vector<Mat> interp_; // interp_[l - 1]: level l - 1 to level l (0 the coarsest)
+  std::vector<Mat> interp_;   // interp_[l - 1]: level l - 1 to level l (0 the coarsest)
+  std::vector<Mat> restrict_; // their transposes, so that restriction is a product by rows
   bool built_ = false;
 };
 
