@@ -56,12 +56,14 @@ PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
   PetscFunctionReturn(0);
 }
 
-// Each factor's solver is a KSP of its own prefix, applied once by default (preonly): one AMG
-// V-cycle for the shifted Laplacian (options/defaults/surface-amg.opts) and ILU (additive Schwarz
-// on more than one rank) for the Hessian factor (ch-hessian.opts). The Hessian factor gets the
-// surface multigrid's settings too, for -ch_hessian_pc_type hypre. With -ch_hessian_hierarchy
-// both are PCMG on one hierarchy of K (SurfaceHierarchy; options/parts/ch-hessian-hierarchy.opts).
-// Options of the two prefixes win.
+// Each factor's solver is a KSP of its own prefix. On the hierarchy (the default) both are two
+// V-cycles of PCMG on one hierarchy of K (SurfaceHierarchy): a V-cycle reduces the residual of
+// K + W D by at most 0.3 for every D >= 0 (test_surface_hierarchy.cpp), so two reduce it tenfold,
+// and Richardson without norms keeps the preconditioner linear for GMRES. Without it, each is
+// applied once (preonly): one AMG V-cycle for the shifted Laplacian
+// (options/defaults/surface-amg.opts) and ILU (additive Schwarz on more than one rank) for the
+// Hessian factor (ch-hessian.opts), which gets the surface multigrid's settings too, for
+// -ch_hessian_pc_type hypre. Options of the two prefixes win.
 PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
   PetscFunctionBeginUser;
   const bool fresh = !ksp_[k];
@@ -71,14 +73,20 @@ PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
     PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)lap_), &size));
     PetscCall(KSPCreate(PetscObjectComm((PetscObject)lap_), &ksp_[k]));
     PetscCall(KSPSetOptionsPrefix(ksp_[k], prefix));
-    PetscCall(KSPSetType(ksp_[k], KSPPREONLY));
     PetscCall(KSPGetPC(ksp_[k], &pc));
-    if (use_hierarchy_)
+    if (use_hierarchy_) {
+      PetscCall(KSPSetType(ksp_[k], KSPRICHARDSON));
+      PetscCall(KSPSetTolerances(ksp_[k], PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, 2));
+      PetscCall(KSPSetNormType(ksp_[k], KSP_NORM_NONE));
+      PetscCall(KSPSetConvergenceTest(ksp_[k], KSPConvergedSkip, nullptr, nullptr));
       PetscCall(hierarchy_.Configure(pc));
-    else if (k == 0)
-      PetscCall(SetSurfaceMultigrid(pc));
-    else
-      PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
+    } else {
+      PetscCall(KSPSetType(ksp_[k], KSPPREONLY));
+      if (k == 0)
+        PetscCall(SetSurfaceMultigrid(pc));
+      else
+        PetscCall(PCSetType(pc, size > 1 ? PCASM : PCILU));
+    }
   }
   PetscCall(KSPSetOperators(ksp_[k], factor_[k], factor_[k]));
   if (use_hierarchy_) {

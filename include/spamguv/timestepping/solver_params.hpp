@@ -30,10 +30,11 @@ struct ChSolverParams {
   double factor_amg_above = INFINITY;
   /// The Hessian preconditioner keeps beta >= -min V*'' / kappa, so that its Hessian factor is
   /// positive definite (docs/theory.md 7.3)
-  bool hessian_definite = false;
-  /// Both factors of the Hessian preconditioner by PCMG on one multigrid hierarchy of K, made
-  /// once per operator (SurfaceHierarchy), instead of an AMG set-up and ILU at every stage
-  bool hessian_hierarchy = false;
+  bool hessian_definite = true;
+  /// Both factors of the Hessian preconditioner by two V-cycles of PCMG on one multigrid
+  /// hierarchy of K, made once per operator (SurfaceHierarchy); false: one BoomerAMG V-cycle on
+  /// K + alpha W and ILU on the Hessian factor (options/parts/ch-hessian-ilu.opts)
+  bool hessian_hierarchy = true;
   /// The Laplacian's copy for the products of the residual and the matrix-free Jacobian: false:
   /// L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
   bool sell_products = true;
