@@ -112,25 +112,31 @@ endfunction()
 # The CH solver's iteration bounds (docs/theory.md 7.3): PFHub 1(d) (the Hessian preconditioner)
 # at three N (sigma as 1/sqrt(N)) on one rank and at one N on two, each to t = 3000 us, where dt
 # runs from 1e-3 to above 10 us; N = 2562 on one and two ranks to t = 1e6, where dt reaches 1e5;
-# and the factored preconditioner at N = 10242 to t = 3000. In every decade of dt at most 4 Newton
+# the factored preconditioner at N = 10242 to t = 3000, and the Hessian one on the multigrid
+# hierarchy (its defaults; the PFHub scenes take options/parts/ch-hessian-ilu.opts) at N = 10242
+# on two ranks. In every decade of dt at most 4 Newton
 # iterations per step and 15 GMRES iterations per Newton iteration
 # (tools/check_solver_bound.py). It asserts the bounds, not the counts.
 set(bound_csvs)
 foreach(case "2562;10;1;3000;hessian" "10242;5;1;3000;hessian" "40962;2.5;1;3000;hessian"
              "10242;5;2;3000;hessian" "2562;10;1;1000000;hessian" "2562;10;2;1000000;hessian"
-             "10242;5;1;3000;factored")
+             "10242;5;1;3000;factored" "10242;5;2;3000;hierarchy")
   list(GET case 0 n)
   list(GET case 1 sigma)
   list(GET case 2 np)
   list(GET case 3 tmax)
   list(GET case 4 pc)
+  set(pc_options -comp_ch_pc ${pc})
+  if(pc STREQUAL "hierarchy") # the Hessian preconditioner's defaults, which the scene replaces
+    set(pc_options -comp_ch_pc hessian -ch_hessian_hierarchy true -ch_hessian_definite true)
+  endif()
   set(name ${n}_np${np}_${tmax}_${pc})
   set(csv ${CMAKE_CURRENT_BINARY_DIR}/ch_bound_${name}.csv)
   list(APPEND bound_csvs ${csv})
   add_test(NAME ch_solver_bound_run_${name} COMMAND ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} ${np} $<TARGET_FILE:spamguv>
     -scene pfhub1d -geom_n ${n} -spam_sigma ${sigma} -ts_time_span 0,1,5,10,20,50,100,200,500,1000,2000,5000,10000,20000,50000,100000,200000,500000,1000000
     -ts_max_time ${tmax}
-    -comp_ch_pc ${pc} -mon_progress 0 -mon_file ${csv} -options_left)
+    ${pc_options} -mon_progress 0 -mon_file ${csv} -options_left)
   set_tests_properties(ch_solver_bound_run_${name} PROPERTIES LABELS "regression" ENVIRONMENT "${SPAMGUV_TEST_ENV}"
     FAIL_REGULAR_EXPRESSION "${SPAMGUV_OPTIONS_LEFT_FAIL}" PASS_REGULAR_EXPRESSION "reached t = [^ ]+ us \\(CONVERGED_TIME\\)"
     FIXTURES_SETUP ch_solver_bound)
@@ -144,15 +150,16 @@ set_tests_properties(ch_solver_bound PROPERTIES LABELS "regression" FIXTURES_REQ
 # per step and 15 GMRES iterations per Newton iteration. When Newton's iterates were bounded
 # inside the physical range, the same particles were clipped at every iterate and stages ran to
 # -snes_max_it (docs/performance.md).
-# (with the defaults, and with options/parts/ch-hessian-hierarchy.opts on one and two ranks)
+# (with the defaults, on the multigrid hierarchy, on one and two ranks, and with
+# options/parts/ch-hessian-ilu.opts)
 set(spinodal_csvs)
-foreach(variant "default" "hierarchy" "hierarchy_np2")
+foreach(variant "default" "default_np2" "ilu")
   set(csv ${CMAKE_CURRENT_BINARY_DIR}/ch_spinodal_bound_${variant}.csv)
   list(APPEND spinodal_csvs ${csv})
   set(extra -comp_ch_pc hessian)
   set(launch)
-  if(variant MATCHES "hierarchy")
-    set(extra -options_file ${CMAKE_SOURCE_DIR}/options/parts/ch-hessian-hierarchy.opts)
+  if(variant STREQUAL "ilu")
+    list(APPEND extra -options_file ${CMAKE_SOURCE_DIR}/options/parts/ch-hessian-ilu.opts)
   endif()
   if(variant MATCHES "np2")
     set(launch ${MPIEXEC_EXECUTABLE} ${MPIEXEC_NUMPROC_FLAG} 2)

@@ -10,6 +10,10 @@
 #   BENCH_CSV_DIR=DIR keeps each row's monitor CSV there (per-decade counts: tools/check_solver_bound.py)
 #   BENCH_FACTORED=1 adds a row with the factored CH preconditioner to each PFHub 1(d) row (whose
 #   scene uses the Hessian one); the PFHub 1(d) end time may go up to 1e6 (the span is extended)
+#   BENCH_SPINODAL="N list" adds spinodal growth on the cotangent Laplacian with the Hessian
+#   preconditioner (smooth-static-ch, jittered raw lattice, quadric H, sigma = 0.063167
+#   sqrt(1e6 / N)) to BENCH_SPINODAL_T us (default 20); BENCH_SPINODAL_ILU="N list" adds a row
+#   with options/parts/ch-hessian-ilu.opts at those N
 set -euo pipefail
 exe="${1:-build/spamguv}"
 list="${2:-}"
@@ -64,6 +68,20 @@ if [ -n "$plist" ]; then
     for np in ${nps//,/ }; do
       row "$np" "$n" "$tp" "pfhub1d (scene default: Hessian preconditioner)" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma" -ts_time_span "$span"
       [ "${BENCH_FACTORED:-0}" = 0 ] || row "$np" "$n" "$tp" "pfhub1d, -comp_ch_pc factored" -scene pfhub1d -geom_n "$n" -spam_sigma "$sigma" -ts_time_span "$span" -comp_ch_pc factored
+    done
+  done
+fi
+if [ -n "${BENCH_SPINODAL:-}" ]; then
+  ilu_opts="$(dirname "$0")/../options/parts/ch-hessian-ilu.opts"
+  for n in ${BENCH_SPINODAL//,/ }; do
+    sigma="$(awk -v n="$n" 'BEGIN { printf "%.6f", 0.063167 * sqrt(1e6 / n) }')"
+    spin=(-geom_n "$n" -spam_sigma "$sigma" -geom_surface raw -geom_jitter 0.5 -curv_estimator quadric
+      -spam_laplacian cotangent -comp_ch_pc hessian -ts_dt 1e-9 -comp_dt_min 1e-13)
+    for np in ${nps//,/ }; do
+      row "$np" "$n" "${BENCH_SPINODAL_T:-20}" "spinodal, cotangent, Hessian preconditioner (default: hierarchy)" "${spin[@]}"
+      if [[ ",${BENCH_SPINODAL_ILU:-}," == *",$n,"* ]]; then
+        row "$np" "$n" "${BENCH_SPINODAL_T:-20}" "spinodal, cotangent, Hessian preconditioner, ch-hessian-ilu.opts" "${spin[@]}" -options_file "$ilu_opts"
+      fi
     done
   done
 fi

@@ -108,9 +108,10 @@ TEST(SurfaceHierarchy, VCycleRateIndependentOfShiftAndN) {
         worst[k] = std::max(worst[k], rate);
       }
   }
-  // at most 0.3 per cycle, so that the two cycles of options/parts/ch-hessian-hierarchy.opts
-  // reduce every residual at least 10-fold (measured: 0.23 at N = 2562, 0.28 at 40962, at the
-  // Laplacian end), and within 0.05 of each other across the 16-fold N
+  // at most 0.3 per cycle, so that the Hessian preconditioner's two cycles per factor
+  // (ch_schur_preconditioner.cpp) reduce every residual at least 10-fold (measured: 0.23 at
+  // N = 2562, 0.28 at 40962, at the Laplacian end), and within 0.05 of each other across the
+  // 16-fold N
   EXPECT_LE(worst[0], 0.3);
   EXPECT_LE(worst[1], 0.3);
   EXPECT_LE(worst[1], worst[0] + 0.05);
