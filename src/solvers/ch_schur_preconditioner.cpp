@@ -18,6 +18,7 @@ ChSchurPreconditioner::~ChSchurPreconditioner() {
   VecDestroy(&ones_);
   VecDestroy(&t_);
   VecDestroy(&z_);
+  if (eig_) VecDestroyVecs(4, &eig_);
 }
 
 PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
@@ -25,6 +26,7 @@ PetscErrorCode ChSchurPreconditioner::SetOperators(Mat lap, Vec weights) {
   if (lap != lap_) { // a new pattern
     for (int k = 0; k < 2; ++k)
       PetscCall(MatDestroy(&factor_[k]));
+    if (eig_) PetscCall(VecDestroyVecs(4, &eig_));
     PetscCall(MatDestroy(&stiff_));
     if (!t_) {
       PetscCall(MatCreateVecs(lap, &t_, &z_));
@@ -100,6 +102,79 @@ PetscErrorCode ChSchurPreconditioner::MakeKsp(int k, const char *prefix) {
   PetscFunctionReturn(0);
 }
 
+PetscErrorCode ChSchurPreconditioner::MakeHessianFactor(double kappa, double beta, Vec d2v) {
+  PetscFunctionBeginUser;
+  if (!factor_[1])
+    PetscCall(MatDuplicate(stiff_, MAT_COPY_VALUES, &factor_[1]));
+  else
+    PetscCall(MatCopy(stiff_, factor_[1], SAME_NONZERO_PATTERN));
+  PetscCall(MatScale(factor_[1], kappa));
+  if (d2v)
+    PetscCall(VecCopy(d2v, t_));
+  else
+    PetscCall(VecSet(t_, 0.0));
+  PetscCall(VecShift(t_, kappa * beta));
+  PetscCall(VecPointwiseMult(t_, t_, ones_)); // W (D + kappa beta)
+  PetscCall(MatDiagonalSet(factor_[1], t_, ADD_VALUES));
+  PetscCall(MakeKsp(1, "ch_hessian_"));
+  PetscFunctionReturn(0);
+}
+
+// The smallest eigenvalue of A x = mu W x (A = factor_[1], SPD) by preconditioned steepest
+// descent with a two-term Rayleigh-Ritz step, ksp_[1] as the preconditioner. The Ritz value is an
+// upper bound of mu_min. The vector is kept from the last stage (first: V''), so one step per
+// stage tracks it: through spinodal growth at N = 256000 and from the t = 2e5 state of PFHub 1(d)
+// one, three and six steps gave the same iterations to within 0.01% (docs/performance.md).
+PetscErrorCode ChSchurPreconditioner::EstimateSmallestEigenvalue(Vec d2v, double *mu) {
+  PetscFunctionBeginUser;
+  if (!eig_) {
+    PetscCall(VecDuplicateVecs(t_, 4, &eig_));
+    PetscCall(VecCopy(d2v, eig_[0]));
+  }
+  Vec x = eig_[0], ax = eig_[1], w = eig_[2], aw = eig_[3];
+  double xx = 0.0, xw = 0.0, ww = 0.0;
+  PetscCall(WeightedDot(x, x, &xx));
+  if (!(xx > 0)) { // V'' was zero: start from the constant
+    PetscCall(VecSet(x, 1.0));
+    PetscCall(WeightedDot(x, x, &xx));
+  }
+  PetscCall(VecScale(x, 1.0 / std::sqrt(xx)));
+  PetscCall(MatMult(factor_[1], x, ax));
+  PetscScalar d;
+  PetscCall(VecDot(x, ax, &d));
+  const double theta = PetscRealPart(d);
+  *mu = theta;
+  PetscCall(VecPointwiseMult(t_, x, ones_));
+  PetscCall(VecWAXPY(z_, -theta, t_, ax)); // r = A x - theta W x
+  PetscCall(KSPSolve(ksp_[1], z_, w));
+  PetscCall(MatMult(factor_[1], w, aw));
+  PetscCall(VecDot(x, aw, &d));
+  const double a12 = PetscRealPart(d);
+  PetscCall(VecDot(w, aw, &d));
+  const double a22 = PetscRealPart(d);
+  PetscCall(WeightedDot(x, w, &xw));
+  PetscCall(WeightedDot(w, w, &ww));
+  // the smaller root of det([theta a12; a12 a22] - m [1 xw; xw ww]) = 0
+  const double qa = ww - xw * xw, qb = -(theta * ww + a22 - 2 * a12 * xw),
+               qc = theta * a22 - a12 * a12;
+  if (!(qa > 1e-14 * ww)) PetscFunctionReturn(0); // w in span{x}: x is an eigenvector
+  const double m = (-qb - std::sqrt(std::max(0.0, qb * qb - 4 * qa * qc))) / (2 * qa);
+  const double c1 = a12 - m * xw, c2 = m - theta; // (theta - m) c1 + (a12 - m xw) c2 = 0
+  if (!(std::abs(c1) + std::abs(c2) > 0) || !(m < theta)) PetscFunctionReturn(0);
+  PetscCall(VecAXPBY(x, c2, c1, w)); // x = c1 x + c2 w, kept for the next stage
+  *mu = m;
+  PetscFunctionReturn(0);
+}
+
+PetscErrorCode ChSchurPreconditioner::WeightedDot(Vec a, Vec b, double *r) {
+  PetscScalar d;
+  PetscFunctionBeginUser;
+  PetscCall(VecPointwiseMult(t_, a, ones_));
+  PetscCall(VecDot(t_, b, &d));
+  *r = PetscRealPart(d);
+  PetscFunctionReturn(0);
+}
+
 PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, double kappa, Vec d2v) {
   PetscFunctionBeginUser;
   PetscCheck(shift > 0 && mobility > 0 && kappa > 0, PetscObjectComm((PetscObject)lap_),
@@ -111,8 +186,21 @@ PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, doub
   // a stationary iteration of V-cycles converges on it; alpha = shift / (M kappa beta) then
   double min_d2v = 0.0;
   if (definite_ && d2v) PetscCall(VecMin(d2v, nullptr, &min_d2v));
-  const double beta_min = std::max(0.0, -min_d2v) / kappa;
+  double beta_min = std::max(0.0, -min_d2v) / kappa;
   const double prod = shift / (mobility * kappa);
+  if (spectral_ && definite_ && d2v) {
+    // min V'' only bounds the pencil's smallest eigenvalue from below: near equilibrium that
+    // bound shifts away the Hessian's near-null modes (the interfaces' translations), which P
+    // must hold. The factor made with it is SPD and preconditions the estimate of
+    // lambda_min(H, W); beta then keeps the Bosch term sqrt(prod) above -lambda_min / kappa
+    // (docs/theory.md 7.3, docs/performance.md "The bound on beta at the longest steps").
+    const double beta_s = std::max(std::sqrt(prod), beta_min);
+    PetscCall(MakeHessianFactor(kappa, beta_s, d2v));
+    double mu = 0.0;
+    PetscCall(EstimateSmallestEigenvalue(d2v, &mu));
+    lambda_min_ = mu - kappa * beta_s;
+    beta_min = std::max(0.0, -lambda_min_) / kappa + std::sqrt(prod);
+  }
   const double alpha = prod / std::max(std::sqrt(prod), beta_min);
   if (remake_ || !factor_[0] || alpha > kReuse * alpha_ || alpha * kReuse < alpha_) {
     alpha_ = alpha;
@@ -128,19 +216,7 @@ PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, doub
   // the Hessian factor indefinite (definite_)
   beta_ = std::max(prod / alpha_, beta_min);
   mobility_ = mobility;
-  if (!factor_[1])
-    PetscCall(MatDuplicate(stiff_, MAT_COPY_VALUES, &factor_[1]));
-  else
-    PetscCall(MatCopy(stiff_, factor_[1], SAME_NONZERO_PATTERN));
-  PetscCall(MatScale(factor_[1], kappa));
-  if (d2v)
-    PetscCall(VecCopy(d2v, t_));
-  else
-    PetscCall(VecSet(t_, 0.0));
-  PetscCall(VecShift(t_, kappa * beta_));
-  PetscCall(VecPointwiseMult(t_, t_, ones_)); // W (D + kappa beta)
-  PetscCall(MatDiagonalSet(factor_[1], t_, ADD_VALUES));
-  PetscCall(MakeKsp(1, "ch_hessian_"));
+  PetscCall(MakeHessianFactor(kappa, beta_, d2v));
   shift_ = shift;
   remake_ = false;
   PetscCall(PetscLogEventEnd(kEvents.ch_factor_make, 0, 0, 0, 0));
@@ -177,6 +253,9 @@ PetscErrorCode ChSchurPreconditioner::View(PetscViewer viewer) const {
       "Hessian CH preconditioner M (K + alpha W) W^-1 (H + kappa beta W): alpha %g, beta %g, "
       "shifted Laplacian made %" PetscInt_FMT " times, Hessian factor %" PetscInt_FMT " times\n",
       alpha_, beta_, made_[0], made_[1]));
+  if (spectral_ && eig_)
+    PetscCall(PetscViewerASCIIPrintf(viewer, "beta from lambda_min(H, W), last estimated %g\n",
+                                     lambda_min_));
   if (use_hierarchy_)
     PetscCall(PetscViewerASCIIPrintf(viewer,
                                      "both factors on one multigrid hierarchy of K, %" PetscInt_FMT

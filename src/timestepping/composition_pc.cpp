@@ -19,7 +19,8 @@ PetscErrorCode CompositionProblem::SetPcOperators() {
       break;
     case ChPreconditioner::Hessian:
       ch_pc_ = std::make_unique<ChSchurPreconditioner>(params().solver.hessian_definite,
-                                                       params().solver.hessian_hierarchy);
+                                                       params().solver.hessian_hierarchy,
+                                                       params().solver.hessian_spectral);
       break;
     default: { // factored
       auto factored = std::make_unique<ChFactorPreconditioner>();

@@ -23,6 +23,7 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
   PetscBool max_norm = newton_max_norm ? PETSC_TRUE : PETSC_FALSE;
   PetscBool definite = hessian_definite ? PETSC_TRUE : PETSC_FALSE;
   PetscBool hierarchy = hessian_hierarchy ? PETSC_TRUE : PETSC_FALSE;
+  PetscBool spectral = hessian_spectral ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "Composition solver", "spamguv");
   if (PetscOptionsObject->printhelp || ch) {
@@ -42,6 +43,10 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
                                "Hessian PC: both factors by PCMG on one hierarchy of K, made "
                                "once per operator",
                                nullptr, hierarchy, &hierarchy, nullptr));
+    PetscCall(PetscOptionsBool("-ch_hessian_spectral",
+                               "Hessian PC: the definite bound on beta from lambda_min(H, W), "
+                               "not min V''",
+                               nullptr, spectral, &spectral, nullptr));
   }
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
                               "Format of L's copy for residual and Jacobian products",
@@ -72,6 +77,7 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
   newton_max_norm = max_norm;
   hessian_definite = definite;
   hessian_hierarchy = hierarchy;
+  hessian_spectral = spectral;
   PetscFunctionReturn(0);
 }
 

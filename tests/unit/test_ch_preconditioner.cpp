@@ -5,7 +5,10 @@
 #include "spamguv/solvers/ch_schur_preconditioner.hpp"
 #include "test_util.hpp"
 
+#include <Eigen/Dense>
+
 #include <cmath>
+#include <vector>
 
 using namespace spamguv;
 
@@ -160,4 +163,55 @@ TEST(ChHessianPreconditioner, KeepsTheTotalComposition) {
   PetscRandomDestroy(&rnd);
   VecDestroy(&x);
   VecDestroy(&y);
+}
+
+// -ch_hessian_spectral estimates lambda_min(H, W), H = W diag(V'') + kappa K, by one step of
+// preconditioned steepest descent per Update from the last vector: a Rayleigh quotient, so never
+// below the smallest eigenvalue, and converging to it over repeated stages. Against a dense
+// eigensolve of W^-1/2 H W^-1/2; V'' < 0 inside the interface, so lambda_min lies between
+// min V'' and 0.
+TEST(ChHessianPreconditioner, SpectralBoundTracksTheSmallestEigenvalue) {
+  HessianFixture f;
+  ASSERT_EQ(f.Build(), 0);
+  Mat k, dense;
+  ASSERT_EQ(MatDuplicate(f.lap, MAT_COPY_VALUES, &k), 0);
+  ASSERT_EQ(MatScale(k, -1.0), 0);
+  ASSERT_EQ(MatDiagonalScale(k, f.w, nullptr), 0); // K = -W L
+  ASSERT_EQ(MatConvert(k, MATSEQDENSE, MAT_INITIAL_MATRIX, &dense), 0);
+  PetscInt n;
+  ASSERT_EQ(MatGetSize(k, &n, nullptr), 0);
+  const PetscScalar *a, *w, *d;
+  ASSERT_EQ(MatDenseGetArrayRead(dense, &a), 0);
+  ASSERT_EQ(VecGetArrayRead(f.w, &w), 0);
+  ASSERT_EQ(VecGetArrayRead(f.d2v, &d), 0);
+  Eigen::MatrixXd h(n, n);
+  double min_d2v = 0.0;
+  for (PetscInt j = 0; j < n; ++j)
+    for (PetscInt i = 0; i < n; ++i) // column-major, as PETSc's dense storage
+      h(i, j) = kKappa * 0.5 * (a[i + j * n] + a[j + i * n]) / std::sqrt(w[i] * w[j]) +
+                (i == j ? d[i] : 0.0);
+  for (PetscInt i = 0; i < n; ++i)
+    min_d2v = std::min(min_d2v, d[i]);
+  ASSERT_EQ(MatDenseRestoreArrayRead(dense, &a), 0);
+  ASSERT_EQ(VecRestoreArrayRead(f.w, &w), 0);
+  ASSERT_EQ(VecRestoreArrayRead(f.d2v, &d), 0);
+  const double lambda =
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(h, Eigen::EigenvaluesOnly).eigenvalues()(0);
+  std::printf("lambda_min(H, W) %.6f, min V'' %.6f\n", lambda, min_d2v);
+  EXPECT_LT(lambda, 0.0);
+  EXPECT_GT(lambda, min_d2v);
+  {
+    ChSchurPreconditioner p(true, true, true);
+    ASSERT_EQ(p.SetOperators(f.lap, f.w), 0);
+    std::vector<double> est;
+    for (int stage = 0; stage < 12; ++stage) {
+      ASSERT_EQ(p.Update(1e-4, kMobility, kKappa, f.d2v), 0);
+      est.push_back(p.LambdaMin());
+      std::printf("stage %2d: estimate %.6f\n", stage, est.back());
+      EXPECT_GE(est.back(), lambda - 1e-9 * std::fabs(lambda)); // a Rayleigh quotient
+    }
+    EXPECT_NEAR(est.back(), lambda, 0.02 * std::fabs(min_d2v));
+  }
+  MatDestroy(&dense);
+  MatDestroy(&k);
 }

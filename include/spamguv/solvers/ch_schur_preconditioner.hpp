@@ -18,9 +18,11 @@ class ChSchurPreconditioner : public ChNewtonPreconditioner {
 public:
   /// definite: beta >= -min V'' / kappa, so that the Hessian factor is positive definite;
   /// hierarchy: both factors by PCMG on one hierarchy of K (SurfaceHierarchy) instead of an AMG
-  /// V-cycle and ILU
-  explicit ChSchurPreconditioner(bool definite = false, bool hierarchy = false)
-      : definite_(definite), use_hierarchy_(hierarchy) {}
+  /// V-cycle and ILU; spectral (with definite): beta >= -lambda_min(H, W) / kappa + the Bosch
+  /// term, lambda_min estimated at every Update, instead of -min V'' / kappa
+  explicit ChSchurPreconditioner(bool definite = false, bool hierarchy = false,
+                                 bool spectral = false)
+      : definite_(definite), use_hierarchy_(hierarchy), spectral_(spectral) {}
   ChSchurPreconditioner(const ChSchurPreconditioner &) = delete;
   ChSchurPreconditioner &operator=(const ChSchurPreconditioner &) = delete;
   ~ChSchurPreconditioner() override;
@@ -38,9 +40,14 @@ public:
 
   PetscErrorCode View(PetscViewer viewer) const override;
   const char *Name() const override { return "M (K + alpha W) W^-1 (H + kappa beta W)"; }
+  /// The last estimate of lambda_min(H, W) (spectral; 0 before the first)
+  double LambdaMin() const { return lambda_min_; }
 
 private:
   PetscErrorCode MakeKsp(int k, const char *prefix);
+  PetscErrorCode MakeHessianFactor(double kappa, double beta, Vec d2v);
+  PetscErrorCode EstimateSmallestEigenvalue(Vec d2v, double *mu);
+  PetscErrorCode WeightedDot(Vec a, Vec b, double *r);
 
   Mat lap_ = nullptr;                   // L (not owned)
   Vec w_ = nullptr;                     // weights (not owned; nullptr: all 1)
@@ -59,6 +66,9 @@ private:
   PetscInt made_[2] = {0, 0};           // how often each factor was made (for View)
   bool use_hierarchy_ = false;          // both factors: PCMG on hierarchy_
   SurfaceHierarchy hierarchy_;          // of K, made again with the operators
+  bool spectral_ = false;               // beta from lambda_min(H, W) instead of min V''
+  double lambda_min_ = 0.0;             // its last estimate
+  Vec *eig_ = nullptr;                  // x, A x, w, A w of EstimateSmallestEigenvalue
 };
 
 } // namespace spamguv

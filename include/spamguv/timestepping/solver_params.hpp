@@ -35,6 +35,9 @@ struct ChSolverParams {
   /// hierarchy of K, made once per operator (SurfaceHierarchy); false: one BoomerAMG V-cycle on
   /// K + alpha W and ILU on the Hessian factor (options/parts/ch-hessian-ilu.opts)
   bool hessian_hierarchy = true;
+  /// With hessian_definite, beta >= -lambda_min(H, W) / kappa + sqrt(shift / (M kappa)), the
+  /// pencil's smallest eigenvalue estimated at every stage, instead of -min V*'' / kappa
+  bool hessian_spectral = true;
   /// The Laplacian's copy for the products of the residual and the matrix-free Jacobian: false:
   /// L itself (AIJ, CSR), true: a sliced-ELLPACK copy (MATSELL)
   bool sell_products = true;
