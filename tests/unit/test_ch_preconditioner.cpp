@@ -8,7 +8,6 @@
 #include <Eigen/Dense>
 
 #include <cmath>
-#include <vector>
 
 using namespace spamguv;
 
@@ -203,14 +202,14 @@ TEST(ChHessianPreconditioner, SpectralBoundTracksTheSmallestEigenvalue) {
   {
     ChSchurPreconditioner p(true, true, true);
     ASSERT_EQ(p.SetOperators(f.lap, f.w), 0);
-    std::vector<double> est;
+    double est = 0.0;
     for (int stage = 0; stage < 12; ++stage) {
       ASSERT_EQ(p.Update(1e-4, kMobility, kKappa, f.d2v), 0);
-      est.push_back(p.LambdaMin());
-      std::printf("stage %2d: estimate %.6f\n", stage, est.back());
-      EXPECT_GE(est.back(), lambda - 1e-9 * std::fabs(lambda)); // a Rayleigh quotient
+      est = p.LambdaMin();
+      std::printf("stage %2d: estimate %.6f\n", stage, est);
+      EXPECT_GE(est, lambda - 1e-9 * std::fabs(lambda)); // a Rayleigh quotient
     }
-    EXPECT_NEAR(est.back(), lambda, 0.02 * std::fabs(min_d2v));
+    EXPECT_NEAR(est, lambda, 0.02 * std::fabs(min_d2v));
   }
   MatDestroy(&dense);
   MatDestroy(&k);
