@@ -291,6 +291,9 @@ spamguv_bad_input(unknown_ts_type "Unknown TS type: nosuch" -scene smooth-static
 spamguv_bad_input(unknown_potential "Unknown value 'sextic' for option -fe_potential; known values: landau, quartic" -scene smooth-static-ch -fe_potential sextic)
 spamguv_bad_input(n_not_above_m "Options -fe_n = 2 and -fe_m = 2 need n > m" -scene smooth-static-ch -fe_n 2)
 spamguv_bad_input(negative_mobility "Option -comp_mobility = -1 is out of range" -scene smooth-static-ch -comp_mobility -1)
+spamguv_bad_input(bool_value "Unknown value 'maybe' for option -out_overwrite; allowed: true or false"
+  -scene smooth-static-ch -out_file ${CMAKE_CURRENT_BINARY_DIR}/bad_bool.h5 -out_overwrite maybe)
+spamguv_bad_input(bool_value_ch "Unknown value 'maybe' for option -ch_hessian_spectral; allowed: true or false" -scene smooth-static-ch -comp_ch_pc hessian -spam_laplacian cotangent -ch_hessian_spectral maybe)
 spamguv_bad_input(bad_expression "Option -init_expression 'z \\+\\* 2' does not parse" -scene smooth-static-ch -init_type expression -init_expression "z +* 2")
 spamguv_bad_input(missing_init_file "Option -init_file: cannot read /nonexistent/phi.h5" -scene smooth-static-ch -init_type file -init_file /nonexistent/phi.h5)
 spamguv_bad_input(implicit_with_explicit_type "-ts_type rk cannot step -comp_formulation implicit" -scene smooth-static-ch -comp_formulation implicit -ts_type rk)

@@ -96,4 +96,28 @@ PetscErrorCode OptionsEnumByName(PetscOptionItems *PetscOptionsObject, const cha
           "Unknown value '%s' for option %s; known values: %s", buf, opt, known.c_str());
 }
 
+PetscErrorCode OptionsBoolChecked(PetscOptionItems *PetscOptionsObject, const char opt[],
+                                  const char text[], PetscBool current, PetscBool *value,
+                                  PetscBool *set) {
+  char buf[256] = "";
+  PetscBool found = PETSC_FALSE, known = PETSC_TRUE;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetString(PetscOptionsObject->options, PetscOptionsObject->prefix, opt, buf,
+                                  sizeof(buf), &found));
+  if (found && buf[0]) {
+    known = PETSC_FALSE;
+    for (const char *v : {"true", "false", "1", "0", "yes", "no", "on", "off"}) {
+      PetscBool eq;
+      PetscCall(PetscStrcasecmp(buf, v, &eq));
+      known = (PetscBool)(known || eq);
+    }
+  }
+  PetscCheck(known, PETSC_COMM_SELF, PETSC_ERR_USER_INPUT,
+             "Unknown value '%s' for option %s; allowed: true or false (also 1, 0, yes, no, on, "
+             "off; none means true)",
+             buf, opt);
+  PetscCall(PetscOptionsBool(opt, text, nullptr, current, value, set));
+  PetscFunctionReturn(0);
+}
+
 } // namespace spamguv

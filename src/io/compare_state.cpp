@@ -1,6 +1,7 @@
 #include "spamguv/io/compare_state.hpp"
 
 #include "spamguv/core/checks.hpp"
+#include "spamguv/core/common.hpp"
 #include "spamguv/io/output.hpp"
 
 #include <petscviewerhdf5.h>
@@ -32,10 +33,10 @@ PetscErrorCode CompareStateParams::SetFromOptions(MPI_Comm comm) {
                        "Allowed relative difference of the final phi and F from the reference [-]",
                        nullptr, rtol, &rtol, nullptr));
   PetscCall(
-      PetscOptionsBool("-compare_final_state_write",
-                       "Write the final state as the reference -compare_final_state instead of "
-                       "comparing with it",
-                       nullptr, w, &w, nullptr));
+      OptionsBoolChecked(PetscOptionsObject, "-compare_final_state_write",
+                         "Write the final state as the reference -compare_final_state instead of "
+                         "comparing with it",
+                         w, &w, nullptr));
   PetscOptionsEnd();
   file = f;
   write = w;

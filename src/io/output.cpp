@@ -28,8 +28,8 @@ PetscErrorCode OutputParams::SetFromOptions(MPI_Comm comm) {
   PetscCall(PetscOptionsReal(
       "-out_interval", "Simulated time between outputs, also written at the start and the end [us]",
       nullptr, interval, &interval, nullptr));
-  PetscCall(PetscOptionsBool("-out_overwrite", "Replace an existing -out_file", nullptr, ow, &ow,
-                             nullptr));
+  PetscCall(OptionsBoolChecked(PetscOptionsObject, "-out_overwrite",
+                               "Replace an existing -out_file", ow, &ow, nullptr));
   PetscOptionsEnd();
   file = buf;
   overwrite = ow;

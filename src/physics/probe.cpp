@@ -1,6 +1,7 @@
 #include "spamguv/physics/probe.hpp"
 
 #include "spamguv/core/checks.hpp"
+#include "spamguv/core/common.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -11,8 +12,9 @@ PetscErrorCode ProbeParams::SetFromOptions(MPI_Comm comm) {
   PetscBool flg = on ? PETSC_TRUE : PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscOptionsBegin(comm, nullptr, "External probes along +x and -x", "spamguv");
-  PetscCall(PetscOptionsBool("-probe", "Push two symmetric probes into the vesicle along +x and -x",
-                             nullptr, flg, &flg, nullptr));
+  PetscCall(OptionsBoolChecked(PetscOptionsObject, "-probe",
+                               "Push two symmetric probes into the vesicle along +x and -x", flg,
+                               &flg, nullptr));
   PetscCall(PetscOptionsReal("-probe_radius", "Rod radius of a probe [um]", nullptr, radius,
                              &radius, nullptr));
   PetscCall(PetscOptionsReal("-probe_tip_radius",

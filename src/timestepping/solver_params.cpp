@@ -35,18 +35,18 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
                          "Factored PC: AMG instead of ILU for a factor with max s ||L|| above "
                          "this (inf: never) [-]",
                          nullptr, factor_amg_above, &factor_amg_above, nullptr));
-    PetscCall(PetscOptionsBool("-ch_hessian_definite",
-                               "Hessian PC: beta at least -min V''/kappa, its factors positive "
-                               "definite",
-                               nullptr, definite, &definite, nullptr));
-    PetscCall(PetscOptionsBool("-ch_hessian_hierarchy",
-                               "Hessian PC: both factors by PCMG on one hierarchy of K, made "
-                               "once per operator",
-                               nullptr, hierarchy, &hierarchy, nullptr));
-    PetscCall(PetscOptionsBool("-ch_hessian_spectral",
-                               "Hessian PC: the definite bound on beta from lambda_min(H, W), "
-                               "not min V''",
-                               nullptr, spectral, &spectral, nullptr));
+    PetscCall(OptionsBoolChecked(PetscOptionsObject, "-ch_hessian_definite",
+                                 "Hessian PC: beta bounded below so that its factors are positive "
+                                 "definite (-min V''/kappa, or see -ch_hessian_spectral)",
+                                 definite, &definite, nullptr));
+    PetscCall(OptionsBoolChecked(PetscOptionsObject, "-ch_hessian_hierarchy",
+                                 "Hessian PC: both factors by PCMG on one hierarchy of K, made "
+                                 "once per operator",
+                                 hierarchy, &hierarchy, nullptr));
+    PetscCall(OptionsBoolChecked(PetscOptionsObject, "-ch_hessian_spectral",
+                                 "Hessian PC: the definite bound on beta from lambda_min(H, W), "
+                                 "not min V''",
+                                 spectral, &spectral, nullptr));
   }
   PetscCall(OptionsEnumByName(PetscOptionsObject, "-comp_lap_format",
                               "Format of L's copy for residual and Jacobian products",
@@ -55,12 +55,12 @@ PetscErrorCode ChSolverParams::SetFromOptions(MPI_Comm comm, bool ch) {
                              "Newton stops at an update below this fraction of the TS tolerance "
                              "(0: -snes_* only) [-]",
                              nullptr, newton_tol, &newton_tol, nullptr));
-  PetscCall(PetscOptionsBool("-comp_clip_guess",
-                             "Clip Newton's guess to the last accepted state's range", nullptr,
-                             clip, &clip, nullptr));
-  PetscCall(PetscOptionsBool("-comp_newton_max_norm",
-                             "-comp_newton_tol in the max norm instead of the weighted RMS norm",
-                             nullptr, max_norm, &max_norm, nullptr));
+  PetscCall(OptionsBoolChecked(PetscOptionsObject, "-comp_clip_guess",
+                               "Clip Newton's guess to the last accepted state's range", clip,
+                               &clip, nullptr));
+  PetscCall(OptionsBoolChecked(PetscOptionsObject, "-comp_newton_max_norm",
+                               "-comp_newton_tol in the max norm instead of the weighted RMS norm",
+                               max_norm, &max_norm, nullptr));
   PetscCall(PetscOptionsReal(
       "-comp_newton_bound",
       "Bound Newton's iterates to the last range widened by this, or the physical range "

@@ -52,5 +52,10 @@ double Uniform01(std::uint64_t seed, std::uint64_t stream, std::uint64_t index);
 PetscErrorCode OptionsEnumByName(PetscOptionItems *PetscOptionsObject, const char opt[],
                                  const char text[], const std::vector<std::string> &names,
                                  int *value, PetscBool *set);
+/// PetscOptionsBool that fails on a value other than true or false (or 1, 0, yes, no, on, off, in
+/// any case; none means true), naming the option, where PETSc's own message does not.
+PetscErrorCode OptionsBoolChecked(PetscOptionItems *PetscOptionsObject, const char opt[],
+                                  const char text[], PetscBool current, PetscBool *value,
+                                  PetscBool *set);
 
 } // namespace spamguv
