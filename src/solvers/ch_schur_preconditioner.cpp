@@ -120,12 +120,28 @@ PetscErrorCode ChSchurPreconditioner::MakeHessianFactor(double kappa, double bet
   PetscFunctionReturn(0);
 }
 
-// The smallest eigenvalue of A x = mu W x (A = factor_[1], SPD) by preconditioned steepest
-// descent with a two-term Rayleigh-Ritz step, ksp_[1] as the preconditioner. The Ritz value is an
-// upper bound of mu_min. The vector is kept from the last stage (first: V''), so one step per
-// stage tracks it: through spinodal growth at N = 256000 and from the t = 2e5 state of PFHub 1(d)
-// one, three and six steps gave the same iterations to within 0.01% (docs/performance.md).
-PetscErrorCode ChSchurPreconditioner::EstimateSmallestEigenvalue(Vec d2v, double *mu) {
+// y = (kappa K + W (D + c)) x, the Hessian shifted by c W, without assembling it
+PetscErrorCode ChSchurPreconditioner::ApplyShiftedHessian(double kappa, double c, Vec d2v, Vec x,
+                                                          Vec y) {
+  PetscFunctionBeginUser;
+  PetscCall(MatMult(stiff_, x, y));
+  PetscCall(VecScale(y, kappa));
+  PetscCall(VecCopy(d2v, t_));
+  PetscCall(VecShift(t_, c));
+  PetscCall(VecPointwiseMult(t_, t_, ones_));
+  PetscCall(VecPointwiseMult(t_, t_, x));
+  PetscCall(VecAXPY(y, 1.0, t_));
+  PetscFunctionReturn(0);
+}
+
+// The smallest eigenvalue of A x = mu W x (A = kappa K + W (D + c), SPD) by preconditioned
+// steepest descent with a two-term Rayleigh-Ritz step, ksp_[1] as the preconditioner. The Ritz
+// value is an upper bound of mu_min. The vector is kept from the last stage (first: V''), so one
+// step per stage tracks it: through spinodal growth at N = 256000 and from the t = 2e5 state of
+// PFHub 1(d) one, three and six steps gave the same iterations to within 0.01%
+// (docs/performance.md).
+PetscErrorCode ChSchurPreconditioner::EstimateSmallestEigenvalue(double kappa, double c, Vec d2v,
+                                                                 double *mu) {
   PetscFunctionBeginUser;
   if (!eig_) {
     PetscCall(VecDuplicateVecs(t_, 4, &eig_));
@@ -139,7 +155,7 @@ PetscErrorCode ChSchurPreconditioner::EstimateSmallestEigenvalue(Vec d2v, double
     PetscCall(WeightedDot(x, x, &xx));
   }
   PetscCall(VecScale(x, 1.0 / std::sqrt(xx)));
-  PetscCall(MatMult(factor_[1], x, ax));
+  PetscCall(ApplyShiftedHessian(kappa, c, d2v, x, ax));
   PetscScalar d;
   PetscCall(VecDot(x, ax, &d));
   const double theta = PetscRealPart(d);
@@ -147,7 +163,7 @@ PetscErrorCode ChSchurPreconditioner::EstimateSmallestEigenvalue(Vec d2v, double
   PetscCall(VecPointwiseMult(t_, x, ones_));
   PetscCall(VecWAXPY(z_, -theta, t_, ax)); // r = A x - theta W x
   PetscCall(KSPSolve(ksp_[1], z_, w));
-  PetscCall(MatMult(factor_[1], w, aw));
+  PetscCall(ApplyShiftedHessian(kappa, c, d2v, w, aw));
   PetscCall(VecDot(x, aw, &d));
   const double a12 = PetscRealPart(d);
   PetscCall(VecDot(w, aw, &d));
@@ -191,13 +207,15 @@ PetscErrorCode ChSchurPreconditioner::Update(double shift, double mobility, doub
   if (spectral_ && definite_ && d2v) {
     // min V'' only bounds the pencil's smallest eigenvalue from below: near equilibrium that
     // bound shifts away the Hessian's near-null modes (the interfaces' translations), which P
-    // must hold. The factor made with it is SPD and preconditions the estimate of
-    // lambda_min(H, W); beta then keeps the Bosch term sqrt(prod) above -lambda_min / kappa
-    // (docs/theory.md 7.3, docs/performance.md "The bound on beta at the longest steps").
+    // must hold. The estimate of lambda_min(H, W) is made on H + kappa beta_s W, SPD with that
+    // bound, preconditioned by the last stage's factor (at the first stage, or after new
+    // operators, by a factor made with beta_s); beta then keeps the Bosch term sqrt(prod) above
+    // -lambda_min / kappa (docs/theory.md 7.3, docs/performance.md "The bound on beta at the
+    // longest steps").
     const double beta_s = std::max(std::sqrt(prod), beta_min);
-    PetscCall(MakeHessianFactor(kappa, beta_s, d2v));
+    if (remake_ || !ksp_[1]) PetscCall(MakeHessianFactor(kappa, beta_s, d2v));
     double mu = 0.0;
-    PetscCall(EstimateSmallestEigenvalue(d2v, &mu));
+    PetscCall(EstimateSmallestEigenvalue(kappa, kappa * beta_s, d2v, &mu));
     lambda_min_ = mu - kappa * beta_s;
     beta_min = std::max(0.0, -lambda_min_) / kappa + std::sqrt(prod);
   }

@@ -46,7 +46,8 @@ public:
 private:
   PetscErrorCode MakeKsp(int k, const char *prefix);
   PetscErrorCode MakeHessianFactor(double kappa, double beta, Vec d2v);
-  PetscErrorCode EstimateSmallestEigenvalue(Vec d2v, double *mu);
+  PetscErrorCode EstimateSmallestEigenvalue(double kappa, double c, Vec d2v, double *mu);
+  PetscErrorCode ApplyShiftedHessian(double kappa, double c, Vec d2v, Vec x, Vec y);
   PetscErrorCode WeightedDot(Vec a, Vec b, double *r);
 
   Mat lap_ = nullptr;                   // L (not owned)
