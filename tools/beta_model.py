@@ -36,8 +36,9 @@ def main():
     print("|---|---|---|---|---|---|---|---|")
     for delta in [-0.4, -0.05, -0.005, -0.0005]:
         for p in [1e2, 1.0, 1e-2, 1e-3, 1e-4, 1e-6]:
+            # at or near the stability edge p = delta^2 / 4, below which no step is solvable
             if p <= 1.05 * delta * delta / 4:
-                continue  # no step of this length is solvable
+                continue
             betas = np.logspace(np.log10(-delta) + 1e-9, 3, 4000)
             k = [spread(p, delta, b) for b in betas]
             i = int(np.argmin(k))

@@ -109,14 +109,21 @@ PetscErrorCode ChSchurPreconditioner::MakeHessianFactor(double kappa, double bet
   else
     PetscCall(MatCopy(stiff_, factor_[1], SAME_NONZERO_PATTERN));
   PetscCall(MatScale(factor_[1], kappa));
+  PetscCall(ShiftedHessianDiagonal(kappa * beta, d2v));
+  PetscCall(MatDiagonalSet(factor_[1], t_, ADD_VALUES));
+  PetscCall(MakeKsp(1, "ch_hessian_"));
+  PetscFunctionReturn(0);
+}
+
+// t_ = W (D + c), D = V'' (0 without d2v): the diagonal part of the Hessian shifted by c W
+PetscErrorCode ChSchurPreconditioner::ShiftedHessianDiagonal(double c, Vec d2v) {
+  PetscFunctionBeginUser;
   if (d2v)
     PetscCall(VecCopy(d2v, t_));
   else
     PetscCall(VecSet(t_, 0.0));
-  PetscCall(VecShift(t_, kappa * beta));
-  PetscCall(VecPointwiseMult(t_, t_, ones_)); // W (D + kappa beta)
-  PetscCall(MatDiagonalSet(factor_[1], t_, ADD_VALUES));
-  PetscCall(MakeKsp(1, "ch_hessian_"));
+  PetscCall(VecShift(t_, c));
+  PetscCall(VecPointwiseMult(t_, t_, ones_));
   PetscFunctionReturn(0);
 }
 
@@ -126,9 +133,7 @@ PetscErrorCode ChSchurPreconditioner::ApplyShiftedHessian(double kappa, double c
   PetscFunctionBeginUser;
   PetscCall(MatMult(stiff_, x, y));
   PetscCall(VecScale(y, kappa));
-  PetscCall(VecCopy(d2v, t_));
-  PetscCall(VecShift(t_, c));
-  PetscCall(VecPointwiseMult(t_, t_, ones_));
+  PetscCall(ShiftedHessianDiagonal(c, d2v));
   PetscCall(VecPointwiseMult(t_, t_, x));
   PetscCall(VecAXPY(y, 1.0, t_));
   PetscFunctionReturn(0);

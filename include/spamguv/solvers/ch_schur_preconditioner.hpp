@@ -47,6 +47,7 @@ private:
   PetscErrorCode MakeKsp(int k, const char *prefix);
   PetscErrorCode MakeHessianFactor(double kappa, double beta, Vec d2v);
   PetscErrorCode EstimateSmallestEigenvalue(double kappa, double c, Vec d2v, double *mu);
+  PetscErrorCode ShiftedHessianDiagonal(double c, Vec d2v);
   PetscErrorCode ApplyShiftedHessian(double kappa, double c, Vec d2v, Vec x, Vec y);
   PetscErrorCode WeightedDot(Vec a, Vec b, double *r);
 
